@@ -1,0 +1,28 @@
+"""dcm_gym: DCM/CoM trajectories, bounded convex hulls and multi-contact VRP placement.
+
+Implements Mesesan et al., "Convex Properties of Center-of-Mass Trajectories for Locomotion
+Based on Divergent Component of Motion", IEEE RA-L 2018. Importing the package registers the
+Gymnasium environments (``dcm_gym/VrpPlacement-v0``).
+"""
+
+from __future__ import annotations
+
+from importlib.metadata import PackageNotFoundError, version
+
+from dcm_gym.errors import DcmGymError
+
+try:
+    __version__ = version("dcm_gym")
+except PackageNotFoundError:  # pragma: no cover - running from a source tree
+    __version__ = "0.0.0"
+
+__all__ = ["DcmGymError", "__version__"]
+
+
+def _register_envs() -> None:
+    from dcm_gym.envs.registration import register_envs
+
+    register_envs()
+
+
+_register_envs()

@@ -1,0 +1,87 @@
+"""Argument checks shared by the public functions (internal).
+
+Each helper names the argument in its error message so that users see which input was bad.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from dcm_gym.errors import InvalidArgumentError, NonFiniteError, OutOfRangeError, ShapeError
+
+__all__ = ["as_float_array", "as_points", "as_point", "positive_scalar", "finite_scalar"]
+
+
+def as_float_array(
+    name: str,
+    value,
+    shape: Sequence[int | None] | None = None,
+    *,
+    allow_nonfinite: bool = False,
+) -> np.ndarray:
+    """Convert ``value`` to a float64 array and check its shape and finiteness.
+
+    Args:
+        name: argument name used in error messages.
+        value: array-like input.
+        shape: expected shape; ``None`` entries match any length.
+        allow_nonfinite: accept NaN/inf entries (default False).
+
+    Returns:
+        The validated float64 array (a copy only when conversion needs one).
+
+    Raises:
+        ShapeError: wrong number of dimensions or wrong length along an axis.
+        NonFiniteError: NaN or inf present and not allowed.
+        InvalidArgumentError: the value cannot be read as numbers.
+    """
+    try:
+        array = np.asarray(value, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise InvalidArgumentError(f"{name}: cannot be read as a float array ({exc})") from None
+    if shape is not None:
+        if array.ndim != len(shape):
+            raise ShapeError(
+                f"{name}: expected {len(shape)}-D array of shape {_fmt(shape)}, "
+                f"got shape {array.shape}"
+            )
+        for axis, (got, want) in enumerate(zip(array.shape, shape, strict=True)):
+            if want is not None and got != want:
+                raise ShapeError(
+                    f"{name}: expected shape {_fmt(shape)}, got {array.shape} (axis {axis})"
+                )
+    if not allow_nonfinite and not np.all(np.isfinite(array)):
+        raise NonFiniteError(f"{name}: contains NaN or inf")
+    return array
+
+
+def as_points(name: str, value, dim: int = 3, count: int | None = None) -> np.ndarray:
+    """Validate an (k, dim) array of points (rows), finite, float64."""
+    return as_float_array(name, value, (count, dim))
+
+
+def as_point(name: str, value, dim: int = 3) -> np.ndarray:
+    """Validate a single finite point of length ``dim``."""
+    return as_float_array(name, value, (dim,))
+
+
+def finite_scalar(name: str, value) -> float:
+    """Validate a finite real scalar and return it as a Python float."""
+    array = as_float_array(name, value)
+    if array.ndim != 0:
+        raise ShapeError(f"{name}: expected a scalar, got shape {array.shape}")
+    return float(array)
+
+
+def positive_scalar(name: str, value) -> float:
+    """Validate a finite scalar > 0 and return it as a Python float."""
+    number = finite_scalar(name, value)
+    if number <= 0.0:
+        raise OutOfRangeError(f"{name}: must be > 0, got {number}")
+    return number
+
+
+def _fmt(shape: Sequence[int | None]) -> str:
+    return "(" + ", ".join("k" if s is None else str(s) for s in shape) + ")"

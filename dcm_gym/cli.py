@@ -1,0 +1,23 @@
+"""The ``dcm-gym`` console script: demo, train, evaluate, baseline, rollout, bench."""
+
+from __future__ import annotations
+
+import typer
+
+from dcm_gym.jobs import baseline, bench, demo, evaluate, rollout, train
+
+app = typer.Typer(
+    help="DCM/CoM planning, bounded CoM hulls and learned VRP placement (Mesesan et al. 2018).",
+    no_args_is_help=True,
+    add_completion=False,
+)
+app.command("demo")(demo.command)
+app.command("train")(train.command)
+app.command("evaluate")(evaluate.command)
+app.command("baseline")(baseline.command)
+app.command("rollout")(rollout.command)
+app.command("bench")(bench.command)
+
+
+if __name__ == "__main__":  # pragma: no cover
+    app()
