@@ -1,0 +1,262 @@
+"""FEASIBLE(x, sigma, w) of Section V: dynamic (QP (34)-(35)) and kinematic feasibility.
+
+Tolerance semantics: a CoM x is dynamically feasible for stance sigma and desired CoM wrench
+w_d when the residual (35) of the best distribution satisfies
+``||eps||_2 <= tolerance * m g`` with forces in N and torques in N m divided by the torque
+length scale L (default 1 m), i.e. the residual norm in units of the robot's weight is at most
+``tolerance`` (default 1e-3: 0.75 N for a 76 kg robot, or a 1 mm shift of the centre of
+pressure under full weight). The batch path (``backend="polytope"``) tests the same wrench set
+in halfspace form with the same tolerance on each facet's signed distance; both paths agree
+except for wrenches within about ``tolerance`` of the cone's boundary.
+"""
+
+from __future__ import annotations
+
+from collections import OrderedDict
+from dataclasses import dataclass
+
+import numpy as np
+
+from dcm_gym._validation import as_float_array, as_point, positive_scalar
+from dcm_gym.contacts.cones import contact_wrench_generators
+from dcm_gym.contacts.contact import Stance
+from dcm_gym.contacts.qp import StanceQP
+from dcm_gym.contacts.robot import RobotModel
+from dcm_gym.errors import InvalidArgumentError, ShapeError
+
+__all__ = ["WrenchFeasibility", "WrenchDistribution", "BACKENDS"]
+
+#: Batch backends: ``"polytope"`` (cached halfspace form, one matrix product) and ``"qp"``
+#: (piqp per point, the reference).
+BACKENDS = ("polytope", "qp")
+
+_CACHE_SIZE = 256
+
+
+@dataclass(frozen=True)
+class WrenchDistribution:
+    """Result of :meth:`WrenchFeasibility.distribute`.
+
+    Attributes:
+        wrenches: contact wrenches ``w_k = [f_k; tau_k]`` (K, 6) in each contact frame at p_k,
+            in N and N m (the stacked w*_sigma(x) of (34)).
+        residual: ``eps = G_sigma(x) w* - w_d`` of eq. (35), (6,), N and N m, world axes.
+        residual_norm: ``||eps||`` with torques divided by the torque length scale, in N.
+        feasible: ``residual_norm <= tolerance * m g``.
+        status: the solver status (``"PIQP_SOLVED"``).
+        iterations: solver iterations.
+    """
+
+    wrenches: np.ndarray
+    residual: np.ndarray
+    residual_norm: float
+    feasible: bool
+    status: str
+    iterations: int
+
+
+def _check_stance(stance) -> Stance:
+    if not isinstance(stance, Stance):
+        raise InvalidArgumentError(f"stance: expected a Stance, got {type(stance).__name__}")
+    return stance
+
+
+class WrenchFeasibility:
+    """Dynamic and kinematic feasibility of CoM positions for stances (Section V).
+
+    Per-stance data (the piqp solver, the wrench polytope) is built on first use and cached by
+    the stance's content key, so repeated queries on equal stances reuse it.
+
+    Args:
+        robot: the robot model (mass, gravity, reach limits).
+        tolerance: residual tolerance relative to the robot weight (see module docstring).
+        backend: default backend of the ``*_batch`` methods, ``"polytope"`` or ``"qp"``.
+        torque_scale: length L in m weighing torques against forces in ``Q_w`` of (34).
+        regularization: Tikhonov weight of QP (34) on normalized coefficients.
+    """
+
+    def __init__(
+        self,
+        robot: RobotModel,
+        tolerance: float = 1e-3,
+        backend: str = "qp",
+        torque_scale: float = 1.0,
+        regularization: float = 1e-9,
+    ) -> None:
+        if not isinstance(robot, RobotModel):
+            raise InvalidArgumentError(f"robot: expected a RobotModel, got {type(robot).__name__}")
+        self.robot = robot
+        self.tolerance = positive_scalar("tolerance", tolerance)
+        self.backend = self._check_backend(backend)
+        self.torque_scale = positive_scalar("torque_scale", torque_scale)
+        self.regularization = positive_scalar("regularization", regularization)
+        self._qps: OrderedDict[bytes, StanceQP] = OrderedDict()
+        self._polytopes: OrderedDict[bytes, object] = OrderedDict()
+
+    # ------------------------------------------------------------------ helpers
+    @staticmethod
+    def _check_backend(backend: str | None) -> str:
+        if backend not in BACKENDS:
+            raise InvalidArgumentError(f"backend: must be one of {BACKENDS}, got {backend!r}")
+        return backend
+
+    @property
+    def absolute_tolerance(self) -> float:
+        """Residual norm bound ``tolerance * m g`` in N."""
+        return self.tolerance * self.robot.weight
+
+    def _cached(self, cache: OrderedDict, stance: Stance, build):
+        key = stance.key
+        item = cache.get(key)
+        if item is None:
+            item = build(stance)
+            cache[key] = item
+            if len(cache) > _CACHE_SIZE:
+                cache.popitem(last=False)
+        else:
+            cache.move_to_end(key)
+        return item
+
+    def qp(self, stance: Stance) -> StanceQP:
+        """The cached piqp QP (34) of a stance."""
+        stance = _check_stance(stance)
+        return self._cached(
+            self._qps,
+            stance,
+            lambda s: StanceQP(
+                s,
+                self.robot.weight,
+                torque_scale=self.torque_scale,
+                regularization=self.regularization,
+            ),
+        )
+
+    def _residual_norm(self, residual: np.ndarray) -> float:
+        scaled = residual.copy()
+        scaled[3:] /= self.torque_scale
+        return float(np.linalg.norm(scaled))
+
+    @staticmethod
+    def _batch_inputs(points, stance, wrenches) -> tuple[np.ndarray, Stance, np.ndarray]:
+        stance = _check_stance(stance)
+        xa = as_float_array("X", points, (None, 3))
+        wa = as_float_array("W", wrenches)
+        if wa.shape == (6,):
+            wa = np.broadcast_to(wa, (xa.shape[0], 6))
+        elif wa.shape != (xa.shape[0], 6):
+            raise ShapeError(f"W: expected shape (6,) or ({xa.shape[0]}, 6), got {wa.shape}")
+        return xa, stance, wa
+
+    # ------------------------------------------------------------------ single point
+    def distribute(self, x, stance: Stance, wrench) -> WrenchDistribution:
+        """Solve QP (34) with piqp: contact wrenches realizing ``wrench`` at the CoM x.
+
+        Args:
+            x: CoM position (3,) in the world frame, in m.
+            stance: the stance.
+            wrench: desired CoM wrench w_d (6,) ``[f; tau]`` in N, N m, world axes, about x.
+
+        Returns:
+            The distribution, its residual (35) and the feasibility verdict.
+
+        Raises:
+            SolverError: piqp failed (its status is in the message).
+        """
+        xa = as_point("x", x)
+        stance = _check_stance(stance)
+        wa = as_float_array("wrench", wrench, (6,))
+        sol = self.qp(stance).solve(xa, wa)
+        wrenches = np.zeros((len(stance), 6))
+        start = 0
+        for k, contact in enumerate(stance):
+            gen = contact_wrench_generators(contact)
+            count = gen.shape[1]
+            wrenches[k] = gen @ sol.coefficients[start : start + count]
+            start += count
+        norm = self._residual_norm(sol.residual)
+        return WrenchDistribution(
+            wrenches=wrenches,
+            residual=sol.residual,
+            residual_norm=norm,
+            feasible=bool(norm <= self.absolute_tolerance),
+            status=sol.status,
+            iterations=sol.iterations,
+        )
+
+    def dynamically_feasible(self, x, stance: Stance, wrench) -> bool:
+        """True if the residual (35) of QP (34) is within tolerance (piqp path)."""
+        return self.distribute(x, stance, wrench).feasible
+
+    def kinematically_feasible(self, x, stance: Stance) -> bool:
+        """True if every CoM-to-contact distance lies within the robot's reach for its kind."""
+        xa = as_point("x", x)
+        return bool(self.kinematically_feasible_batch(xa[None, :], stance)[0])
+
+    def feasible(self, x, stance: Stance, wrench) -> bool:
+        """FEASIBLE(x, sigma, w_d): kinematically and dynamically feasible (piqp path)."""
+        if not self.kinematically_feasible(x, stance):
+            # still validate the wrench argument
+            as_float_array("wrench", wrench, (6,))
+            return False
+        return self.dynamically_feasible(x, stance, wrench)
+
+    # ------------------------------------------------------------------ batches
+    def kinematically_feasible_batch(self, X, stance: Stance) -> np.ndarray:
+        """Kinematic feasibility of CoM positions X (k, 3); returns bool (k,)."""
+        stance = _check_stance(stance)
+        xa = as_float_array("X", X, (None, 3))
+        ok = np.ones(xa.shape[0], dtype=bool)
+        reach = self.robot.reach
+        for contact in stance:
+            lo, hi = reach[contact.kind]
+            dist = np.linalg.norm(xa - contact.position, axis=1)
+            ok &= (dist >= lo) & (dist <= hi)
+        return ok
+
+    def dynamically_feasible_batch(
+        self, X, stance: Stance, W, backend: str | None = None
+    ) -> np.ndarray:
+        """Dynamic feasibility of CoM positions X (k, 3) for wrenches W (k, 6) or (6,).
+
+        Args:
+            X: CoM positions (k, 3), m.
+            stance: the stance.
+            W: desired CoM wrenches (k, 6) (or one (6,) for all), N and N m.
+            backend: ``"polytope"`` or ``"qp"``; default: the instance's backend.
+
+        Returns:
+            bool array (k,).
+        """
+        xa, stance, wa = self._batch_inputs(X, stance, W)
+        backend = self._check_backend(self.backend if backend is None else backend)
+        if backend == "qp":
+            qp = self.qp(stance)
+            out = np.empty(xa.shape[0], dtype=bool)
+            for i in range(xa.shape[0]):
+                sol = qp.solve(xa[i], wa[i])
+                out[i] = self._residual_norm(sol.residual) <= self.absolute_tolerance
+            return out
+        return self.polytope(stance).contains(xa, wa, self.absolute_tolerance)
+
+    def feasible_batch(self, X, stance: Stance, W, backend: str | None = None) -> np.ndarray:
+        """FEASIBLE for many points: kinematic and dynamic feasibility, bool (k,).
+
+        Points that are kinematically infeasible are not sent to the dynamic check.
+        """
+        xa, stance, wa = self._batch_inputs(X, stance, W)
+        ok = self.kinematically_feasible_batch(xa, stance)
+        if np.any(ok):
+            idx = np.flatnonzero(ok)
+            ok[idx] = self.dynamically_feasible_batch(xa[idx], stance, wa[idx], backend=backend)
+        return ok
+
+    def polytope(self, stance: Stance):
+        """The cached wrench polytope of a stance (fast path)."""
+        from dcm_gym.contacts.polytope import WrenchPolytope
+
+        stance = _check_stance(stance)
+        return self._cached(
+            self._polytopes,
+            stance,
+            lambda s: WrenchPolytope(s, self.robot.weight, torque_scale=self.torque_scale),
+        )
