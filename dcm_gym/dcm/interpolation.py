@@ -124,11 +124,15 @@ class Smoothstep(PolynomialInterpolation):
     """
 
     def __init__(self, order: int) -> None:
-        if isinstance(order, bool) or order not in _SMOOTHSTEP_COEFFICIENTS:
+        if (
+            not isinstance(order, int | np.integer)
+            or isinstance(order, bool)
+            or (int(order) not in _SMOOTHSTEP_COEFFICIENTS)
+        ):
             raise InvalidArgumentError(
                 f"order: must be one of {sorted(_SMOOTHSTEP_COEFFICIENTS)}, got {order!r}"
             )
-        super().__init__(_SMOOTHSTEP_COEFFICIENTS[order])
+        super().__init__(_SMOOTHSTEP_COEFFICIENTS[int(order)])
 
     def __repr__(self) -> str:
         return f"Smoothstep({self.order})"
