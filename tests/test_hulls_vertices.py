@@ -1,0 +1,153 @@
+"""bounded_hull_vertices (support-function facet expansion) against Algorithm 1 and LPs."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from scipy.optimize import linprog
+from scipy.spatial import ConvexHull
+
+from dcm_gym.errors import InvalidArgumentError, OutOfRangeError, ShapeError
+from dcm_gym.hulls import (
+    EmptyBoundedHullError,
+    bounded_hull_points,
+    bounded_hull_vertices,
+    hull_volume,
+    points_in_hull,
+    support_points,
+)
+
+
+def random_bounds(rng, n, degenerate=0.0):
+    while True:
+        lo = rng.uniform(0.0, 1.0 / n, n) * rng.uniform(0.2, 1.0)
+        hi = lo + rng.uniform(0.0, 2.5 / n, n)
+        mask = rng.random(n) < degenerate
+        hi[mask] = lo[mask]
+        if lo.sum() <= 1.0 <= hi.sum():
+            return lo, hi
+
+
+def lp_support(P, lo, hi, c):
+    res = linprog(
+        -(P @ c),
+        A_eq=np.ones((1, len(lo))),
+        b_eq=[1.0],
+        bounds=list(zip(lo, hi, strict=True)),
+        method="highs",
+    )
+    assert res.status == 0
+    return -res.fun
+
+
+def assert_same_hull(A, B, tol=1e-7):
+    assert np.all(points_in_hull(A, B, tol=tol))
+    assert np.all(points_in_hull(B, A, tol=tol))
+    assert hull_volume(A) == pytest.approx(hull_volume(B), rel=1e-7, abs=1e-12)
+
+
+def random_points(rng, n, kind):
+    P = rng.normal(size=(n, 3))
+    if kind == "flat":  # walking on flat ground
+        P[:, 2] = 0.9
+    elif kind == "tilted-flat":
+        normal = rng.normal(size=3)
+        P -= np.outer(P @ normal / (normal @ normal), normal)
+    elif kind == "line":
+        P = np.outer(rng.normal(size=n), rng.normal(size=3)) + rng.normal(size=3)
+    elif kind == "point":
+        P = np.tile(rng.normal(size=3), (n, 1))
+    return P
+
+
+KINDS = ["full", "flat", "tilted-flat", "line", "point"]
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    st.integers(min_value=2, max_value=9),
+    st.sampled_from(KINDS),
+    st.booleans(),
+    st.integers(min_value=0, max_value=2**31 - 1),
+)
+def test_same_hull_as_algorithm1(n, kind, degenerate, seed):
+    rng = np.random.default_rng(seed)
+    lo, hi = random_bounds(rng, n, degenerate=0.3 if degenerate else 0.0)
+    P = random_points(rng, n, kind)
+    fast = bounded_hull_vertices(P, lo, hi)
+    reference = bounded_hull_points(P, lo, hi)
+    assert_same_hull(fast, reference)
+    # every returned point is an extreme point: not inside the hull of the others
+    if len(fast) > 1 and kind == "full" and hull_volume(fast) > 1e-9:
+        assert len(ConvexHull(fast).vertices) == len(fast)
+
+
+@settings(max_examples=30, deadline=None)
+@given(st.integers(min_value=2, max_value=14), st.integers(min_value=0, max_value=2**31 - 1))
+def test_support_function_matches_linear_program(n, seed):
+    rng = np.random.default_rng(seed)
+    lo, hi = random_bounds(rng, n)
+    P = rng.normal(size=(n, 3))
+    fast = bounded_hull_vertices(P, lo, hi)
+    directions = rng.normal(size=(5, 3))
+    greedy = support_points(P, lo, hi, directions)
+    for c, q in zip(directions, greedy, strict=True):
+        expected = lp_support(P, lo, hi, c)
+        assert np.max(fast @ c) == pytest.approx(expected, abs=1e-9)
+        assert q @ c == pytest.approx(expected, abs=1e-9)
+
+
+def test_two_dimensional_triangle():
+    P = np.array([[0.0, 0.0], [1.0, 0.0], [0.5, 0.9]])
+    lo = np.array([0.1, 0.1, 0.1])
+    hi = np.array([0.8, 0.6, 0.6])
+    fast = bounded_hull_vertices(P, lo, hi)
+    assert len(fast) == 5
+    assert_same_hull(fast, bounded_hull_points(P, lo, hi))
+
+
+def test_point_hulls():
+    P = np.arange(12.0).reshape(4, 3)
+    # x_s only (first CoM waypoint)
+    lo = hi = np.array([0.0, 0.0, 0.0, 1.0])
+    np.testing.assert_allclose(bounded_hull_vertices(P, lo, hi), P[[3]])
+    # plane touches the box at a corner
+    lo = np.array([0.25, 0.25, 0.25, 0.25])
+    hi = np.array([0.5, 0.5, 0.5, 0.5])
+    np.testing.assert_allclose(bounded_hull_vertices(P, lo, hi), [lo @ P])
+    # coincident points
+    Q = np.tile([1.0, 2.0, 3.0], (4, 1))
+    np.testing.assert_allclose(bounded_hull_vertices(Q, np.zeros(4), np.ones(4)), [[1, 2, 3]])
+
+
+def test_segment_hull():
+    P = np.array([[0.0, 0.0, 0.0], [1.0, 1.0, 1.0], [2.0, 2.0, 2.0]])
+    fast = bounded_hull_vertices(P, [0.0, 0.0, 0.0], [0.5, 1.0, 0.5])
+    assert len(fast) == 2
+    assert sorted(fast[:, 0]) == pytest.approx([0.5, 1.5])
+
+
+def test_thin_but_full_dimensional_hull():
+    rng = np.random.default_rng(7)
+    P = rng.normal(size=(6, 3))
+    P[:, 2] = 1e-4 * rng.normal(size=6)
+    lo, hi = np.full(6, 0.05), np.full(6, 0.5)
+    fast = bounded_hull_vertices(P, lo, hi)
+    assert_same_hull(fast, bounded_hull_points(P, lo, hi))
+    assert hull_volume(fast) > 0.0
+
+
+def test_bad_input():
+    P = np.zeros((3, 3))
+    with pytest.raises(ShapeError, match="P"):
+        bounded_hull_vertices(np.zeros((4, 3)), [0.1] * 3, [0.9] * 3)
+    with pytest.raises(OutOfRangeError, match="lower"):
+        bounded_hull_vertices(P, [0.5, 0.1, 0.1], [0.4, 0.9, 0.9])
+    with pytest.raises(EmptyBoundedHullError):
+        bounded_hull_vertices(P, [0.5, 0.5, 0.5], [0.9, 0.9, 0.9])
+    with pytest.raises(InvalidArgumentError, match="tol"):
+        bounded_hull_vertices(P, [0.1] * 3, [0.9] * 3, tol=-1.0)
+    with pytest.raises(ValueError, match="P"):
+        bounded_hull_vertices(np.full((3, 3), np.nan), [0.1] * 3, [0.9] * 3)
