@@ -6,7 +6,13 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.integrate import solve_ivp
 
-from dcm_gym.dcm import Smoothstep, Trajectory, phase_coefficients, waypoint_matrices
+from dcm_gym.dcm import (
+    Smoothstep,
+    Trajectory,
+    phase_coefficients,
+    waypoint_matrices,
+    waypoint_matrices_batch,
+)
 
 from ._reference import reference_waypoints
 
@@ -91,3 +97,17 @@ def test_waypoints_against_whole_motion_ode_integration():
     sample = tr.sample(interior)
     np.testing.assert_allclose(sample.dcm, back.sol(interior).T, atol=1e-7)
     np.testing.assert_allclose(sample.com, fwd.sol(interior).T, atol=1e-7)
+
+
+def test_batch_matrices_equal_recursion():
+    rng = np.random.default_rng(11)
+    durations = np.exp(rng.uniform(np.log(0.05), np.log(10.0), (5, 4)))
+    V = rng.uniform(-2, 2, (5, 3))
+    xi_f, x_s = rng.uniform(-2, 2, (2, 3))
+    interp = Smoothstep(7)
+    XiC, XC = waypoint_matrices_batch(durations, 0.27, interp)
+    assert XiC.shape == (5, 5, 6) and XC.shape == (5, 5, 7)
+    for k in range(5):
+        xi_ref, x_ref = recursion(V, xi_f, x_s, durations[k], 0.27, interp)
+        np.testing.assert_allclose(XiC[k] @ np.vstack([V, xi_f]), xi_ref, atol=1e-12)
+        np.testing.assert_allclose(XC[k] @ np.vstack([V, xi_f, x_s]), x_ref, atol=1e-12)

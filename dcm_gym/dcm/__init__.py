@@ -4,7 +4,11 @@ from dcm_gym.dcm.interpolation import PolynomialInterpolation, Smoothstep, as_in
 from dcm_gym.dcm.phase import PhaseCoefficients, coefficient_arrays, phase_coefficients
 from dcm_gym.dcm.time_constant import GRAVITY, time_constant
 from dcm_gym.dcm.trajectory import Trajectory, TrajectorySample
-from dcm_gym.dcm.waypoints import boundary_coefficients, waypoint_matrices
+from dcm_gym.dcm.waypoints import (
+    boundary_coefficients,
+    waypoint_matrices,
+    waypoint_matrices_batch,
+)
 
 __all__ = [
     "GRAVITY",
@@ -19,4 +23,5 @@ __all__ = [
     "phase_coefficients",
     "time_constant",
     "waypoint_matrices",
+    "waypoint_matrices_batch",
 ]

@@ -7,6 +7,8 @@ derivatives are ``f^(k)(t) = s^(k)(t / T) / T^k``.
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 from numpy.polynomial import polynomial as npoly
 
@@ -53,6 +55,8 @@ class PolynomialInterpolation:
         self._derivative_coefficients = [c]
         for _ in range(c.size - 1):
             self._derivative_coefficients.append(npoly.polyder(self._derivative_coefficients[-1]))
+        self._boundary = self.normalized_derivatives(np.array([0.0, 1.0]))
+        self._boundary.flags.writeable = False
 
     @staticmethod
     def _extreme_values(c: np.ndarray) -> np.ndarray:
@@ -71,6 +75,11 @@ class PolynomialInterpolation:
     def coefficients(self) -> np.ndarray:
         """Copy of the coefficients in ascending powers of τ."""
         return self._coefficients.copy()
+
+    @property
+    def boundary_derivatives(self) -> np.ndarray:
+        """``s^(k)(0)`` and ``s^(k)(1)`` for k = 0..p, read-only, shape (p + 1, 2)."""
+        return self._boundary
 
     def normalized_derivatives(self, tau) -> np.ndarray:
         """``s^(k)(τ)`` for k = 0..p, shape (p + 1, len(tau)); τ is not range-checked."""
@@ -138,12 +147,17 @@ class Smoothstep(PolynomialInterpolation):
         return f"Smoothstep({self.order})"
 
 
+@functools.lru_cache(maxsize=8)
+def _cached_smoothstep(order: int) -> Smoothstep:
+    return Smoothstep(order)
+
+
 def as_interpolation(interp) -> PolynomialInterpolation:
     """Accept an interpolation object or a smoothstep order (int) and return the object."""
     if isinstance(interp, PolynomialInterpolation):
         return interp
     if isinstance(interp, int | np.integer) and not isinstance(interp, bool):
-        return Smoothstep(int(interp))
+        return _cached_smoothstep(int(interp))
     raise InvalidArgumentError(
         f"interp: expected Smoothstep, PolynomialInterpolation or an order in (1, 3, 5, 7), "
         f"got {type(interp).__name__}"

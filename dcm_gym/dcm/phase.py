@@ -33,7 +33,7 @@ from dcm_gym._validation import as_float_array, positive_scalar
 from dcm_gym.dcm.interpolation import PolynomialInterpolation, as_interpolation
 from dcm_gym.errors import InvalidArgumentError, OutOfRangeError
 
-__all__ = ["PhaseCoefficients", "phase_coefficients", "coefficient_arrays"]
+__all__ = ["PhaseCoefficients", "phase_coefficients", "coefficient_arrays", "regularized_gammas"]
 
 
 @dataclass(frozen=True)
@@ -49,13 +49,32 @@ class PhaseCoefficients:
     com: np.ndarray
 
 
-def _incomplete_sums(derivs: np.ndarray, signed_r: np.ndarray, z: np.ndarray) -> np.ndarray:
-    """``Σ_j signed_r^j derivs[j] P(j+1, z)``, each argument broadcast over samples."""
-    total = np.zeros(np.broadcast_shapes(derivs.shape[1:], signed_r.shape, z.shape))
+def regularized_gammas(z: np.ndarray, order: int) -> np.ndarray:
+    """``P(j+1, z)`` for j = 0..order, shape (order + 1, *z.shape).
+
+    One ``gammainc`` call gives ``P(order+1, z)``; the others follow from the recurrence
+    ``P(j+1, z) = P(j+2, z) + e^{-z} z^{j+1} / (j+1)!``, which only adds positive terms and so
+    keeps full relative accuracy, also for tiny z where P is tiny.
+    """
+    z = np.asarray(z, dtype=np.float64)
+    out = np.empty((order + 1, *z.shape))
+    out[order] = gammainc(order + 1.0, z)
+    terms = np.empty_like(out)  # terms[j] = e^{-z} z^{j+1} / (j+1)!
+    terms[0] = z * np.exp(-z)
+    for j in range(1, order + 1):
+        terms[j] = terms[j - 1] * z / (j + 1)
+    for j in range(order - 1, -1, -1):
+        out[j] = out[j + 1] + terms[j]
+    return out
+
+
+def _incomplete_sums(derivs: np.ndarray, signed_r: np.ndarray, gammas: np.ndarray) -> np.ndarray:
+    """``Σ_j signed_r^j derivs[j] P(j+1, z)`` with ``gammas[j] = P(j+1, z)``."""
+    total = derivs[0] * gammas[0]
     power = np.ones_like(signed_r)
-    for j in range(derivs.shape[0]):
-        total += power * derivs[j] * gammainc(j + 1.0, z)
+    for j in range(1, derivs.shape[0]):
         power = power * signed_r
+        total = total + power * derivs[j] * gammas[j]
     return total
 
 
@@ -77,14 +96,17 @@ def coefficient_arrays(
     d_u = interp.normalized_derivatives(u)
     d_0 = interp.normalized_derivatives(np.zeros(1))
 
+    p = interp.order
     gamma_dcm = np.exp(-lam * h)
-    beta_dcm = _incomplete_sums(d_u, r, lam * h)
+    beta_dcm = _incomplete_sums(d_u, r, regularized_gammas(lam * h, p))
     alpha_dcm = -np.expm1(-lam * h) - beta_dcm
 
     delta_com = np.exp(-lam * u)
     gamma_com = 0.5 * gamma_dcm * -np.expm1(-2.0 * lam * u)
     beta_com = 0.5 * (
-        _incomplete_sums(d_u, -r, lam * u) + beta_dcm - delta_com * _incomplete_sums(d_0, r, lam)
+        _incomplete_sums(d_u, -r, regularized_gammas(lam * u, p))
+        + beta_dcm
+        - delta_com * _incomplete_sums(d_0, r, regularized_gammas(lam, p))
     )
     alpha_com = 1.0 - beta_com - gamma_com - delta_com
     dcm = np.stack([alpha_dcm, beta_dcm, gamma_dcm])
