@@ -1,10 +1,48 @@
-"""``dcm-gym evaluate``: placeholder until its issue lands (owned by one developer)."""
+"""``dcm-gym evaluate``: compare a policy with rest VRPs, Nelder-Mead and CMA-ES on g(V)."""
 
 from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
 
 import typer
 
 
-def command() -> None:
-    """Not available yet in this build."""
-    raise typer.Exit("dcm-gym evaluate is not available in this build yet")
+def command(
+    policy: Annotated[
+        Path | None,
+        typer.Option(help="Trained policy folder (default: the policy shipped in the package)."),
+    ] = None,
+    n_scenarios: Annotated[int, typer.Option(min=0, help="Held-out generated scenarios.")] = 50,
+    out: Annotated[
+        Path | None, typer.Option(help="Run folder (default runs/evaluate-<UTC time>).")
+    ] = None,
+    nm_iterations: Annotated[
+        int, typer.Option(min=1, help="Nelder-Mead iterations (paper: 200).")
+    ] = 200,
+    refine_iterations: Annotated[
+        int, typer.Option(min=0, help="Nelder-Mead iterations refining the policy's waypoints.")
+    ] = 30,
+    toro: Annotated[bool, typer.Option(help="Also evaluate toro_hemisphere.")] = True,
+    progress: Annotated[bool, typer.Option(help="Show a progress bar.")] = True,
+) -> None:
+    """Write table.md, results.csv/json and figures comparing the methods."""
+    from dcm_gym.errors import DcmGymError
+    from dcm_gym.jobs._runs import make_run_dir
+    from dcm_gym.training import run_comparison
+
+    try:
+        result = run_comparison(
+            make_run_dir("evaluate", out),
+            policy_path=policy,
+            n_scenarios=n_scenarios,
+            nm_iterations=nm_iterations,
+            refine_iterations=refine_iterations,
+            include_toro=toro,
+            progress=progress,
+        )
+    except DcmGymError as exc:
+        typer.echo(f"error: {exc}", err=True)
+        raise typer.Exit(2) from None
+    typer.echo(result["table"])
+    typer.echo(f"wrote {result['out_dir']}")

@@ -1,0 +1,198 @@
+"""Fixed-shape observation of the VRP placement environment.
+
+Every scenario of a family maps to the same flat float32 vector: waypoints and contacts are
+padded to ``max_waypoints`` and ``max_contacts`` slots with masks, positions are expressed
+relative to the waypoints (so the observation is invariant to horizontal translations of the
+whole scene) and every entry is clipped into finite bounds.
+
+Layout (``G`` global entries, then ``max_waypoints`` blocks of ``W`` entries each):
+
+* global (``G = 2``): ``g(V) / max_waypoints`` in [0, 1] and ``n / max_waypoints`` in [0, 1];
+* per waypoint slot ``i`` (``W = 5 + 9 * max_contacts``):
+
+  - ``mask``: 1 for a real waypoint, 0 for padding;
+  - ``displacement`` (3): ``(v_i - r_i) / region_half_extents`` in [-1, 1], with ``r_i`` the
+    rest VRP of the waypoint's stance (36);
+  - ``feasible_fraction``: ``#F_i / #Q_i`` of (38), in [0, 1];
+  - per contact slot ``j`` of the waypoint's stance (9 entries): ``mask``, ``is_hand``,
+    ``is_surface`` (each 0 or 1), ``(p_j - v_i) / position_scale`` (3, clipped to
+    [-position_bound, position_bound]) with ``p_j`` the contact position in the world frame,
+    and the contact normal (3, world frame) in [-1, 1].
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from gymnasium import spaces
+
+from dcm_gym.errors import InvalidArgumentError
+
+__all__ = ["ObservationLayout", "StanceGeometry", "stance_geometry"]
+
+GLOBAL_SIZE = 2
+WAYPOINT_HEAD = 5
+CONTACT_SIZE = 9
+
+
+@dataclass(frozen=True)
+class StanceGeometry:
+    """Padded contact geometry of the stance of every waypoint slot.
+
+    Attributes:
+        positions: (max_waypoints, max_contacts, 3) contact positions in the world frame, m.
+        normals: (max_waypoints, max_contacts, 3) unit surface normals in the world frame.
+        flags: (max_waypoints, max_contacts, 3) ``[mask, is_hand, is_surface]`` as 0/1.
+        waypoint_mask: (max_waypoints,) 1 for real waypoints, 0 for padding.
+    """
+
+    positions: np.ndarray
+    normals: np.ndarray
+    flags: np.ndarray
+    waypoint_mask: np.ndarray
+
+
+@dataclass(frozen=True)
+class ObservationLayout:
+    """Sizes and bounds of the padded observation vector.
+
+    Attributes:
+        max_waypoints: number of waypoint slots (scenarios with more waypoints are rejected).
+        max_contacts: number of contact slots per stance.
+        position_scale: length dividing the contact positions relative to the waypoints, in m.
+        position_bound: clip bound of the scaled relative positions (dimensionless).
+    """
+
+    max_waypoints: int
+    max_contacts: int
+    position_scale: float = 1.0
+    position_bound: float = 5.0
+
+    @property
+    def waypoint_size(self) -> int:
+        """Entries per waypoint slot."""
+        return WAYPOINT_HEAD + CONTACT_SIZE * self.max_contacts
+
+    @property
+    def size(self) -> int:
+        """Length of the flat observation vector."""
+        return GLOBAL_SIZE + self.max_waypoints * self.waypoint_size
+
+    def bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """Return the (low, high) float32 bounds of the observation vector."""
+        low = np.zeros(self.size, dtype=np.float32)
+        high = np.ones(self.size, dtype=np.float32)
+        block_low = low[GLOBAL_SIZE:].reshape(self.max_waypoints, self.waypoint_size)
+        block_high = high[GLOBAL_SIZE:].reshape(self.max_waypoints, self.waypoint_size)
+        block_low[:, 1:4] = -1.0
+        contacts_low = block_low[:, WAYPOINT_HEAD:].reshape(
+            self.max_waypoints, self.max_contacts, CONTACT_SIZE
+        )
+        contacts_high = block_high[:, WAYPOINT_HEAD:].reshape(
+            self.max_waypoints, self.max_contacts, CONTACT_SIZE
+        )
+        contacts_low[:, :, 3:6] = -self.position_bound
+        contacts_high[:, :, 3:6] = self.position_bound
+        contacts_low[:, :, 6:9] = -1.0
+        return low, high
+
+    def space(self) -> spaces.Box:
+        """The observation space: a finite float32 Box."""
+        low, high = self.bounds()
+        return spaces.Box(low=low, high=high, dtype=np.float32)
+
+    def build(
+        self,
+        geometry: StanceGeometry,
+        V: np.ndarray,
+        displacement: np.ndarray,
+        feasible_fractions: np.ndarray,
+        cost: float,
+    ) -> np.ndarray:
+        """Assemble the observation of the current waypoints.
+
+        Args:
+            geometry: padded stance geometry of the scenario.
+            V: (n, 3) current VRP waypoints in the world frame, m.
+            displacement: (n, 3) ``(v_i - r_i) / region_half_extents``.
+            feasible_fractions: (n,) per-waypoint feasible fractions of (38).
+            cost: g(V) of (38).
+
+        Returns:
+            The float32 observation vector, inside :meth:`space`.
+        """
+        n = V.shape[0]
+        obs = np.zeros(self.size, dtype=np.float32)
+        obs[0] = cost / self.max_waypoints
+        obs[1] = n / self.max_waypoints
+        blocks = obs[GLOBAL_SIZE:].reshape(self.max_waypoints, self.waypoint_size)
+        blocks[:n, 0] = 1.0
+        blocks[:n, 1:4] = displacement
+        blocks[:n, 4] = feasible_fractions
+        contacts = blocks[:, WAYPOINT_HEAD:].reshape(
+            self.max_waypoints, self.max_contacts, CONTACT_SIZE
+        )
+        contacts[:, :, 0:3] = geometry.flags
+        relative = (geometry.positions[:n] - V[:, None, :]) / self.position_scale
+        relative *= geometry.flags[:n, :, 0:1]
+        contacts[:n, :, 3:6] = relative
+        contacts[:, :, 6:9] = geometry.normals
+        low, high = self._cached_bounds()
+        np.clip(obs, low, high, out=obs)
+        return obs
+
+    def _cached_bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        cached = self.__dict__.get("_bounds")
+        if cached is None:
+            cached = self.bounds()
+            object.__setattr__(self, "_bounds", cached)
+        return cached
+
+
+def stance_geometry(scenario, layout: ObservationLayout) -> StanceGeometry:
+    """Pad the contact geometry of every waypoint's stance into fixed-shape arrays.
+
+    Args:
+        scenario: a :class:`dcm_gym.scenarios.Scenario` (stances, waypoint-to-stance map).
+        layout: observation layout giving the slot counts.
+
+    Returns:
+        The padded :class:`StanceGeometry`.
+
+    Raises:
+        InvalidArgumentError: the scenario has more waypoints or contacts per stance than the
+            layout's slots.
+    """
+    stance_of = np.asarray(scenario.waypoint_stances, dtype=int)
+    n = stance_of.shape[0]
+    if n > layout.max_waypoints:
+        raise InvalidArgumentError(
+            f"scenario {scenario.name!r}: {n} waypoints exceed max_waypoints="
+            f"{layout.max_waypoints}; construct the environment with a larger max_waypoints"
+        )
+    shape = (layout.max_waypoints, layout.max_contacts, 3)
+    positions = np.zeros(shape)
+    normals = np.zeros(shape)
+    flags = np.zeros(shape, dtype=np.float32)
+    for i, stance_index in enumerate(stance_of):
+        contacts = list(scenario.stances[int(stance_index)].contacts)
+        if len(contacts) > layout.max_contacts:
+            raise InvalidArgumentError(
+                f"scenario {scenario.name!r}: stance {int(stance_index)} has {len(contacts)} "
+                f"contacts, more than max_contacts={layout.max_contacts}"
+            )
+        for j, contact in enumerate(contacts):
+            positions[i, j] = np.asarray(contact.position, dtype=float)
+            normals[i, j] = np.asarray(contact.normal, dtype=float)
+            flags[i, j, 0] = 1.0
+            flags[i, j, 1] = 1.0 if getattr(contact, "kind", "foot") == "hand" else 0.0
+            flags[i, j, 2] = 0.0 if getattr(contact, "half_extents", None) is None else 1.0
+    waypoint_mask = np.zeros(layout.max_waypoints, dtype=np.float32)
+    waypoint_mask[:n] = 1.0
+    return StanceGeometry(
+        positions=positions,
+        normals=normals.astype(np.float32),
+        flags=flags,
+        waypoint_mask=waypoint_mask,
+    )

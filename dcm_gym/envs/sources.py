@@ -1,0 +1,245 @@
+"""Where the VRP placement environment draws its scenarios from, and their per-scenario cache.
+
+A source is either a fixed list (named scenarios, scenario files or :class:`Scenario`
+objects) or the seeded random generator of :mod:`dcm_gym.scenarios`, restricted to its
+training or held-out split. Every draw uses the generator passed in (the environment's
+``self.np_random``), so seeded resets are reproducible.
+
+Loading a scenario, finding its rest VRPs (36) and precomputing its cost model (38) take far
+longer than one environment step, so :func:`prepared` keeps them in a process-wide LRU cache
+keyed by the scenario's identity.
+"""
+
+from __future__ import annotations
+
+from collections import OrderedDict
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from dcm_gym.errors import InvalidArgumentError, ScenarioError
+
+__all__ = [
+    "SPLITS",
+    "ScenarioSource",
+    "FixedSource",
+    "GeneratedSource",
+    "make_source",
+    "scenario_key",
+    "PreparedScenario",
+    "prepared",
+    "clear_cache",
+]
+
+#: Names of the seeded generator's splits accepted as a ``scenario`` argument.
+SPLITS = ("training", "held_out")
+
+_CACHE_SIZE = 512
+_CACHE: OrderedDict[str, PreparedScenario] = OrderedDict()
+
+
+@dataclass(frozen=True)
+class PreparedScenario:
+    """A scenario with everything the environment reuses across episodes.
+
+    Attributes:
+        key: cache key (scenario name, file path or generator split and seed).
+        scenario: the :class:`dcm_gym.scenarios.Scenario`.
+        cost_model: :class:`dcm_gym.planning.CostModel` of g(V) (38) for the scenario.
+        rest: (n, 3) rest VRP of each waypoint's stance (36), i.e. the starting waypoints.
+        start_cost: g of ``rest``.
+        start_fractions: (n,) per-waypoint feasible fractions at ``rest``.
+        start_n_points: (n,) hull points per waypoint at ``rest``.
+    """
+
+    key: str
+    scenario: object
+    cost_model: object
+    rest: np.ndarray
+    start_cost: float
+    start_fractions: np.ndarray
+    start_n_points: np.ndarray
+
+
+def prepared(key: str, build: Callable[[], object]) -> PreparedScenario:
+    """Return the cached preparation of a scenario, building it on first use.
+
+    Args:
+        key: identity of the scenario (same key, same scenario).
+        build: zero-argument callable returning the scenario (called only on a cache miss).
+
+    Returns:
+        The :class:`PreparedScenario`.
+    """
+    entry = _CACHE.get(key)
+    if entry is not None:
+        _CACHE.move_to_end(key)
+        return entry
+    from dcm_gym import planning
+
+    scenario = build()
+    cost_model = planning.CostModel(scenario)
+    rest = np.array(planning.initial_waypoints(scenario), dtype=float)
+    rest.setflags(write=False)
+    breakdown = cost_model.evaluate(rest)
+    fractions = np.array(breakdown.feasible_fractions, dtype=float)
+    fractions.setflags(write=False)
+    n_points = np.array(breakdown.n_points, dtype=int)
+    n_points.setflags(write=False)
+    entry = PreparedScenario(
+        key=key,
+        scenario=scenario,
+        cost_model=cost_model,
+        rest=rest,
+        start_cost=float(breakdown.cost),
+        start_fractions=fractions,
+        start_n_points=n_points,
+    )
+    _CACHE[key] = entry
+    if len(_CACHE) > _CACHE_SIZE:
+        _CACHE.popitem(last=False)
+    return entry
+
+
+def clear_cache() -> None:
+    """Forget every prepared scenario (frees memory; the next episodes rebuild them)."""
+    _CACHE.clear()
+
+
+class ScenarioSource:
+    """Base class: draws a scenario (key and builder) with a numpy generator."""
+
+    def draw(self, rng: np.random.Generator) -> tuple[str, Callable[[], object]]:
+        """Return the key and builder of the next episode's scenario."""
+        raise NotImplementedError
+
+    def describe(self) -> str:
+        """Short human-readable description used in ``repr`` and reports."""
+        raise NotImplementedError
+
+
+class FixedSource(ScenarioSource):
+    """Uniform draws from a fixed list of scenarios (names, file paths or Scenario objects).
+
+    Args:
+        items: non-empty list; names and paths are checked at construction.
+
+    Raises:
+        ScenarioError: an unknown name or unreadable file.
+        InvalidArgumentError: an empty list.
+    """
+
+    def __init__(self, items: Sequence[object]) -> None:
+        from dcm_gym import scenarios
+
+        if len(items) == 0:
+            raise InvalidArgumentError("scenario: the list of scenarios is empty")
+        self._entries: list[tuple[str, Callable[[], object]]] = []
+        for item in items:
+            if isinstance(item, str):
+                self._entries.append((f"name:{item}", _constant(_load(item))))
+            elif hasattr(item, "waypoint_stances") and hasattr(item, "stances"):
+                self._entries.append((scenario_key(item), _constant(item)))
+            else:
+                raise InvalidArgumentError(
+                    f"scenario: expected a scenario name, path or Scenario, got "
+                    f"{type(item).__name__}; known names: {scenarios.names()}"
+                )
+        self._names = [str(getattr(builder(), "name", key)) for key, builder in self._entries]
+
+    def draw(self, rng: np.random.Generator) -> tuple[str, Callable[[], object]]:
+        """Pick one scenario uniformly (no draw from ``rng`` for a single scenario)."""
+        if len(self._entries) == 1:
+            return self._entries[0]
+        return self._entries[int(rng.integers(len(self._entries)))]
+
+    def describe(self) -> str:
+        """The scenario names."""
+        return ", ".join(self._names)
+
+
+class GeneratedSource(ScenarioSource):
+    """Draws from a finite pool of the seeded generator's training or held-out split.
+
+    Args:
+        split: ``"training"`` or ``"held_out"``.
+        pool_size: number of distinct scenarios in the pool (indices 0 .. pool_size - 1 of the
+            split).
+        seed: first seed of the split (``dcm_gym.scenarios.training_seeds`` /
+            ``held_out_seeds``); pool index ``k`` is generator seed ``seed + k`` of the split.
+    """
+
+    def __init__(self, split: str, pool_size: int, seed: int = 0) -> None:
+        if split not in SPLITS:
+            raise ScenarioError(f"scenario: unknown split {split!r}; expected one of {SPLITS}")
+        if int(pool_size) < 1:
+            raise InvalidArgumentError(f"n_scenarios: must be >= 1, got {pool_size}")
+        self.split = split
+        self.pool_size = int(pool_size)
+        self.seed = int(seed)
+
+    def draw(self, rng: np.random.Generator) -> tuple[str, Callable[[], object]]:
+        """Pick one pool index uniformly."""
+        index = int(rng.integers(self.pool_size))
+        return self.entry(index)
+
+    def entry(self, index: int) -> tuple[str, Callable[[], object]]:
+        """Key and builder of the pool's scenario ``index`` (0-based)."""
+        from dcm_gym import scenarios
+
+        seeds = scenarios.training_seeds if self.split == "training" else scenarios.held_out_seeds
+        generator_seed = seeds(1, self.seed + int(index))[0]
+        return f"random-{generator_seed}", lambda: scenarios.generate(generator_seed)
+
+    def describe(self) -> str:
+        """Split, pool size and seed."""
+        return f"{self.split} split ({self.pool_size} scenarios, seed {self.seed})"
+
+
+def make_source(
+    scenario: object, n_scenarios: int | None = None, split_seed: int = 0
+) -> ScenarioSource:
+    """Build the source of the ``scenario`` environment argument.
+
+    Args:
+        scenario: a scenario name or path, a Scenario, a list of those, or ``"training"`` /
+            ``"held_out"`` for the seeded generator's splits, or a ready :class:`ScenarioSource`.
+        n_scenarios: pool size of a generator split (default 1000); ignored otherwise.
+        split_seed: seed of the generator split.
+
+    Returns:
+        The :class:`ScenarioSource`.
+
+    Raises:
+        ScenarioError: unknown scenario name or split.
+    """
+    if isinstance(scenario, ScenarioSource):
+        return scenario
+    if isinstance(scenario, str) and scenario in SPLITS:
+        return GeneratedSource(scenario, 1000 if n_scenarios is None else n_scenarios, split_seed)
+    if isinstance(scenario, (list, tuple)):
+        return FixedSource(list(scenario))
+    return FixedSource([scenario])
+
+
+def scenario_key(scenario: object) -> str:
+    """Cache key of a Scenario object (its identity; the cache keeps it alive)."""
+    return f"object:{id(scenario)}:{getattr(scenario, 'name', '')}"
+
+
+def _constant(value: object) -> Callable[[], object]:
+    return lambda: value
+
+
+def _load(name: str) -> object:
+    from dcm_gym import scenarios
+
+    try:
+        return scenarios.load(name)
+    except ScenarioError:
+        raise
+    except (FileNotFoundError, KeyError, ValueError) as exc:
+        raise ScenarioError(
+            f"scenario: unknown scenario {name!r} ({exc}); known names: {scenarios.names()}"
+        ) from None

@@ -1,0 +1,371 @@
+"""Compare learned VRP placement with the paper's optimizers on g(V) of eq. (38).
+
+Methods, each started from the rest VRPs ``V_ini`` of (36):
+
+* ``rest``: ``V_ini`` itself (the paper's starting point);
+* ``nelder_mead``: Nelder-Mead on g(V), ``nm_iterations`` iterations (200 as in the paper);
+* ``cmaes``: CMA-ES on g(V), the stronger black-box baseline;
+* ``policy``: one deterministic episode of the trained policy (best waypoints of the episode);
+* ``policy+nm``: the policy's waypoints refined by a short Nelder-Mead run.
+
+Scenarios: ``toro_hemisphere`` (Section VI) and ``n_scenarios`` held-out generated scenarios.
+Wall times exclude the per-scenario preparation every method shares (rest VRPs (36) and the
+cost model), which is reported separately as the time of ``rest``.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import time
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from dcm_gym.errors import InvalidArgumentError
+
+__all__ = ["METHODS", "run_comparison", "summarize", "markdown_table", "read_monitor_logs"]
+
+METHODS = ("rest", "nelder_mead", "cmaes", "policy", "policy+nm")
+_LABELS = {
+    "rest": "rest VRPs (36)",
+    "nelder_mead": "Nelder-Mead",
+    "cmaes": "CMA-ES",
+    "policy": "policy",
+    "policy+nm": "policy + Nelder-Mead",
+}
+_TIE = 1e-9
+
+
+def run_comparison(
+    out_dir: str | Path,
+    policy_path: str | Path | None = None,
+    n_scenarios: int = 50,
+    nm_iterations: int = 200,
+    *,
+    refine_iterations: int = 30,
+    cmaes_evaluations: int | None = None,
+    include_toro: bool = True,
+    held_out_seed: int = 0,
+    methods: Sequence[str] = METHODS,
+    progress: bool = True,
+    figures: bool = True,
+) -> dict[str, Any]:
+    """Run every method on the evaluation scenarios and write a table and figures.
+
+    Args:
+        out_dir: folder for ``results.csv``, ``results.json``, ``table.md`` and the figures.
+        policy_path: a trained policy folder; default the shipped policy.
+        n_scenarios: held-out generated scenarios (``dcm_gym.scenarios.held_out``), >= 0.
+        nm_iterations: Nelder-Mead iterations (the paper's 200).
+        refine_iterations: Nelder-Mead iterations after the policy in ``policy+nm``.
+        cmaes_evaluations: CMA-ES evaluation budget; default the evaluations Nelder-Mead used
+            on the same scenario.
+        include_toro: evaluate ``toro_hemisphere`` too (reported in its own column).
+        held_out_seed: offset into the held-out seed range.
+        methods: subset of :data:`METHODS` to run.
+        progress: show a tqdm progress bar.
+        figures: write ``g_bar.png``, ``g_vs_time.png`` and ``training_curves.png``.
+
+    Returns:
+        ``{"out_dir", "summary" (method -> statistics), "rows" (per scenario and method),
+        "table" (markdown), "figures" (paths), "policy" (its record)}``.
+
+    Raises:
+        InvalidArgumentError: unknown method, negative counts, or no scenario at all.
+    """
+    from tqdm.auto import tqdm
+
+    from dcm_gym import planning, scenarios
+    from dcm_gym.envs.sources import prepared, scenario_key
+    from dcm_gym.jobs._runs import make_run_dir
+
+    unknown = set(methods) - set(METHODS)
+    if unknown:
+        raise InvalidArgumentError(f"methods: unknown {sorted(unknown)}; expected {METHODS}")
+    if int(n_scenarios) < 0 or int(nm_iterations) < 1 or int(refine_iterations) < 0:
+        raise InvalidArgumentError(
+            "n_scenarios must be >= 0, nm_iterations >= 1 and refine_iterations >= 0, got "
+            f"{n_scenarios}, {nm_iterations}, {refine_iterations}"
+        )
+    chosen = [m for m in METHODS if m in methods]
+    out = make_run_dir("evaluate", out_dir)
+    cases: list[tuple[str, Any]] = []
+    if include_toro:
+        cases.append(("toro", scenarios.load("toro_hemisphere")))
+    if int(n_scenarios) > 0:
+        cases += [("held_out", s) for s in scenarios.held_out(int(n_scenarios), seed=held_out_seed)]
+    if not cases:
+        raise InvalidArgumentError("n_scenarios: no scenario to evaluate (0 and no toro)")
+
+    policy = None
+    if "policy" in chosen or "policy+nm" in chosen:
+        from dcm_gym.training.policy import load_policy, load_shipped_policy
+
+        policy = load_shipped_policy() if policy_path is None else load_policy(policy_path)
+        policy_env = policy.make_env(cases[0][1])
+
+    rows: list[dict[str, Any]] = []
+    bar = tqdm(cases, desc="evaluate", disable=not progress)
+    for group, scenario in bar:
+        bar.set_postfix_str(scenario.name)
+        start = time.perf_counter()
+        entry = prepared(scenario_key(scenario), lambda s=scenario: s)
+        prep_seconds = time.perf_counter() - start
+        rest = entry.rest.copy()
+        results: dict[str, tuple[float, float, int]] = {}
+        if "rest" in chosen:
+            results["rest"] = (entry.start_cost, prep_seconds, 1)
+        nm_evaluations = None
+        if "nelder_mead" in chosen:
+            start = time.perf_counter()
+            nm = planning.nelder_mead(scenario, V0=rest, max_iterations=int(nm_iterations))
+            results["nelder_mead"] = (float(nm.cost), time.perf_counter() - start, nm.evaluations)
+            nm_evaluations = int(nm.evaluations)
+        if "cmaes" in chosen:
+            budget = cmaes_evaluations or nm_evaluations or 22 * int(nm_iterations) // 10
+            start = time.perf_counter()
+            cma = planning.cmaes(scenario, V0=rest, max_evaluations=int(budget), seed=0)
+            results["cmaes"] = (float(cma.cost), time.perf_counter() - start, cma.evaluations)
+        if policy is not None:
+            placed = policy.place(scenario, env=policy_env)
+            if "policy" in chosen:
+                results["policy"] = (placed.cost, placed.seconds, placed.evaluations)
+            if "policy+nm" in chosen:
+                start = time.perf_counter()
+                refined_cost, evaluations = placed.cost, 0
+                if int(refine_iterations) > 0:
+                    refined = planning.nelder_mead(
+                        scenario, V0=placed.V, max_iterations=int(refine_iterations)
+                    )
+                    refined_cost = min(placed.cost, float(refined.cost))
+                    evaluations = int(refined.evaluations)
+                seconds = placed.seconds + time.perf_counter() - start
+                results["policy+nm"] = (refined_cost, seconds, placed.evaluations + evaluations)
+        best = min(cost for cost, _, _ in results.values())
+        for method, (cost, seconds, evaluations) in results.items():
+            rows.append(
+                {
+                    "scenario": scenario.name,
+                    "group": group,
+                    "n_waypoints": int(scenario.n_waypoints),
+                    "method": method,
+                    "g": float(cost),
+                    "g_start": float(entry.start_cost),
+                    "seconds": float(seconds),
+                    "evaluations": int(evaluations),
+                    "best": bool(cost <= best + _TIE),
+                }
+            )
+
+    summary = summarize(rows, chosen)
+    table = markdown_table(summary)
+    _write_rows(out, rows)
+    (out / "summary.json").write_text(json.dumps(summary, indent=2))
+    header = _table_header(policy, n_scenarios, nm_iterations, refine_iterations)
+    (out / "table.md").write_text(header + table + "\n")
+    written: list[str] = []
+    if figures:
+        written = _figures(out, rows, summary, policy)
+    return {
+        "out_dir": str(out),
+        "summary": summary,
+        "rows": rows,
+        "table": table,
+        "figures": written,
+        "policy": None if policy is None else dict(policy.record),
+    }
+
+
+def summarize(rows: list[dict[str, Any]], methods: Sequence[str]) -> dict[str, dict[str, Any]]:
+    """Per-method statistics over the held-out rows, plus the toro_hemisphere result.
+
+    Returns:
+        method -> ``{"mean_g", "median_g", "best_share", "seconds_mean", "seconds_median",
+        "evaluations_mean", "n", "toro_g", "toro_seconds"}`` (NaN-free; None when missing).
+    """
+    summary: dict[str, dict[str, Any]] = {}
+    for method in methods:
+        held = [r for r in rows if r["method"] == method and r["group"] == "held_out"]
+        toro = [r for r in rows if r["method"] == method and r["group"] == "toro"]
+        pool = held or toro
+        if not pool:
+            continue
+        costs = np.array([r["g"] for r in pool])
+        seconds = np.array([r["seconds"] for r in pool])
+        summary[method] = {
+            "label": _LABELS[method],
+            "n": len(pool),
+            "mean_g": float(costs.mean()),
+            "median_g": float(np.median(costs)),
+            "best_share": float(np.mean([r["best"] for r in pool])),
+            "seconds_mean": float(seconds.mean()),
+            "seconds_median": float(np.median(seconds)),
+            "evaluations_mean": float(np.mean([r["evaluations"] for r in pool])),
+            "toro_g": toro[0]["g"] if toro else None,
+            "toro_seconds": toro[0]["seconds"] if toro else None,
+            "over": "held_out" if held else "toro",
+        }
+    reference = summary.get("nelder_mead")
+    for stats in summary.values():
+        if reference is not None and stats["seconds_mean"] > 0.0:
+            stats["speedup_vs_nm"] = reference["seconds_mean"] / stats["seconds_mean"]
+        else:
+            stats["speedup_vs_nm"] = None
+    return summary
+
+
+def markdown_table(summary: dict[str, dict[str, Any]]) -> str:
+    """Markdown table of :func:`summarize`'s statistics."""
+    lines = [
+        "| Method | mean g | median g | best on | s / scenario | g evals | vs NM time "
+        "| g toro_hemisphere |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for stats in summary.values():
+        speed = stats["speedup_vs_nm"]
+        toro = stats["toro_g"]
+        if speed is None:
+            versus = "-"
+        elif speed >= 1.0:
+            versus = f"{speed:.3g}x faster"
+        else:
+            versus = f"{1.0 / speed:.3g}x slower"
+        lines.append(
+            f"| {stats['label']} | {stats['mean_g']:.3f} | {stats['median_g']:.3f} "
+            f"| {100 * stats['best_share']:.0f} % | {_seconds(stats['seconds_mean'])} "
+            f"| {stats['evaluations_mean']:.0f} "
+            f"| {versus} "
+            f"| {'-' if toro is None else f'{toro:.3f}'} |"
+        )
+    return "\n".join(lines)
+
+
+def read_monitor_logs(folder: str | Path) -> list[dict[str, np.ndarray]]:
+    """Read SB3 Monitor CSVs (``*.monitor.csv``) of a run: per file, arrays ``r``, ``l``, ``t``."""
+    logs = []
+    for path in sorted(Path(folder).glob("**/*.monitor.csv")):
+        lines = path.read_text().splitlines()
+        body = [line for line in lines if not line.startswith("#")]
+        if len(body) < 2:
+            continue
+        reader = csv.DictReader(body)
+        records = list(reader)
+        if not records:
+            continue
+        logs.append(
+            {
+                key: np.array([float(r[key]) for r in records])
+                for key in ("r", "l", "t")
+                if key in records[0]
+            }
+        )
+    return logs
+
+
+def _seconds(value: float) -> str:
+    if value >= 1.0:
+        return f"{value:.2f}"
+    if value >= 1e-3:
+        return f"{1e3 * value:.1f} ms"
+    return f"{1e6 * value:.0f} us"
+
+
+def _table_header(policy, n_scenarios: int, nm_iterations: int, refine_iterations: int) -> str:
+    text = (
+        f"Held-out generated scenarios: {n_scenarios}; Nelder-Mead: {nm_iterations} iterations; "
+        f"refinement: {refine_iterations} iterations.\n"
+    )
+    if policy is not None:
+        record = policy.record
+        text += (
+            f"Policy: {record.get('algo')} from {policy.path.name}, {record.get('timesteps')} "
+            f"training steps, seed {record.get('seed')}, commit {record.get('commit')}.\n"
+        )
+    return text + "\n"
+
+
+def _write_rows(out: Path, rows: list[dict[str, Any]]) -> None:
+    (out / "results.json").write_text(json.dumps(rows, indent=1))
+    if not rows:
+        return
+    with (out / "results.csv").open("w", newline="") as handle:
+        writer = csv.DictWriter(handle, fieldnames=list(rows[0]))
+        writer.writeheader()
+        writer.writerows(rows)
+
+
+def _figures(out: Path, rows, summary, policy) -> list[str]:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from matplotlib.figure import Figure
+
+    written = []
+    methods = list(summary)
+    labels = [summary[m]["label"] for m in methods]
+
+    figure = Figure(figsize=(7, 3.5), dpi=110)
+    axes = figure.subplots()
+    means = [summary[m]["mean_g"] for m in methods]
+    medians = [summary[m]["median_g"] for m in methods]
+    positions = np.arange(len(methods))
+    axes.bar(positions, means, color="tab:blue", alpha=0.7, label="mean")
+    axes.plot(positions, medians, "D", color="k", label="median")
+    axes.set_xticks(positions, labels, rotation=15, fontsize=8)
+    axes.set_ylabel("final g(V) (38)")
+    axes.set_title(f"held-out scenarios (n = {summary[methods[0]]['n']})", fontsize=9)
+    axes.legend(fontsize=8)
+    figure.tight_layout()
+    figure.savefig(out / "g_bar.png")
+    written.append(str(out / "g_bar.png"))
+
+    figure = Figure(figsize=(6, 4), dpi=110)
+    axes = figure.subplots()
+    for index, method in enumerate(methods):
+        points = [r for r in rows if r["method"] == method and r["group"] == "held_out"]
+        color = f"C{index}"
+        if points:
+            axes.scatter(
+                [max(r["seconds"], 1e-6) for r in points],
+                [r["g"] for r in points],
+                s=8,
+                alpha=0.3,
+                color=color,
+            )
+        axes.scatter(
+            max(summary[method]["seconds_mean"], 1e-6),
+            summary[method]["mean_g"],
+            s=80,
+            marker="*",
+            color=color,
+            edgecolor="k",
+            label=summary[method]["label"],
+        )
+    axes.set_xscale("log")
+    axes.set_xlabel("wall time per scenario (s)")
+    axes.set_ylabel("final g(V)")
+    axes.legend(fontsize=7)
+    figure.tight_layout()
+    figure.savefig(out / "g_vs_time.png")
+    written.append(str(out / "g_vs_time.png"))
+
+    if policy is not None:
+        logs = read_monitor_logs(policy.path)
+        if logs:
+            figure = Figure(figsize=(6, 3.5), dpi=110)
+            axes = figure.subplots()
+            for index, log in enumerate(logs):
+                steps = np.cumsum(log["l"])
+                window = max(1, min(50, len(log["r"]) // 10))
+                smooth = np.convolve(log["r"], np.ones(window) / window, mode="valid")
+                axes.plot(steps[window - 1 :], smooth, color=f"C{index}", linewidth=0.8)
+            axes.set_xlabel("environment steps (per training env)")
+            axes.set_ylabel("episode return (sum of -g)")
+            axes.set_title(f"training curves ({len(logs)} Monitor logs)", fontsize=9)
+            figure.tight_layout()
+            figure.savefig(out / "training_curves.png")
+            written.append(str(out / "training_curves.png"))
+    return written

@@ -1,0 +1,186 @@
+"""Load a trained VRP placement policy and use it as a (fast) optimizer of g(V) (38).
+
+A policy folder is a training run folder (see :mod:`dcm_gym.training.train`) or the shipped
+copy under ``dcm_gym/policies``: ``model.zip``, optional ``vecnormalize.pkl`` and
+``config.yml``. The shipped one is loaded with :func:`load_shipped_policy`.
+"""
+
+from __future__ import annotations
+
+import pickle
+import time
+from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+from dcm_gym.errors import ConfigError, InvalidArgumentError
+
+__all__ = [
+    "PlacementResult",
+    "TrainedPolicy",
+    "load_policy",
+    "load_shipped_policy",
+    "shipped_policy_path",
+    "SHIPPED_POLICY",
+]
+
+#: Folder name of the shipped policy inside ``dcm_gym/policies``.
+SHIPPED_POLICY = "vrp_placement_ppo"
+
+
+@dataclass(frozen=True)
+class PlacementResult:
+    """Waypoints placed by a policy episode.
+
+    Attributes:
+        V: (n, 3) waypoints with the lowest g seen during the episode (start included), m.
+        cost: g(V).
+        initial_cost: g at the rest VRPs.
+        final_V: (n, 3) waypoints after the last step.
+        final_cost: g(final_V).
+        steps: policy steps taken.
+        evaluations: g(V) evaluations made (one per step; the start's is cached).
+        seconds: wall time of the episode, s.
+        history: g after each step.
+    """
+
+    V: np.ndarray
+    cost: float
+    initial_cost: float
+    final_V: np.ndarray
+    final_cost: float
+    steps: int
+    evaluations: int
+    seconds: float
+    history: list[float] = field(default_factory=list)
+
+
+class TrainedPolicy:
+    """An SB3 model with its observation normalization and environment settings.
+
+    Args:
+        model: a loaded SB3 algorithm (``PPO`` / ``SAC``).
+        normalizer: the unpickled ``VecNormalize`` (observation statistics), or None.
+        record: the run's ``config.yml`` contents.
+        path: the folder it was loaded from.
+    """
+
+    def __init__(self, model, normalizer, record: dict[str, Any], path: Path) -> None:
+        self.model = model
+        self.normalizer = normalizer
+        self.record = record
+        self.path = path
+        env_kwargs = dict(record.get("env_kwargs") or {})
+        self.max_episode_steps = int(env_kwargs.pop("max_episode_steps", 20))
+        env_kwargs.pop("scenario", None)
+        env_kwargs.pop("n_scenarios", None)
+        env_kwargs.pop("split_seed", None)
+        env_kwargs.pop("render_mode", None)
+        self.env_kwargs = env_kwargs
+
+    def __repr__(self) -> str:
+        return (
+            f"TrainedPolicy({self.record.get('algo', '?')}, {self.record.get('timesteps', '?')} "
+            f"steps, seed {self.record.get('seed', '?')}, from {self.path})"
+        )
+
+    def act(self, observation: np.ndarray) -> np.ndarray:
+        """Deterministic action of the policy for one raw (unnormalized) observation."""
+        if self.normalizer is not None:
+            observation = self.normalizer.normalize_obs(observation)
+        action, _ = self.model.predict(observation, deterministic=True)
+        return np.asarray(action, dtype=np.float32)
+
+    def make_env(self, scenario: object = "toro_hemisphere"):
+        """A bare :class:`VrpPlacementEnv` with the settings the policy was trained with."""
+        from dcm_gym.envs.vrp_placement import VrpPlacementEnv
+
+        return VrpPlacementEnv(scenario=scenario, **self.env_kwargs)
+
+    def place(self, scenario, *, steps: int | None = None, env=None) -> PlacementResult:
+        """Run one deterministic episode on ``scenario`` and return the best waypoints seen.
+
+        Args:
+            scenario: a Scenario or a scenario name.
+            steps: episode length; default the ``max_episode_steps`` trained with.
+            env: an environment from :meth:`make_env` to reuse (faster for many scenarios).
+
+        Returns:
+            The :class:`PlacementResult`.
+        """
+        count = self.max_episode_steps if steps is None else int(steps)
+        if count < 0:
+            raise InvalidArgumentError(f"steps: must be >= 0, got {steps}")
+        env = self.make_env(scenario) if env is None else env
+        start = time.perf_counter()
+        observation, info = env.reset(options={"scenario": scenario})
+        best_V, best_cost = info["V"], info["g"]
+        initial_cost = info["g"]
+        history: list[float] = []
+        taken = 0
+        for _ in range(count):
+            observation, _, terminated, _, info = env.step(self.act(observation))
+            taken += 1
+            history.append(info["g"])
+            if info["g"] < best_cost:
+                best_V, best_cost = info["V"], info["g"]
+            if terminated:
+                break
+        seconds = time.perf_counter() - start
+        return PlacementResult(
+            V=best_V,
+            cost=float(best_cost),
+            initial_cost=float(initial_cost),
+            final_V=info["V"],
+            final_cost=float(info["g"]),
+            steps=taken,
+            evaluations=taken,
+            seconds=seconds,
+            history=history,
+        )
+
+
+def load_policy(path: str | Path, device: str = "cpu") -> TrainedPolicy:
+    """Load a policy folder (or its ``model.zip``).
+
+    Raises:
+        ConfigError: the folder lacks ``model.zip`` or ``config.yml``, or names an unknown algo.
+    """
+    from stable_baselines3 import PPO, SAC
+
+    folder = Path(path)
+    if folder.suffix == ".zip":
+        folder = folder.parent
+    model_path = folder / "model.zip"
+    config_path = folder / "config.yml"
+    if not model_path.is_file():
+        raise ConfigError(f"{folder}: no model.zip (expected a training run or policy folder)")
+    if not config_path.is_file():
+        raise ConfigError(f"{folder}: no config.yml next to model.zip")
+    record = yaml.safe_load(config_path.read_text()) or {}
+    algo = str(record.get("algo", "")).lower()
+    algorithms = {"ppo": PPO, "sac": SAC}
+    if algo not in algorithms:
+        raise ConfigError(f"{config_path}: algo: expected 'ppo' or 'sac', got {algo!r}")
+    model = algorithms[algo].load(model_path, device=device)
+    normalizer = None
+    stats = folder / "vecnormalize.pkl"
+    if stats.is_file():
+        with stats.open("rb") as handle:
+            normalizer = pickle.load(handle)  # noqa: S301 - our own training output
+        normalizer.training = False
+    return TrainedPolicy(model, normalizer, record, folder)
+
+
+def shipped_policy_path() -> Path:
+    """Folder of the policy shipped inside the package."""
+    return Path(str(resources.files("dcm_gym.policies") / SHIPPED_POLICY))
+
+
+def load_shipped_policy(device: str = "cpu") -> TrainedPolicy:
+    """Load the small policy shipped with dcm_gym (see ``dcm_gym/policies/README.md``)."""
+    return load_policy(shipped_policy_path(), device=device)

@@ -1,0 +1,287 @@
+"""Train SB3 PPO or SAC on ``dcm_gym/VrpPlacement-v0`` from rl-zoo3 YAML.
+
+A run folder receives everything needed to reuse or audit the policy::
+
+    model.zip            final SB3 model
+    vecnormalize.pkl     VecNormalize statistics (when the config normalizes)
+    config.yml           algo, seed, commit, budget, hyperparameters and env settings used
+    monitor/             SB3 Monitor CSVs of the training envs (training curves)
+    tb/                  tensorboard logs
+    checkpoints/         CheckpointCallback snapshots (model + VecNormalize)
+    eval/                EvalCallback results (evaluations.npz) and best_model.zip
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+import subprocess
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from dcm_gym.errors import ConfigError, InvalidArgumentError
+from dcm_gym.training.config import (
+    ALGOS,
+    ENV_ID,
+    AgentConfig,
+    ExperimentConfig,
+    load_agent_config,
+    load_experiment_config,
+)
+
+__all__ = ["TrainingRun", "train", "make_env", "git_commit"]
+
+
+@dataclass(frozen=True)
+class TrainingRun:
+    """Where a training run wrote its outputs.
+
+    Attributes:
+        run_dir: the run folder.
+        model_path: final model (``model.zip``).
+        vecnormalize_path: VecNormalize statistics, or None when not normalizing.
+        config_path: the recorded settings (``config.yml``).
+        timesteps: environment steps trained.
+        seconds: wall time of ``model.learn``.
+    """
+
+    run_dir: Path
+    model_path: Path
+    vecnormalize_path: Path | None
+    config_path: Path
+    timesteps: int
+    seconds: float
+
+
+def make_env(env_id: str = ENV_ID, **kwargs: Any):
+    """Create one environment with ``gymnasium.make`` (importable by subprocess workers).
+
+    ``max_episode_steps`` in ``kwargs`` sets the TimeLimit; other keys go to the environment.
+    """
+    import gymnasium as gym
+
+    import dcm_gym  # noqa: F401  (registers the environments in worker processes)
+
+    return gym.make(env_id, **kwargs)
+
+
+def train(
+    algo: str,
+    config: str | Path,
+    *,
+    timesteps: int | None = None,
+    seed: int = 0,
+    out: str | Path | None = None,
+    experiment: str | Path | None = None,
+    n_envs: int | None = None,
+    vec_env: str | None = None,
+    progress_bar: bool = True,
+    verbose: int = 0,
+    device: str = "cpu",
+) -> TrainingRun:
+    """Train an agent and save model, normalization statistics and the settings used.
+
+    Args:
+        algo: ``"ppo"`` or ``"sac"``.
+        config: rl-zoo3 YAML with the hyperparameters (``configs/ppo.yml``).
+        timesteps: training budget in environment steps; default the config's ``n_timesteps``.
+        seed: seed of the algorithm, the networks and the environments.
+        out: run folder; default ``runs/train-<UTC time>``.
+        experiment: experiment YAML (``configs/experiments/*.yml``): env arguments and callbacks.
+        n_envs: overrides the config's ``n_envs``.
+        vec_env: ``"dummy"`` or ``"subproc"``; overrides the experiment's ``vec_env``.
+        progress_bar: show SB3's progress bar.
+        verbose: SB3 verbosity.
+        device: torch device.
+
+    Returns:
+        The :class:`TrainingRun`.
+
+    Raises:
+        InvalidArgumentError: unknown algo, non-positive timesteps or n_envs.
+        ConfigError: malformed config or experiment file.
+    """
+    from stable_baselines3 import PPO, SAC
+    from stable_baselines3.common.callbacks import CheckpointCallback, EvalCallback
+    from stable_baselines3.common.env_util import make_vec_env
+    from stable_baselines3.common.utils import set_random_seed
+    from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecNormalize
+
+    from dcm_gym.jobs._runs import make_run_dir
+
+    algo = str(algo).lower()
+    if algo not in ALGOS:
+        raise InvalidArgumentError(f"algo: expected one of {ALGOS}, got {algo!r}")
+    agent = load_agent_config(config)
+    settings = load_experiment_config(experiment)
+    budget = agent.n_timesteps if timesteps is None else int(timesteps)
+    if budget < 1:
+        raise InvalidArgumentError(f"timesteps: must be >= 1, got {timesteps}")
+    count = agent.n_envs if n_envs is None else int(n_envs)
+    if count < 1:
+        raise InvalidArgumentError(f"n_envs: must be >= 1, got {n_envs}")
+    vec_kind = settings.vec_env if vec_env is None else vec_env
+    if vec_kind not in ("dummy", "subproc"):
+        raise InvalidArgumentError(f"vec_env: expected 'dummy' or 'subproc', got {vec_kind!r}")
+    vec_cls = SubprocVecEnv if vec_kind == "subproc" else DummyVecEnv
+
+    run_dir = make_run_dir("train", out)
+    set_random_seed(seed)
+    env = make_vec_env(
+        make_env,
+        n_envs=count,
+        seed=seed,
+        env_kwargs={"env_id": agent.env_id, **settings.env_kwargs},
+        monitor_dir=str(run_dir / "monitor"),
+        monitor_kwargs=agent.monitor_kwargs or None,
+        vec_env_cls=vec_cls,
+    )
+    if agent.normalize:
+        env = VecNormalize(env, **agent.normalize_kwargs)
+
+    callbacks = []
+    if settings.checkpoint_freq > 0:
+        callbacks.append(
+            CheckpointCallback(
+                save_freq=max(settings.checkpoint_freq // count, 1),
+                save_path=str(run_dir / "checkpoints"),
+                name_prefix="model",
+                save_vecnormalize=agent.normalize,
+            )
+        )
+    if settings.eval_freq > 0:
+        eval_kwargs = settings.eval_env_kwargs or settings.env_kwargs
+        eval_env = make_vec_env(
+            make_env,
+            n_envs=1,
+            seed=seed + 10_000,
+            env_kwargs={"env_id": agent.env_id, **eval_kwargs},
+        )
+        if agent.normalize:
+            eval_env = VecNormalize(
+                eval_env, **{**agent.normalize_kwargs, "training": False, "norm_reward": False}
+            )
+        callbacks.append(
+            EvalCallback(
+                eval_env,
+                n_eval_episodes=settings.n_eval_episodes,
+                eval_freq=max(settings.eval_freq // count, 1),
+                log_path=str(run_dir / "eval"),
+                best_model_save_path=str(run_dir / "eval"),
+                deterministic=True,
+                verbose=verbose,
+            )
+        )
+
+    algorithm = PPO if algo == "ppo" else SAC
+    try:
+        model = algorithm(
+            agent.policy,
+            env,
+            seed=seed,
+            tensorboard_log=str(run_dir / "tb"),
+            verbose=verbose,
+            device=device,
+            **agent.model_kwargs(),
+        )
+    except TypeError as exc:
+        env.close()
+        raise ConfigError(
+            f"{config}: {agent.env_id}: invalid {algo} hyperparameter ({exc})"
+        ) from None
+    start = time.perf_counter()
+    model.learn(
+        total_timesteps=budget, callback=callbacks, progress_bar=progress_bar, tb_log_name=algo
+    )
+    seconds = time.perf_counter() - start
+
+    model_path = run_dir / "model.zip"
+    model.save(model_path)
+    vecnormalize_path = None
+    if agent.normalize:
+        vecnormalize_path = run_dir / "vecnormalize.pkl"
+        env.save(str(vecnormalize_path))
+    config_path = run_dir / "config.yml"
+    _write_record(
+        config_path, algo, agent, settings, config, experiment, seed, budget, count, seconds
+    )
+    env.close()
+    for callback in callbacks:
+        if isinstance(callback, EvalCallback):
+            callback.eval_env.close()
+    return TrainingRun(
+        run_dir=run_dir,
+        model_path=model_path,
+        vecnormalize_path=vecnormalize_path,
+        config_path=config_path,
+        timesteps=budget,
+        seconds=seconds,
+    )
+
+
+def git_commit(cwd: str | Path | None = None) -> str:
+    """Commit hash of the working tree (suffixed ``-dirty`` with local changes), or ``unknown``."""
+    where = Path(__file__).resolve().parent if cwd is None else Path(cwd)
+    try:
+        commit = subprocess.run(
+            ["git", "rev-parse", "HEAD"], cwd=where, capture_output=True, text=True, check=True
+        ).stdout.strip()
+        dirty = subprocess.run(
+            ["git", "status", "--porcelain", "--untracked-files=no"],
+            cwd=where,
+            capture_output=True,
+            text=True,
+            check=True,
+        ).stdout.strip()
+    except (OSError, subprocess.CalledProcessError):
+        return "unknown"
+    return f"{commit}-dirty" if dirty else commit
+
+
+def _write_record(
+    path: Path,
+    algo: str,
+    agent: AgentConfig,
+    settings: ExperimentConfig,
+    config: str | Path,
+    experiment: str | Path | None,
+    seed: int,
+    budget: int,
+    n_envs: int,
+    seconds: float,
+) -> None:
+    import gymnasium
+    import stable_baselines3
+    import torch
+
+    import dcm_gym
+
+    record = {
+        "algo": algo,
+        "env_id": agent.env_id,
+        "seed": int(seed),
+        "timesteps": int(budget),
+        "n_envs": int(n_envs),
+        "train_seconds": round(float(seconds), 2),
+        "commit": git_commit(),
+        "created": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
+        "command": (
+            f"dcm-gym train --algo {algo} --config {config} --timesteps {budget} --seed {seed}"
+            + (f" --experiment {experiment}" if experiment is not None else "")
+        ),
+        "agent_config_file": str(config),
+        "experiment_file": None if experiment is None else str(experiment),
+        "hyperparams": {agent.env_id: agent.raw},
+        "experiment": settings.raw,
+        "env_kwargs": dict(settings.env_kwargs),
+        "versions": {
+            "dcm_gym": dcm_gym.__version__,
+            "gymnasium": gymnasium.__version__,
+            "stable_baselines3": stable_baselines3.__version__,
+            "torch": torch.__version__,
+        },
+    }
+    path.write_text(yaml.safe_dump(record, sort_keys=False))
