@@ -1,10 +1,120 @@
-"""``dcm-gym demo``: placeholder until its issue lands (owned by one developer)."""
+"""``dcm-gym demo``: the main job, end to end on the embedded default scenario.
+
+Steps, each writing into one run folder:
+1. the paper's Fig. 2-style trajectory example (VRP/DCM/CoM figure, waypoint summary);
+2. bounded convex hulls of CoM waypoints (Figs. 5-7) and the hull volume ratio;
+3. the paper's workflow on ``toro_hemisphere``: rest VRPs, g(V_ini), Nelder-Mead (Figs. 9-10);
+4. the comparison of the shipped policy with the baselines on held-out scenarios;
+5. duration planning and a PyBullet rollout of the best plan.
+"""
 
 from __future__ import annotations
 
+import json
+import time
+from pathlib import Path
+from typing import Annotated
+
+import numpy as np
 import typer
 
+from dcm_gym.jobs._runs import make_run_dir
 
-def command() -> None:
-    """Not available yet in this build."""
-    raise typer.Exit("dcm-gym demo is not available in this build yet")
+__all__ = ["command", "trajectory_example"]
+
+DEFAULT_SCENARIO = "toro_hemisphere"
+
+
+def trajectory_example(out_dir: Path) -> dict:
+    """Step 1: the Fig. 2-style example; writes ``trajectory.png`` and returns its numbers."""
+    from dcm_gym.dcm.examples import example_trajectory
+    from dcm_gym.dcm.figures import plot_trajectory
+
+    trajectory = example_trajectory()
+    figure = plot_trajectory(trajectory, out_dir / "trajectory.png")
+    return {
+        "figure": str(figure),
+        "n_waypoints": trajectory.n_waypoints,
+        "phase_durations_s": trajectory.durations.tolist(),
+        "b_s": round(trajectory.b, 6),
+        "interpolation": repr(trajectory.interpolation),
+        "vrp_waypoints_m": np.round(trajectory.V, 4).tolist(),
+        "dcm_waypoints_m": np.round(trajectory.dcm_waypoints, 4).tolist(),
+        "com_waypoints_m": np.round(trajectory.com_waypoints, 4).tolist(),
+    }
+
+
+def _json_default(value):
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    if isinstance(value, np.generic):
+        return value.item()
+    if isinstance(value, Path):
+        return str(value)
+    return repr(value)
+
+
+def command(
+    out: Annotated[Path | None, typer.Option(help="Run folder (default runs/demo-<time>).")] = None,
+    scenario: Annotated[str, typer.Option(help="Scenario of steps 3 and 5.")] = DEFAULT_SCENARIO,
+    n_scenarios: Annotated[
+        int, typer.Option(min=1, help="Held-out generated scenarios in the comparison.")
+    ] = 50,
+    rollout: Annotated[bool, typer.Option(help="Run the PyBullet rollout (step 5).")] = True,
+    gif: Annotated[bool, typer.Option(help="Save the rollout as a GIF.")] = True,
+) -> None:
+    """Run the whole pipeline on the embedded default scenario and write a run folder."""
+    out_dir = make_run_dir("demo", out)
+    steps: list[tuple[str, callable]] = [
+        ("trajectory", lambda: trajectory_example(out_dir)),
+        ("hulls", lambda: _hulls(out_dir)),
+        ("baseline", lambda: _baseline(scenario, out_dir)),
+        ("comparison", lambda: _comparison(out_dir, n_scenarios)),
+    ]
+    if rollout:
+        steps.append(("rollout", lambda: _rollout(scenario, out_dir, gif)))
+    summary: dict[str, dict] = {}
+    for name, step in steps:
+        typer.echo(f"[demo] {name} ...")
+        start = time.perf_counter()
+        result = step()
+        result["step_seconds"] = round(time.perf_counter() - start, 2)
+        summary[name] = result
+        typer.echo(_format_step(name, result))
+    (out_dir / "summary.json").write_text(json.dumps(summary, indent=2, default=_json_default))
+    typer.echo(f"[demo] wrote {out_dir}/summary.json and figures in {out_dir}")
+
+
+def _hulls(out_dir: Path) -> dict:
+    from dcm_gym.hulls.figures import write_hull_figures
+
+    return dict(write_hull_figures(out_dir))
+
+
+def _baseline(scenario: str, out_dir: Path) -> dict:
+    from dcm_gym.jobs.baseline import run_baseline
+
+    return dict(run_baseline(scenario, out_dir))
+
+
+def _comparison(out_dir: Path, n_scenarios: int) -> dict:
+    from dcm_gym.training.evaluate import run_comparison
+
+    return dict(run_comparison(out_dir, n_scenarios=n_scenarios))
+
+
+def _rollout(scenario: str, out_dir: Path, gif: bool) -> dict:
+    from dcm_gym.jobs.rollout import run_rollout
+
+    return dict(run_rollout(scenario, out_dir, gif=gif))
+
+
+def _format_step(name: str, result: dict) -> str:
+    lines = []
+    for key, value in result.items():
+        if isinstance(value, list | np.ndarray) and np.size(value) > 8:
+            continue
+        if isinstance(value, float):
+            value = f"{value:.4g}"
+        lines.append(f"    {key}: {value}")
+    return f"  {name}:\n" + "\n".join(lines)
