@@ -1,0 +1,40 @@
+"""PyBullet simulation: a simple multi-body humanoid, a whole-body controller and rollouts.
+
+This is the only subpackage of dcm_gym that imports pybullet (install the ``sim`` extra).
+
+Public names: :class:`Simulation` (the simulator wrapper), :class:`Humanoid` and
+:class:`HumanoidSpec` (the robot), :class:`WholeBodyController` and :class:`ControllerGains`,
+:class:`LimbSchedule`, :func:`simulate`, :func:`rollout_plan` and :class:`RolloutRecord`.
+"""
+
+from __future__ import annotations
+
+from dcm_gym.sim.client import Simulation
+from dcm_gym.sim.controller import ControllerGains, ControlOutput, WholeBodyController
+from dcm_gym.sim.humanoid import Humanoid, HumanoidSpec, HumanoidState, LimbSpec
+from dcm_gym.sim.rollout import (
+    RolloutRecord,
+    build_world,
+    rollout_plan,
+    segments_from_plan,
+    simulate,
+)
+from dcm_gym.sim.schedule import LimbSchedule, schedule_from_switch_times
+
+__all__ = [
+    "ControlOutput",
+    "ControllerGains",
+    "Humanoid",
+    "HumanoidSpec",
+    "HumanoidState",
+    "LimbSchedule",
+    "LimbSpec",
+    "RolloutRecord",
+    "Simulation",
+    "WholeBodyController",
+    "build_world",
+    "rollout_plan",
+    "schedule_from_switch_times",
+    "segments_from_plan",
+    "simulate",
+]

@@ -1,0 +1,688 @@
+"""A simple multi-body humanoid built by the package (URDF generated to a temporary file).
+
+The robot is a floating torso (the base link, most of the mass) with four identical 6-DoF limb
+chains: two legs ending in box feet and two arms ending in box hands. Each chain is a spherical
+proximal joint (yaw z, roll x, pitch y), a telescopic prismatic joint along the limb (-z of the
+upper segment) and a 2-DoF distal joint (pitch y, roll x) carrying the end box. Only the feet and
+hands have collision shapes, so every contact force comes from PyBullet's contact physics at
+those boxes. Total mass and standing CoM height match the scenario's :class:`RobotModel`.
+
+Kinematics used by the controller (Jacobians, gravity torques) are computed here from PyBullet's
+link frames; the joint frame of every joint is its child link's URDF frame.
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from dataclasses import dataclass, field
+
+import numpy as np
+import pybullet
+
+from dcm_gym._validation import as_float_array, positive_scalar
+from dcm_gym.errors import InvalidArgumentError
+from dcm_gym.sim.client import Simulation
+
+__all__ = [
+    "LimbSpec",
+    "HumanoidSpec",
+    "Humanoid",
+    "HumanoidState",
+    "quaternion_to_matrix",
+    "cross",
+    "matrix_to_quaternion",
+    "rotation_error",
+    "LIMB_NAMES",
+]
+
+#: Limb names in build order.
+LIMB_NAMES = ("right_leg", "left_leg", "right_arm", "left_arm")
+
+_AXES = (
+    np.array([0.0, 0.0, 1.0]),  # proximal yaw
+    np.array([1.0, 0.0, 0.0]),  # proximal roll
+    np.array([0.0, 1.0, 0.0]),  # proximal pitch
+    np.array([0.0, 0.0, -1.0]),  # telescopic extension
+    np.array([0.0, 1.0, 0.0]),  # distal pitch
+    np.array([1.0, 0.0, 0.0]),  # distal roll
+)
+_JOINT_SUFFIX = ("yaw", "roll", "pitch", "extend", "distal_pitch", "distal_roll")
+
+
+def cross(a, b) -> np.ndarray:
+    """Row-wise cross product of (..., 3) arrays (much faster than ``np.cross`` for small k)."""
+    a = np.asarray(a, dtype=float)
+    b = np.asarray(b, dtype=float)
+    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
+    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
+    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
+
+
+def quaternion_to_matrix(quaternion) -> np.ndarray:
+    """Rotation matrices (..., 3, 3) of PyBullet quaternions ``(x, y, z, w)`` (..., 4)."""
+    q = np.asarray(quaternion, dtype=float)
+    x, y, z, w = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
+    rows = [
+        1 - 2 * (y * y + z * z),
+        2 * (x * y - z * w),
+        2 * (x * z + y * w),
+        2 * (x * y + z * w),
+        1 - 2 * (x * x + z * z),
+        2 * (y * z - x * w),
+        2 * (x * z - y * w),
+        2 * (y * z + x * w),
+        1 - 2 * (x * x + y * y),
+    ]
+    return np.stack(rows, axis=-1).reshape(q.shape[:-1] + (3, 3))
+
+
+@dataclass(frozen=True)
+class LimbSpec:
+    """Geometry and masses of one 6-DoF limb chain.
+
+    Attributes:
+        name: limb name (one of :data:`LIMB_NAMES`).
+        kind: contact kind of its end box, ``"foot"`` or ``"hand"``.
+        attach: proximal joint position in the torso frame (relative to the torso CoM), m.
+        upper_length: proximal joint to the telescopic joint's origin, m.
+        lower_length: telescopic origin to the distal joint at zero extension, m.
+        extension_range: telescopic joint limits ``(lower, upper)``, m.
+        end_height: distal joint height above the end box's contact face, m.
+        end_half_extents: end box half extents ``(hx, hy, hz)``, m.
+        masses: link masses (yaw link, roll link, upper, lower, distal-pitch link, end box), kg.
+        torque_limits: joint effort limits, N m for revolute joints and N for the telescopic one.
+    """
+
+    name: str
+    kind: str
+    attach: tuple[float, float, float]
+    upper_length: float
+    lower_length: float
+    extension_range: tuple[float, float]
+    end_height: float
+    end_half_extents: tuple[float, float, float]
+    masses: tuple[float, ...]
+    torque_limits: tuple[float, ...]
+
+    @property
+    def mass(self) -> float:
+        """Total limb mass in kg."""
+        return float(sum(self.masses))
+
+    @property
+    def nominal_length(self) -> float:
+        """Proximal-to-distal joint distance at zero extension, m."""
+        return self.upper_length + self.lower_length
+
+
+@dataclass(frozen=True)
+class HumanoidSpec:
+    """The whole robot: torso box and the four limbs, sized from a robot model.
+
+    Use :meth:`from_robot` to match a scenario's mass and CoM height.
+
+    Attributes:
+        mass: total mass in kg.
+        com_height: standing CoM height above the soles, m (the robot's Delta z).
+        torso_mass: base link mass in kg.
+        torso_half_extents: torso box half extents in m.
+        hip_height: standing hip (leg proximal joint) height above the soles, m.
+        limbs: the four :class:`LimbSpec` in :data:`LIMB_NAMES` order.
+    """
+
+    mass: float
+    com_height: float
+    torso_mass: float
+    torso_half_extents: tuple[float, float, float]
+    hip_height: float
+    limbs: tuple[LimbSpec, ...] = field(default_factory=tuple)
+
+    @classmethod
+    def from_robot(
+        cls,
+        mass: float = 76.0,
+        com_height: float = 0.9,
+        foot_half_extents=(0.11, 0.05),
+        hand_half_extents=(0.05, 0.04),
+    ) -> HumanoidSpec:
+        """Size the humanoid for a robot model of given mass (kg) and CoM height (m).
+
+        The torso's attachment height is solved so that the whole-body CoM of the standing pose
+        (legs vertical, arms hanging) is ``com_height`` above the soles.
+        """
+        mass = positive_scalar("mass", mass)
+        com_height = positive_scalar("com_height", com_height)
+        if not 0.6 <= com_height <= 1.3:
+            raise InvalidArgumentError(
+                f"com_height: the humanoid is built for 0.6 m .. 1.3 m, got {com_height}"
+            )
+        foot = as_float_array("foot_half_extents", foot_half_extents, (2,))
+        hand = as_float_array("hand_half_extents", hand_half_extents, (2,))
+        scale = mass / 76.0
+        hip_height = com_height - 0.08
+        ankle = 0.07
+        leg_length = hip_height - ankle
+        leg_masses = tuple(scale * m for m in (0.3, 0.3, 2.5, 1.5, 0.2, 1.0))
+        arm_masses = tuple(scale * m for m in (0.2, 0.2, 1.0, 0.8, 0.1, 0.4))
+        leg_limits = (250.0, 400.0, 400.0, 2500.0, 300.0, 200.0)
+        arm_limits = (100.0, 150.0, 150.0, 1200.0, 100.0, 100.0)
+        torso_mass = mass - 2.0 * sum(leg_masses) - 2.0 * sum(arm_masses)
+        torso_half = (0.12, 0.17, 0.25)
+        # Whole-body CoM height of the standing pose as a function of the torso offset h above
+        # the hips; solve the linear equation for h.
+        upper, lower = 0.40 * leg_length, 0.60 * leg_length
+        leg_z = np.array(
+            [
+                hip_height,
+                hip_height,
+                hip_height - 0.5 * upper,
+                hip_height - upper - 0.5 * lower,
+                ankle,
+                ankle - 0.5 * (ankle + 0.03),
+            ]
+        )
+        leg_moment = 2.0 * float(np.dot(leg_masses, leg_z))
+        arm_upper, arm_lower, wrist = 0.22, 0.22, 0.06
+        shoulder_offset = 0.20  # shoulder above the torso CoM
+        arm_rel = np.array(
+            [
+                0.0,
+                0.0,
+                -0.5 * arm_upper,
+                -arm_upper - 0.5 * arm_lower,
+                -arm_upper - arm_lower,
+                -arm_upper - arm_lower - wrist * 0.6,
+            ]
+        )
+        arm_mass = 2.0 * sum(arm_masses)
+        arm_moment_rel = 2.0 * float(np.dot(arm_masses, arm_rel + shoulder_offset))
+        # mass * com = torso*(hip + h) + legs + arms*(hip + h) + arm_rel
+        offset = (mass * com_height - leg_moment - arm_moment_rel) / (
+            torso_mass + arm_mass
+        ) - hip_height
+        limbs = []
+        for name in LIMB_NAMES:
+            side = -1.0 if name.startswith("right") else 1.0
+            if name.endswith("leg"):
+                limbs.append(
+                    LimbSpec(
+                        name=name,
+                        kind="foot",
+                        attach=(0.0, 0.1 * side, -offset),
+                        upper_length=upper,
+                        lower_length=lower,
+                        extension_range=(-0.4 * leg_length, 0.25 * leg_length),
+                        end_height=ankle,
+                        end_half_extents=(float(foot[0]), float(foot[1]), 0.02),
+                        masses=leg_masses,
+                        torque_limits=leg_limits,
+                    )
+                )
+            else:
+                limbs.append(
+                    LimbSpec(
+                        name=name,
+                        kind="hand",
+                        attach=(0.0, (torso_half[1] + 0.06) * side, shoulder_offset),
+                        upper_length=arm_upper,
+                        lower_length=arm_lower,
+                        extension_range=(-0.2, 0.35),
+                        end_height=wrist,
+                        end_half_extents=(float(hand[0]), float(hand[1]), 0.015),
+                        masses=arm_masses,
+                        torque_limits=arm_limits,
+                    )
+                )
+        return cls(
+            mass=mass,
+            com_height=com_height,
+            torso_mass=torso_mass,
+            torso_half_extents=torso_half,
+            hip_height=hip_height,
+            limbs=tuple(limbs),
+        )
+
+    @property
+    def torso_offset(self) -> float:
+        """Torso CoM height above the hips in the standing pose, m."""
+        return -self.limbs[0].attach[2]
+
+    def to_urdf(self) -> str:
+        """The URDF text of the robot (inertias given explicitly)."""
+        parts = ['<?xml version="1.0"?>', '<robot name="dcm_gym_humanoid">']
+        tx, ty, tz = self.torso_half_extents
+        parts.append(
+            _link(
+                "torso",
+                self.torso_mass,
+                _box_inertia(self.torso_mass, tx, ty, tz),
+                visuals=[_box_xml((0, 0, 0), (tx, ty, tz), "0.35 0.45 0.7 1")]
+                + [_sphere_xml((0, 0, tz + 0.09), 0.09, "0.9 0.8 0.7 1")],
+            )
+        )
+        for limb in self.limbs:
+            parts.extend(_limb_xml(limb))
+        parts.append("</robot>")
+        return "\n".join(parts)
+
+
+def _box_inertia(m: float, hx: float, hy: float, hz: float) -> tuple[float, float, float]:
+    return (
+        m * (hy**2 + hz**2) / 3.0,
+        m * (hx**2 + hz**2) / 3.0,
+        m * (hx**2 + hy**2) / 3.0,
+    )
+
+
+def _rod_inertia(m: float, length: float, radius: float) -> tuple[float, float, float]:
+    side = m * (3 * radius**2 + length**2) / 12.0
+    return (side, side, 0.5 * m * radius**2)
+
+
+def _fmt(values) -> str:
+    return " ".join(f"{float(v):.6g}" for v in values)
+
+
+def _box_xml(origin, half, rgba, collision: bool = False) -> str:
+    tag = "collision" if collision else "visual"
+    size = _fmt(2.0 * np.asarray(half, dtype=float))
+    material = "" if collision else f'<material name="m"><color rgba="{rgba}"/></material>'
+    return (
+        f'<{tag}><origin xyz="{_fmt(origin)}"/><geometry><box size="{size}"/></geometry>'
+        f"{material}</{tag}>"
+    )
+
+
+def _sphere_xml(origin, radius, rgba) -> str:
+    return (
+        f'<visual><origin xyz="{_fmt(origin)}"/><geometry><sphere radius="{radius:.6g}"/>'
+        f'</geometry><material name="m"><color rgba="{rgba}"/></material></visual>'
+    )
+
+
+def _cylinder_xml(origin, length, radius, rgba) -> str:
+    return (
+        f'<visual><origin xyz="{_fmt(origin)}"/><geometry><cylinder length="{length:.6g}" '
+        f'radius="{radius:.6g}"/></geometry><material name="m"><color rgba="{rgba}"/>'
+        f"</material></visual>"
+    )
+
+
+def _link(name, mass, inertia, com=(0.0, 0.0, 0.0), visuals=(), collisions=()) -> str:
+    ixx, iyy, izz = inertia
+    body = "".join(visuals) + "".join(collisions)
+    return (
+        f'<link name="{name}"><inertial><origin xyz="{_fmt(com)}"/><mass value="{mass:.6g}"/>'
+        f'<inertia ixx="{ixx:.6g}" iyy="{iyy:.6g}" izz="{izz:.6g}" ixy="0" ixz="0" iyz="0"/>'
+        f"</inertial>{body}</link>"
+    )
+
+
+def _joint(name, kind, parent, child, origin, axis, lower, upper, effort) -> str:
+    return (
+        f'<joint name="{name}" type="{kind}"><parent link="{parent}"/><child link="{child}"/>'
+        f'<origin xyz="{_fmt(origin)}"/><axis xyz="{_fmt(axis)}"/>'
+        f'<limit lower="{lower:.6g}" upper="{upper:.6g}" effort="{effort:.6g}" velocity="50"/>'
+        f'<dynamics damping="0" friction="0"/></joint>'
+    )
+
+
+def _limb_xml(limb: LimbSpec) -> list[str]:
+    colour = "0.25 0.25 0.3 1" if limb.kind == "foot" else "0.3 0.35 0.45 1"
+    end_colour = "0.9 0.5 0.1 1" if limb.kind == "foot" else "0.9 0.75 0.2 1"
+    radius = 0.05 if limb.kind == "foot" else 0.035
+    names = [f"{limb.name}_{s}" for s in _JOINT_SUFFIX]
+    origins = [
+        limb.attach,
+        (0, 0, 0),
+        (0, 0, 0),
+        (0, 0, -limb.upper_length),
+        (0, 0, -limb.lower_length),
+        (0, 0, 0),
+    ]
+    if limb.kind == "foot":
+        revolute = [(-0.8, 0.8), (-0.7, 0.7), (-1.6, 1.6), None, (-1.2, 1.2), (-0.8, 0.8)]
+    else:
+        revolute = [(-1.5, 1.5), (-1.6, 1.6), (-2.6, 2.6), None, (-1.6, 1.6), (-1.2, 1.2)]
+    m = limb.masses
+    hx, hy, hz = limb.end_half_extents
+    box_centre = (0.0, 0.0, -(limb.end_height - hz))
+    links = [
+        _link(names[0] + "_link", m[0], (3e-4, 3e-4, 3e-4)),
+        _link(names[1] + "_link", m[1], (3e-4, 3e-4, 3e-4)),
+        _link(
+            names[2] + "_link",
+            m[2],
+            _rod_inertia(m[2], limb.upper_length, radius),
+            com=(0, 0, -0.5 * limb.upper_length),
+            visuals=[
+                _cylinder_xml((0, 0, -0.5 * limb.upper_length), limb.upper_length, radius, colour)
+            ],
+        ),
+        _link(
+            names[3] + "_link",
+            m[3],
+            _rod_inertia(m[3], limb.lower_length, 0.8 * radius),
+            com=(0, 0, -0.5 * limb.lower_length),
+            visuals=[
+                _cylinder_xml(
+                    (0, 0, -0.5 * limb.lower_length), limb.lower_length, 0.8 * radius, colour
+                )
+            ],
+        ),
+        _link(names[4] + "_link", m[4], (2e-4, 2e-4, 2e-4)),
+        _link(
+            names[5] + "_link",
+            m[5],
+            _box_inertia(m[5], hx, hy, hz),
+            com=box_centre,
+            visuals=[_box_xml(box_centre, (hx, hy, hz), end_colour)],
+            collisions=[_box_xml(box_centre, (hx, hy, hz), end_colour, collision=True)],
+        ),
+    ]
+    out = []
+    parent = "torso"
+    for k in range(6):
+        child = names[k] + "_link"
+        if k == 3:
+            lo, hi = limb.extension_range
+            kind = "prismatic"
+        else:
+            lo, hi = revolute[k]
+            kind = "revolute"
+        out.append(
+            _joint(
+                names[k], kind, parent, child, origins[k], _AXES[k], lo, hi, limb.torque_limits[k]
+            )
+        )
+        out.append(links[k])
+        parent = child
+    return out
+
+
+@dataclass
+class HumanoidState:
+    """Measured state of the humanoid at one instant (world frame, SI units).
+
+    Attributes:
+        q: joint positions (18,), rad or m.
+        qd: joint velocities (18,).
+        base_position: torso CoM position (3,).
+        base_rotation: torso rotation matrix (3, 3).
+        base_angular_velocity: torso angular velocity (3,), rad/s.
+        link_com: link CoM positions (18, 3).
+        link_com_velocity: link CoM velocities (18, 3).
+        frame_position: URDF link (joint) frame origins (18, 3).
+        frame_rotation: URDF link frame rotations (18, 3, 3).
+        link_angular_velocity: link angular velocities (18, 3).
+        com: whole-body CoM (3,).
+        com_velocity: whole-body CoM velocity (3,).
+        joint_axes: world joint axes (24, 3).
+    """
+
+    q: np.ndarray
+    qd: np.ndarray
+    base_position: np.ndarray
+    base_rotation: np.ndarray
+    base_angular_velocity: np.ndarray
+    link_com: np.ndarray
+    link_com_velocity: np.ndarray
+    frame_position: np.ndarray
+    frame_rotation: np.ndarray
+    link_angular_velocity: np.ndarray
+    com: np.ndarray
+    com_velocity: np.ndarray
+    joint_axes: np.ndarray
+
+
+class Humanoid:
+    """The humanoid loaded into a :class:`Simulation`, torque controlled.
+
+    Building it writes the URDF of ``spec`` to a temporary file, loads it, removes the file,
+    disables the default velocity motors (``VELOCITY_CONTROL`` with zero force) and zeroes link
+    damping so that the controller's torques are the only actuation.
+
+    Args:
+        sim: the simulation.
+        spec: robot geometry (default :meth:`HumanoidSpec.from_robot`).
+        end_friction: friction coefficient of the feet and hands.
+        name: body name in ``sim.bodies``.
+    """
+
+    def __init__(
+        self,
+        sim: Simulation,
+        spec: HumanoidSpec | None = None,
+        end_friction: float = 1.0,
+        name: str = "humanoid",
+    ) -> None:
+        self.sim = sim
+        self.spec = spec if spec is not None else HumanoidSpec.from_robot()
+        self.physics = sim.physics
+        handle, path = tempfile.mkstemp(suffix=".urdf", prefix="dcm_gym_humanoid_")
+        try:
+            with os.fdopen(handle, "w") as stream:
+                stream.write(self.spec.to_urdf())
+            self.body = sim.load_urdf(name, path, [0.0, 0.0, self.spec.hip_height + 0.3])
+        finally:
+            os.unlink(path)
+        self.n_joints = self.physics.getNumJoints(self.body)
+        if self.n_joints != 6 * len(self.spec.limbs):
+            raise InvalidArgumentError(f"humanoid: expected 24 joints, got {self.n_joints}")
+        self.joint_indices = list(range(self.n_joints))
+        self.limb_joints = {
+            limb.name: np.arange(6 * k, 6 * k + 6) for k, limb in enumerate(self.spec.limbs)
+        }
+        self.limbs = {limb.name: limb for limb in self.spec.limbs}
+        self.end_link = {name: int(idx[-1]) for name, idx in self.limb_joints.items()}
+        self.joint_axes = np.array([_AXES[j % 6] for j in range(self.n_joints)])
+        self.prismatic = np.array([j % 6 == 3 for j in range(self.n_joints)])
+        self.link_masses = np.array(
+            [self.physics.getDynamicsInfo(self.body, j)[0] for j in range(self.n_joints)]
+        )
+        self.base_mass = self.physics.getDynamicsInfo(self.body, -1)[0]
+        self.total_mass = float(self.base_mass + self.link_masses.sum())
+        self.torque_limits = np.concatenate(
+            [np.asarray(limb.torque_limits) for limb in self.spec.limbs]
+        )
+        lows, highs = [], []
+        for j in range(self.n_joints):
+            info = self.physics.getJointInfo(self.body, j)
+            lows.append(info[8])
+            highs.append(info[9])
+        self.joint_lower = np.array(lows)
+        self.joint_upper = np.array(highs)
+        for link in range(-1, self.n_joints):
+            self.physics.changeDynamics(
+                self.body, link, linearDamping=0.0, angularDamping=0.0, jointDamping=0.0
+            )
+        for limb in self.spec.limbs:
+            self.physics.changeDynamics(
+                self.body,
+                self.end_link[limb.name],
+                lateralFriction=positive_scalar("end_friction", end_friction),
+                spinningFriction=0.01,
+                rollingFriction=0.0,
+            )
+        self.physics.setJointMotorControlArray(
+            self.body,
+            self.joint_indices,
+            pybullet.VELOCITY_CONTROL,
+            forces=[0.0] * self.n_joints,
+        )
+
+    # ------------------------------------------------------------------ state
+    def read_state(self) -> HumanoidState:
+        """Read joint, link and base states and the whole-body CoM from PyBullet."""
+        phys = self.physics
+        joints = phys.getJointStates(self.body, self.joint_indices)
+        q = np.array([s[0] for s in joints])
+        qd = np.array([s[1] for s in joints])
+        links = phys.getLinkStates(
+            self.body, self.joint_indices, computeLinkVelocity=1, computeForwardKinematics=1
+        )
+        link_com = np.array([s[0] for s in links])
+        frame_pos = np.array([s[4] for s in links])
+        frame_rot = quaternion_to_matrix([s[5] for s in links])
+        link_vel = np.array([s[6] for s in links])
+        link_ang = np.array([s[7] for s in links])
+        base_pos, base_quat = phys.getBasePositionAndOrientation(self.body)
+        base_lin, base_ang = phys.getBaseVelocity(self.body)
+        base_pos = np.asarray(base_pos)
+        base_lin = np.asarray(base_lin)
+        m = self.link_masses
+        com = (self.base_mass * base_pos + m @ link_com) / self.total_mass
+        com_vel = (self.base_mass * base_lin + m @ link_vel) / self.total_mass
+        return HumanoidState(
+            q=q,
+            qd=qd,
+            base_position=base_pos,
+            base_rotation=quaternion_to_matrix(base_quat),
+            base_angular_velocity=np.asarray(base_ang),
+            link_com=link_com,
+            link_com_velocity=link_vel,
+            frame_position=frame_pos,
+            frame_rotation=frame_rot,
+            link_angular_velocity=link_ang,
+            com=com,
+            com_velocity=com_vel,
+            joint_axes=np.einsum("kij,kj->ki", frame_rot, self.joint_axes),
+        )
+
+    def end_point_offset(self, limb: str) -> np.ndarray:
+        """Contact-face centre of a limb's end box in its end link frame, m."""
+        return np.array([0.0, 0.0, -self.limbs[limb].end_height])
+
+    def end_pose(self, state: HumanoidState, limb: str) -> tuple[np.ndarray, np.ndarray]:
+        """World position of the contact-face centre and the rotation of a limb's end box."""
+        link = self.end_link[limb]
+        rot = state.frame_rotation[link]
+        return state.frame_position[link] + rot @ self.end_point_offset(limb), rot
+
+    def end_velocity(self, state: HumanoidState, limb: str) -> tuple[np.ndarray, np.ndarray]:
+        """Linear velocity of the contact-face centre and angular velocity of an end box."""
+        link = self.end_link[limb]
+        point, _ = self.end_pose(state, limb)
+        omega = state.link_angular_velocity[link]
+        return state.link_com_velocity[link] + cross(omega, point - state.link_com[link]), omega
+
+    def limb_jacobian(self, state: HumanoidState, limb: str, point) -> np.ndarray:
+        """Geometric Jacobian (6, 6) of a world point on the limb's end link w.r.t. its joints.
+
+        Rows are ``[linear; angular]`` velocity in world axes; columns the limb's joints. The
+        floating base does not enter: these are the joint columns of the full Jacobian.
+        """
+        idx = self.limb_joints[limb]
+        axes = state.joint_axes[idx]
+        origins = state.frame_position[idx]
+        prism = self.prismatic[idx]
+        lin = np.where(prism[:, None], axes, cross(axes, np.asarray(point) - origins))
+        ang = np.where(prism[:, None], 0.0, axes)
+        return np.vstack([lin.T, ang.T])
+
+    def gravity_torques(self, state: HumanoidState) -> np.ndarray:
+        """Joint torques (24,) that hold every limb against gravity relative to the torso.
+
+        For joint j with world axis a_j at o_j and the mass m and CoM c of the links it carries,
+        ``tau_j = a_j . ((c - o_j) x m g e_z)`` (revolute) or ``a_j . m g e_z`` (prismatic).
+        """
+        shape = (len(self.limb_joints), 6)
+        masses = self.link_masses.reshape(shape)
+        moments = (self.link_masses[:, None] * state.link_com).reshape(shape + (3,))
+        sub_mass = np.cumsum(masses[:, ::-1], axis=1)[:, ::-1].reshape(-1)
+        sub_moment = np.cumsum(moments[:, ::-1], axis=1)[:, ::-1].reshape(-1, 3)
+        weight = sub_mass * self.sim.gravity
+        # a . (r x (W e_z)) = W (a_x r_y - a_y r_x) with r = c - o = (moment - m o) / m
+        rel = sub_moment - sub_mass[:, None] * state.frame_position
+        axes = state.joint_axes
+        revolute = self.sim.gravity * (axes[:, 0] * rel[:, 1] - axes[:, 1] * rel[:, 0])
+        return np.where(self.prismatic, axes[:, 2] * weight, revolute)
+
+    # ------------------------------------------------------------------ commands
+    def apply_torques(self, tau) -> np.ndarray:
+        """Clip to the effort limits, apply as TORQUE_CONTROL and return the clipped torques."""
+        tau = np.clip(np.asarray(tau, dtype=float), -self.torque_limits, self.torque_limits)
+        self.physics.setJointMotorControlArray(
+            self.body, self.joint_indices, pybullet.TORQUE_CONTROL, forces=tau.tolist()
+        )
+        return tau
+
+    def reset_configuration(self, base_position, q, base_rotation=None) -> None:
+        """Set the base pose and joint positions with zero velocity (before a rollout only)."""
+        quat = [0.0, 0.0, 0.0, 1.0]
+        if base_rotation is not None:
+            quat = matrix_to_quaternion(np.asarray(base_rotation))
+        self.physics.resetBasePositionAndOrientation(self.body, list(base_position), quat)
+        self.physics.resetBaseVelocity(self.body, [0.0, 0.0, 0.0], [0.0, 0.0, 0.0])
+        for j, value in enumerate(np.asarray(q, dtype=float)):
+            self.physics.resetJointState(self.body, j, float(value), 0.0)
+
+    def solve_limb_ik(
+        self,
+        limb: str,
+        base_position,
+        q,
+        target_position,
+        target_rotation,
+        iterations: int = 60,
+    ) -> np.ndarray:
+        """Damped least-squares IK of one limb's end box (used to set up the initial pose).
+
+        Args:
+            limb: limb name.
+            base_position: torso CoM position (torso upright), m.
+            q: current joint vector (24,), updated copy returned.
+            target_position: world contact-face centre target, m.
+            target_rotation: world end-box rotation target (3, 3).
+            iterations: Gauss-Newton iterations.
+
+        Returns:
+            The joint vector with the limb's joints solved (within joint limits).
+        """
+        q = np.array(q, dtype=float)
+        idx = self.limb_joints[limb]
+        target_position = np.asarray(target_position, dtype=float)
+        target_rotation = np.asarray(target_rotation, dtype=float)
+        for _ in range(iterations):
+            self.reset_configuration(base_position, q)
+            state = self.read_state()
+            point, rot = self.end_pose(state, limb)
+            err = np.concatenate([target_position - point, rotation_error(target_rotation, rot)])
+            if np.linalg.norm(err) < 1e-7:
+                break
+            jac = self.limb_jacobian(state, limb, point)
+            step = jac.T @ np.linalg.solve(jac @ jac.T + 1e-6 * np.eye(6), err)
+            q[idx] = np.clip(q[idx] + step, self.joint_lower[idx], self.joint_upper[idx])
+        return q
+
+
+def rotation_error(target, current) -> np.ndarray:
+    """Small-angle rotation vector (world axes) taking ``current`` to ``target``, rad."""
+    delta = target @ current.T
+    return 0.5 * np.array(
+        [delta[2, 1] - delta[1, 2], delta[0, 2] - delta[2, 0], delta[1, 0] - delta[0, 1]]
+    )
+
+
+def matrix_to_quaternion(rot: np.ndarray) -> list[float]:
+    """PyBullet quaternion ``(x, y, z, w)`` of a rotation matrix (3, 3)."""
+    trace = np.trace(rot)
+    if trace > 0:
+        s = 0.5 / np.sqrt(trace + 1.0)
+        w = 0.25 / s
+        x = (rot[2, 1] - rot[1, 2]) * s
+        y = (rot[0, 2] - rot[2, 0]) * s
+        z = (rot[1, 0] - rot[0, 1]) * s
+    else:
+        i = int(np.argmax(np.diag(rot)))
+        j, k = (i + 1) % 3, (i + 2) % 3
+        s = 2.0 * np.sqrt(1.0 + rot[i, i] - rot[j, j] - rot[k, k])
+        v = np.zeros(3)
+        v[i] = 0.25 * s
+        v[j] = (rot[j, i] + rot[i, j]) / s
+        v[k] = (rot[k, i] + rot[i, k]) / s
+        w = (rot[k, j] - rot[j, k]) / s
+        x, y, z = v
+    quat = np.array([x, y, z, w])
+    return (quat / np.linalg.norm(quat)).tolist()

@@ -1,0 +1,539 @@
+"""Roll a planned DCM/CoM motion out in PyBullet and record how well it was tracked.
+
+:func:`simulate` builds the world of a scenario (ground, obstacles as static bodies, supports
+under raised contacts), places the humanoid on the first stance with its CoM at the plan's start
+point (the only pose reset, before the first step), then runs the
+:class:`~dcm_gym.sim.controller.WholeBodyController` at every physics step. It returns a
+:class:`RolloutRecord`: CoM and DCM tracking errors, contact slip, the minimum measured normal
+force of the contacts that should be loaded, fall detection, a success flag and optional frames.
+:func:`rollout_plan` does the same for a :class:`~dcm_gym.planning.durations_plan.DurationPlan`.
+"""
+
+from __future__ import annotations
+
+import time as _time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from dcm_gym._validation import as_float_array, positive_scalar
+from dcm_gym.contacts import WrenchFeasibility
+from dcm_gym.dcm import Trajectory
+from dcm_gym.errors import InvalidArgumentError, NonFiniteError
+from dcm_gym.sim.client import Simulation
+from dcm_gym.sim.controller import ControllerGains, WholeBodyController
+from dcm_gym.sim.humanoid import Humanoid, HumanoidSpec, matrix_to_quaternion
+from dcm_gym.sim.schedule import LimbSchedule
+
+__all__ = [
+    "RolloutRecord",
+    "simulate",
+    "rollout_plan",
+    "segments_from_plan",
+    "build_world",
+    "SUCCESS_COM_ERROR",
+]
+
+#: Largest CoM tracking error (m) of a successful rollout.
+SUCCESS_COM_ERROR = 0.05
+#: Largest contact slip (m) of a successful rollout.
+SUCCESS_SLIP = 0.02
+
+
+@dataclass
+class RolloutRecord:
+    """Result of a rollout (world frame, SI units).
+
+    Attributes:
+        scenario: scenario name.
+        time: recorded sample times (k,), s.
+        com: measured whole-body CoM (k, 3), m.
+        com_reference: planned CoM (k, 3), m.
+        dcm: measured DCM ``x + b xdot`` (k, 3), m.
+        dcm_reference: planned DCM (k, 3), m.
+        normal_forces: limb -> measured total normal force of its end box (k,), N.
+        segment: active schedule segment index (k,).
+        com_error_rms: RMS of ``|com - com_reference|``, m.
+        com_error_max: maximum of ``|com - com_reference|``, m.
+        dcm_error_rms: RMS DCM error, m.
+        dcm_error_max: maximum DCM error, m.
+        max_slip: largest tangential displacement of a loaded contact from where it settled, m.
+        min_normal_force: smallest measured normal force of a contact that should carry load
+            (outside the force-blend windows), N; the normal-force margin.
+        min_normal_force_ratio: ``min_normal_force`` divided by the robot weight.
+        max_residual: largest wrench-QP residual norm (35) met by the controller, N.
+        fell: True when the robot fell (CoM low, torso tilted or CoM error > 0.3 m).
+        fall_time: time of the fall, s (``None`` if it did not fall).
+        success: no fall, CoM error below 5 cm and slip below 2 cm.
+        motion_duration: planned motion duration, s.
+        simulated_seconds: simulated time, s.
+        wall_seconds: wall-clock time of the simulation loop, s.
+        frames: rendered RGB frames ``(h, w, 3)`` uint8 (empty unless requested).
+        frame_fps: frames per simulated second.
+    """
+
+    scenario: str
+    time: np.ndarray
+    com: np.ndarray
+    com_reference: np.ndarray
+    dcm: np.ndarray
+    dcm_reference: np.ndarray
+    normal_forces: dict
+    segment: np.ndarray
+    com_error_rms: float
+    com_error_max: float
+    dcm_error_rms: float
+    dcm_error_max: float
+    max_slip: float
+    min_normal_force: float
+    min_normal_force_ratio: float
+    max_residual: float
+    fell: bool
+    fall_time: float | None
+    success: bool
+    motion_duration: float
+    simulated_seconds: float
+    wall_seconds: float
+    frames: list = field(default_factory=list)
+    frame_fps: float = 0.0
+
+    @property
+    def real_time_factor(self) -> float:
+        """Simulated seconds per wall-clock second."""
+        return self.simulated_seconds / max(self.wall_seconds, 1e-12)
+
+    def summary(self) -> dict:
+        """JSON-serialisable metrics (no arrays)."""
+        return {
+            "scenario": self.scenario,
+            "success": bool(self.success),
+            "fell": bool(self.fell),
+            "fall_time": self.fall_time,
+            "com_error_rms_m": float(self.com_error_rms),
+            "com_error_max_m": float(self.com_error_max),
+            "dcm_error_rms_m": float(self.dcm_error_rms),
+            "dcm_error_max_m": float(self.dcm_error_max),
+            "max_slip_m": float(self.max_slip),
+            "min_normal_force_N": float(self.min_normal_force),
+            "min_normal_force_ratio": float(self.min_normal_force_ratio),
+            "max_qp_residual_N": float(self.max_residual),
+            "motion_duration_s": float(self.motion_duration),
+            "simulated_seconds": float(self.simulated_seconds),
+            "wall_seconds": float(self.wall_seconds),
+            "sim_seconds_per_wall_second": float(self.real_time_factor),
+            "frames": len(self.frames),
+        }
+
+    def save_gif(self, path: Path | str) -> Path:
+        """Write the frames as an animated GIF (needs frames; imageio)."""
+        import imageio.v3 as iio
+
+        if not self.frames:
+            raise InvalidArgumentError("frames: this rollout recorded no frames (frame_fps=0)")
+        path = Path(path)
+        duration_ms = 1000.0 / max(self.frame_fps, 1e-6)
+        iio.imwrite(path, np.stack(self.frames), duration=duration_ms, loop=0)
+        return path
+
+    def plot(self, path: Path | str, title: str | None = None) -> Path:
+        """Planned vs tracked CoM per axis over time (like the paper's Fig. 11), saved to path."""
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        fig, axes = plt.subplots(4, 1, figsize=(7.0, 8.0), sharex=True)
+        for k, label in enumerate("xyz"):
+            ax = axes[k]
+            ax.plot(self.time, self.com_reference[:, k], "k--", lw=1.2, label="planned CoM")
+            ax.plot(self.time, self.com[:, k], "C0", lw=1.2, label="tracked CoM (PyBullet)")
+            ax.set_ylabel(f"{label} [m]")
+            ax.grid(alpha=0.3)
+        axes[0].legend(loc="best", fontsize=8)
+        err = np.linalg.norm(self.com - self.com_reference, axis=1)
+        axes[3].plot(self.time, 100.0 * err, "C3", lw=1.0, label="CoM error")
+        axes[3].set_ylabel("error [cm]")
+        axes[3].set_xlabel("time [s]")
+        axes[3].grid(alpha=0.3)
+        if self.fell and self.fall_time is not None:
+            for ax in axes:
+                ax.axvline(self.fall_time, color="r", lw=0.8)
+        status = "success" if self.success else ("fell" if self.fell else "tracked, not success")
+        fig.suptitle(
+            title
+            or f"{self.scenario}: CoM tracking ({status}, max {100 * self.com_error_max:.1f} cm)"
+        )
+        fig.tight_layout()
+        path = Path(path)
+        fig.savefig(path, dpi=110)
+        plt.close(fig)
+        return path
+
+
+def segments_from_plan(plan) -> list:
+    """``(start, end, stance)`` segments of a DurationPlan's contact schedule."""
+    try:
+        schedule = plan.contact_schedule
+    except AttributeError:
+        raise InvalidArgumentError(
+            f"plan: expected a DurationPlan with a contact_schedule, got {type(plan).__name__}"
+        ) from None
+    return [(s.start, s.end, s.stance) for s in schedule]
+
+
+def _supported(contact, obstacles) -> bool:
+    """True when a contact lies on the ground or on the top face of a box obstacle."""
+    p = np.asarray(contact.position)
+    n = np.asarray(contact.normal)
+    if abs(p[2]) < 1e-6 and n[2] > 0.999:
+        return True
+    for obstacle in obstacles:
+        if str(obstacle.get("type", "")).lower() != "box":
+            continue
+        c = np.asarray(obstacle["center"], dtype=float)
+        h = np.asarray(obstacle["half_extents"], dtype=float)
+        if (
+            n[2] > 0.999
+            and abs(p[2] - (c[2] + h[2])) < 1e-3
+            and np.all(np.abs(p[:2] - c[:2]) <= h[:2] + 1e-6)
+        ):
+            return True
+    return False
+
+
+def build_world(sim: Simulation, scenario, friction: float = 1.0) -> None:
+    """Add the ground, the scenario's obstacles and a support plate under any other contact.
+
+    Hemispheres become static spheres centred on their base (the lower half is underground);
+    boxes become static boxes; a contact that is neither on the ground nor on a box's top face
+    gets a static 4 cm plate under it, oriented with the contact frame.
+    """
+    sim.add_ground(friction=friction)
+    obstacles = list(getattr(scenario, "obstacles", []) or [])
+    for k, obstacle in enumerate(obstacles):
+        kind = str(obstacle.get("type", "")).lower()
+        if kind in ("hemisphere", "sphere"):
+            sim.add_sphere(f"obstacle{k}", obstacle["center"], obstacle["radius"], friction)
+        elif kind == "box":
+            sim.add_box(
+                f"obstacle{k}",
+                obstacle["center"],
+                obstacle["half_extents"],
+                friction,
+                rgba=(0.55, 0.45, 0.35, 1.0),
+            )
+    contacts = {}
+    for stance in scenario.stances:
+        for contact in stance:
+            contacts[contact.key] = contact
+    for k, contact in enumerate(contacts.values()):
+        if _supported(contact, obstacles):
+            continue
+        rot = np.asarray(contact.rotation)
+        half = np.asarray(
+            contact.half_extents if contact.half_extents is not None else (0.05, 0.05)
+        )
+        center = np.asarray(contact.position) - 0.02 * rot[:, 2]
+        sim.add_box(
+            f"support{k}",
+            center,
+            [half[0] + 0.05, half[1] + 0.05, 0.02],
+            friction,
+            rgba=(0.5, 0.5, 0.55, 1.0),
+            quaternion=matrix_to_quaternion(rot),
+        )
+
+
+def _initial_pose(humanoid: Humanoid, schedule: LimbSchedule, x_start: np.ndarray) -> None:
+    """Put the contact limbs of the first segment on their contacts with the CoM at x_start."""
+    spec = humanoid.spec
+    base = x_start + np.array([0.0, 0.0, spec.hip_height + spec.torso_offset - spec.com_height])
+    q = np.zeros(humanoid.n_joints)
+    q[3::6] = 0.0
+    holding = schedule.assignment[0]
+    for _ in range(5):
+        for limb, contact in holding.items():
+            q = humanoid.solve_limb_ik(limb, base, q, contact.position, contact.rotation)
+        humanoid.reset_configuration(base, q)
+        com = humanoid.read_state().com
+        shift = x_start - com
+        base = base + shift
+        if np.linalg.norm(shift) < 1e-6:
+            break
+    for limb, contact in holding.items():
+        q = humanoid.solve_limb_ik(limb, base, q, contact.position, contact.rotation)
+    humanoid.reset_configuration(base, q)
+    state = humanoid.read_state()
+    for limb, contact in holding.items():
+        point, _ = humanoid.end_pose(state, limb)
+        if np.linalg.norm(point - np.asarray(contact.position)) > 0.01:
+            raise InvalidArgumentError(
+                f"trajectory: the start CoM {np.round(x_start, 3).tolist()} is out of reach of "
+                f"contact {contact.name!r} for the {limb.replace('_', ' ')}"
+            )
+
+
+def _check_reach(trajectory, schedule: LimbSchedule, robot, margin: float = 0.15) -> None:
+    """Reject a trajectory whose CoM leaves the reach of the stance active at a sample."""
+    times = np.linspace(0.0, trajectory.duration, max(int(trajectory.duration / 0.01) + 1, 2))
+    com = trajectory.sample(times).com
+    reach = robot.reach
+    for t, x in zip(times, com, strict=True):
+        for contact in schedule.stances[schedule.segment_index(t)]:
+            dist = float(np.linalg.norm(x - np.asarray(contact.position)))
+            lo, hi = reach.get(contact.kind, (0.0, np.inf))
+            if dist > hi + margin:
+                raise InvalidArgumentError(
+                    f"trajectory: at t={t:.2f} s the CoM {np.round(x, 3).tolist()} is "
+                    f"{dist:.2f} m from contact {contact.name!r}, beyond the {contact.kind} reach "
+                    f"{hi:.2f} m of the active stance"
+                )
+
+
+def simulate(
+    scenario,
+    trajectory: Trajectory,
+    segments,
+    *,
+    hold: float = 0.5,
+    time_step: float = 1e-3,
+    gains: ControllerGains | None = None,
+    seed: int | None = 0,
+    initial_offset_std: float = 0.002,
+    frame_fps: float = 0.0,
+    frame_size: tuple[int, int] = (320, 240),
+    record_every: int = 5,
+    check_reach: bool = True,
+) -> RolloutRecord:
+    """Run a planned motion on the humanoid in PyBullet.
+
+    Args:
+        scenario: the scenario (``stances``, ``robot``, ``obstacles``, ``name``).
+        trajectory: the planned DCM/CoM trajectory.
+        segments: ``(start, end, stance)`` triples covering ``[0, trajectory.duration]``
+            (see :func:`segments_from_plan` and
+            :func:`~dcm_gym.sim.schedule.schedule_from_switch_times`).
+        hold: extra simulated time after the motion, holding the final reference, s.
+        time_step: physics and control step, s (1 ms default).
+        gains: controller gains.
+        seed: seed of the initial CoM offset (same seed, same rollout).
+        initial_offset_std: standard deviation of the initial CoM offset from the plan's start
+            point, m (0 for none).
+        frame_fps: frames rendered per simulated second (0: none).
+        frame_size: ``(width, height)`` of rendered frames, pixels.
+        record_every: record every k-th control step.
+        check_reach: reject trajectories whose CoM leaves the stances' reach.
+
+    Returns:
+        The :class:`RolloutRecord`.
+
+    Raises:
+        InvalidArgumentError: a trajectory that does not match the scenario or schedule, a
+            stance contact the humanoid cannot hold, or bad settings.
+        NonFiniteError: non-finite plan values.
+    """
+    if not isinstance(trajectory, Trajectory):
+        raise InvalidArgumentError(
+            f"trajectory: expected a dcm_gym.dcm.Trajectory, got {type(trajectory).__name__}"
+        )
+    for name in ("V", "xi_f", "x_s", "durations"):
+        if not np.all(np.isfinite(getattr(trajectory, name))):
+            raise NonFiniteError(f"trajectory.{name}: contains NaN or inf")
+    hold = float(hold)
+    if not np.isfinite(hold) or hold < 0.0:
+        raise InvalidArgumentError(f"hold: must be a finite number >= 0, got {hold}")
+    time_step = positive_scalar("time_step", time_step)
+    record_every = max(int(record_every), 1)
+    robot = scenario.robot
+    if abs(robot.b - trajectory.b) > 1e-9:
+        raise InvalidArgumentError(
+            f"trajectory: time constant b={trajectory.b:.4f} s does not match the scenario's "
+            f"robot (b={robot.b:.4f} s)"
+        )
+    scenario_keys = {c.key for stance in scenario.stances for c in stance}
+    segments = list(segments)
+    for k, segment in enumerate(segments):
+        try:
+            stance = segment[2]
+            contacts = list(stance)
+        except (TypeError, IndexError):
+            raise InvalidArgumentError(f"segments[{k}]: expected (start, end, Stance)") from None
+        for contact in contacts:
+            if contact.key not in scenario_keys:
+                raise InvalidArgumentError(
+                    f"segments[{k}]: contact {contact.name!r} is not a contact of scenario "
+                    f"{scenario.name!r}"
+                )
+    x_start = as_float_array("trajectory.x_s", trajectory.com_waypoints[0], (3,))
+    schedule = LimbSchedule(segments, x_start)
+    if abs(schedule.duration - trajectory.duration) > 1e-6:
+        raise InvalidArgumentError(
+            f"segments: cover [0, {schedule.duration:g}] s but the trajectory lasts "
+            f"{trajectory.duration:g} s"
+        )
+    if check_reach:
+        _check_reach(trajectory, schedule, robot)
+
+    rng = np.random.default_rng(seed)
+    offset = rng.normal(0.0, float(initial_offset_std), 3) if initial_offset_std > 0 else 0.0
+    hand = next(
+        (
+            c.half_extents
+            for s in scenario.stances
+            for c in s
+            if c.kind == "hand" and not c.is_point
+        ),
+        (0.05, 0.04),
+    )
+    foot = next(
+        (
+            c.half_extents
+            for s in scenario.stances
+            for c in s
+            if c.kind == "foot" and not c.is_point
+        ),
+        (0.11, 0.05),
+    )
+    spec = HumanoidSpec.from_robot(robot.mass, robot.delta_z, foot, hand)
+
+    sim = Simulation(time_step=time_step, gravity=robot.gravity)
+    try:
+        build_world(sim, scenario)
+        humanoid = Humanoid(sim, spec)
+        _initial_pose(humanoid, schedule, x_start + offset)
+        feasibility = WrenchFeasibility(robot, regularization=1e-4)
+        controller = WholeBodyController(
+            humanoid, schedule, feasibility, gains, obstacles=getattr(scenario, "obstacles", [])
+        )
+        return _run(
+            sim,
+            humanoid,
+            controller,
+            scenario,
+            trajectory,
+            schedule,
+            hold,
+            frame_fps,
+            frame_size,
+            record_every,
+        )
+    finally:
+        sim.close()
+
+
+def _run(
+    sim, humanoid, controller, scenario, trajectory, schedule, hold, frame_fps, frame_size, every
+):
+    dt = sim.time_step
+    robot = scenario.robot
+    duration = trajectory.duration
+    steps = int(round((duration + hold) / dt))
+    times = np.arange(steps) * dt
+    ref = trajectory.sample(np.minimum(times, duration))
+    xi_dot_ref = np.where((times <= duration)[:, None], ref.dcm_velocity, 0.0)
+    blend = controller.gains.blend_time
+    limbs = list(humanoid.limbs)
+    rec_t, rec_com, rec_ref, rec_dcm, rec_dref, rec_seg = [], [], [], [], [], []
+    rec_fn = {limb: [] for limb in limbs}
+    anchors: dict[tuple[str, float], np.ndarray] = {}
+    max_slip, min_fn, max_res = 0.0, np.inf, 0.0
+    fell, fall_time = False, None
+    frames = []
+    next_frame = 0.0
+    link_of = {humanoid.end_link[limb]: limb for limb in limbs}
+    wall0 = _time.perf_counter()
+    for i in range(steps):
+        t = times[i]
+        state = humanoid.read_state()
+        out = controller.compute(t, state, ref.dcm[i], xi_dot_ref[i])
+        max_res = max(max_res, out.residual_norm)
+        if i % every == 0:
+            forces = dict.fromkeys(limbs, 0.0)
+            for point in sim.contact_points(humanoid.body):
+                limb = link_of.get(point[3])
+                if limb is not None:
+                    forces[limb] += point[9]
+            dcm = state.com + robot.b * state.com_velocity
+            k = schedule.segment_index(t)
+            rec_t.append(t)
+            rec_com.append(state.com)
+            rec_ref.append(ref.com[i])
+            rec_dcm.append(dcm)
+            rec_dref.append(ref.dcm[i])
+            rec_seg.append(k)
+            for limb in limbs:
+                rec_fn[limb].append(forces[limb])
+            for limb, contact in schedule.assignment[k].items():
+                ts = min(t, duration)
+                run = next(r for r in schedule.intervals[limb] if r.start <= ts <= r.end + 1e-9)
+                settled = t >= run.start + blend + 0.05 and (
+                    t <= run.end - blend or run.end >= duration
+                )
+                if not settled:
+                    continue
+                min_fn = min(min_fn, forces[limb])
+                point, _ = humanoid.end_pose(state, limb)
+                key = (limb, run.start)
+                anchor = anchors.setdefault(key, point)
+                normal = np.asarray(contact.normal)
+                delta = point - anchor
+                slip = float(np.linalg.norm(delta - (delta @ normal) * normal))
+                max_slip = max(max_slip, slip)
+            tilt = float(np.arccos(np.clip(state.base_rotation[2, 2], -1.0, 1.0)))
+            err = float(np.linalg.norm(state.com - ref.com[i]))
+            if state.com[2] < 0.6 * robot.delta_z or tilt > 0.7 or err > 0.3:
+                fell, fall_time = True, float(t)
+        if frame_fps > 0 and t >= next_frame - 1e-12:
+            frames.append(
+                sim.render(
+                    frame_size[0],
+                    frame_size[1],
+                    target=(float(state.com[0]), float(state.com[1]), 0.6),
+                )
+            )
+            next_frame += 1.0 / frame_fps
+        if fell:
+            break
+        sim.step()
+    wall = _time.perf_counter() - wall0
+    com = np.array(rec_com)
+    com_ref = np.array(rec_ref)
+    dcm = np.array(rec_dcm)
+    dcm_ref = np.array(rec_dref)
+    com_err = np.linalg.norm(com - com_ref, axis=1)
+    dcm_err = np.linalg.norm(dcm - dcm_ref, axis=1)
+    min_fn = 0.0 if not np.isfinite(min_fn) else float(min_fn)
+    com_max = float(com_err.max())
+    success = (not fell) and com_max < SUCCESS_COM_ERROR and max_slip < SUCCESS_SLIP
+    return RolloutRecord(
+        scenario=str(getattr(scenario, "name", "")),
+        time=np.array(rec_t),
+        com=com,
+        com_reference=com_ref,
+        dcm=dcm,
+        dcm_reference=dcm_ref,
+        normal_forces={limb: np.array(v) for limb, v in rec_fn.items()},
+        segment=np.array(rec_seg, dtype=int),
+        com_error_rms=float(np.sqrt(np.mean(com_err**2))),
+        com_error_max=com_max,
+        dcm_error_rms=float(np.sqrt(np.mean(dcm_err**2))),
+        dcm_error_max=float(dcm_err.max()),
+        max_slip=float(max_slip),
+        min_normal_force=min_fn,
+        min_normal_force_ratio=min_fn / robot.weight,
+        max_residual=float(max_res),
+        fell=fell,
+        fall_time=fall_time,
+        success=bool(success),
+        motion_duration=float(duration),
+        simulated_seconds=float(len(rec_t) * every * dt),
+        wall_seconds=float(wall),
+        frames=frames,
+        frame_fps=float(frame_fps),
+    )
+
+
+def rollout_plan(plan, scenario, **kwargs) -> RolloutRecord:
+    """Simulate a :class:`~dcm_gym.planning.durations_plan.DurationPlan` (see :func:`simulate`)."""
+    return simulate(scenario, plan.trajectory, segments_from_plan(plan), **kwargs)
