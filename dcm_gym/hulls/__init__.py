@@ -16,6 +16,7 @@ from dcm_gym.hulls.algorithm1 import (
     bounded_simplex_vertices,
     coefficient_vertices,
 )
+from dcm_gym.hulls.bounds import com_coefficient_bounds
 from dcm_gym.hulls.geometry import (
     WaypointHulls,
     affine_hull,
@@ -34,6 +35,7 @@ __all__ = [
     "bounded_hull_vertices",
     "bounded_simplex_vertices",
     "coefficient_vertices",
+    "com_coefficient_bounds",
     "com_waypoint_hull_points",
     "hull_volume",
     "points_in_hull",
