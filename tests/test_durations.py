@@ -149,6 +149,18 @@ def test_plan_without_shortening_keeps_feasible_first_guess(toro):
     _recheck(plan, scenario, V, 0.6)
 
 
+def test_search_repairs_an_infeasible_first_guess(toro):
+    scenario, V = toro
+    # all phases at t_min leave the right foot too little swing time: the sweeps must lengthen
+    first = evaluate_durations(V, scenario, np.full(6, scenario.t_min), min_swing_time=0.6)
+    assert not first.feasible and any("swing" in f for f in first.failures)
+    plan = plan_durations(
+        V, scenario, initial_duration=scenario.t_min, shorten=False, min_swing_time=0.6
+    )
+    assert plan.sweeps >= 1
+    _recheck(plan, scenario, V, 0.6)
+
+
 def _step_scenario(min_extent=0.05):
     """Stance {L, R} -> {L, R'} inside one phase: lift-off and touch-down in the same phase."""
     foot = {"kind": "foot", "normal": [0, 0, 1], "half_extents": [0.11, min_extent]}

@@ -378,24 +378,32 @@ def _choose_switch(
         ok = cost <= best + _COST_TOL
         ll = int(np.flatnonzero(ok)[0]) if spec.pair_later else _run_lengths_best(ok)
         return float(best), ll, None
-    # Both: A on [0, l + m), A ∩ B on [l - m, d + m), B on [d - m, k), l <= d.
-    ll = j[:, None]
-    dd = j[None, :]
-    cost = (
-        count(bad_a, 0, ll + margin)
-        + count(bad_i, ll - margin, dd + margin)
-        + count(bad_b, dd - margin, k)
-    ).astype(float)
-    cost = np.where(dd >= ll, cost, np.inf)
-    if spec.pair_within and min_swing > 0.0:
-        deficit = np.maximum(0.0, min_swing - (dd - ll) * step)
-        cost = cost + deficit / step * (deficit > 1e-12)
-    best = float(cost.min())
-    ok = cost <= best + _COST_TOL
-    # Prefer the longest swing (early lift-off, late touch-down).
-    score = np.where(ok, (dd - ll).astype(float), -np.inf)
-    flat = int(np.argmax(score))
-    return best, flat // k, flat % k
+    # Both: A on [0, l + m), A ∩ B on [l - m, d + m), B on [d - m, k), l <= d. The count is
+    # separable, P(l) + Q(d), plus the swing-time deficit (in samples) when a contact broken
+    # here is re-made here; minimise over l <= d in chunks of d to bound memory.
+    lift_part = bad_a[np.minimum(j + margin, k)] - bad_i[np.maximum(j - margin, 0)]
+    touch_part = bad_i[np.minimum(j + margin, k)] + (bad_b[k] - bad_b[np.maximum(j - margin, 0)])
+    need = min_swing / step if (spec.pair_within and min_swing > 0.0) else 0.0
+    best, best_gap, best_l, best_d = math.inf, -1, 0, k - 1
+    chunk = max(1, 1_000_000 // k)
+    for d0 in range(0, k, chunk):
+        dd = j[d0 : d0 + chunk, None]
+        gap = dd - j[None, :]
+        cost = touch_part[d0 : d0 + chunk, None] + lift_part[None, :].astype(float)
+        if need > 0.0:
+            cost = cost + np.maximum(0.0, need - gap)
+        cost = np.where(gap >= 0, cost, np.inf)
+        low = float(cost.min())
+        if low > best + _COST_TOL:
+            continue
+        ok = cost <= low + _COST_TOL
+        # Prefer the longest swing (early lift-off, late touch-down).
+        score = np.where(ok, gap, -1)
+        flat = int(np.argmax(score))
+        r, c = divmod(flat, k)
+        if low < best - _COST_TOL or int(score.flat[flat]) > best_gap:
+            best, best_gap, best_l, best_d = min(best, low), int(score.flat[flat]), c, d0 + r
+    return float(best), best_l, best_d
 
 
 def _evaluate(problem: _Problem, durations: np.ndarray, dt: float) -> DurationEvaluation:
