@@ -1,0 +1,60 @@
+"""Optimal VRP placement (paper Section V): rest VRPs (36), the cost g(V) (38), optimizers (39).
+
+- :func:`rest_vrps` / :func:`solve_rest_vrps`: one rest CoM per stance, eq. (36).
+- :func:`initial_waypoints`: V_ini, the rest VRPs repeated by the waypoint-to-stance map.
+- :class:`CostModel` / :func:`cost`: g(V) of eq. (38) on the Algorithm-1 hull points.
+- :func:`nelder_mead` (the paper's baseline) and :func:`cmaes`: ``argmin_V g(V)``, eq. (39).
+- :func:`plan_durations` (in :mod:`dcm_gym.planning.durations`): phase durations for a V.
+"""
+
+from __future__ import annotations
+
+from dcm_gym.planning.cost import (
+    COST_BACKENDS,
+    POINT_SETS,
+    CostBreakdown,
+    CostModel,
+    cost,
+    cost_model,
+)
+from dcm_gym.planning.initial import boundary_points, initial_waypoints
+from dcm_gym.planning.optimize import OptimizationResult, cmaes, fminsearch_simplex, nelder_mead
+from dcm_gym.planning.rest import (
+    RestVrps,
+    RestWeights,
+    rest_objective,
+    rest_vrps,
+    scenario_feasibility,
+    solve_rest_vrps,
+)
+
+__all__ = [
+    "COST_BACKENDS",
+    "POINT_SETS",
+    "CostBreakdown",
+    "CostModel",
+    "OptimizationResult",
+    "RestVrps",
+    "RestWeights",
+    "boundary_points",
+    "cmaes",
+    "cost",
+    "cost_model",
+    "fminsearch_simplex",
+    "initial_waypoints",
+    "nelder_mead",
+    "plan_durations",
+    "rest_objective",
+    "rest_vrps",
+    "scenario_feasibility",
+    "solve_rest_vrps",
+]
+
+
+def __getattr__(name: str):
+    # the duration planner lives in its own module (another owner); import it on first use
+    if name in ("plan_durations", "DurationPlan"):
+        from dcm_gym.planning import durations
+
+        return getattr(durations, name)
+    raise AttributeError(f"module 'dcm_gym.planning' has no attribute {name!r}")

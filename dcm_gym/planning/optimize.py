@@ -1,0 +1,319 @@
+"""Optimal VRP placement of eq. (39): ``V_opt = argmin_V g(V)``, two black-box optimizers.
+
+- :func:`nelder_mead`: the paper's baseline (Matlab fminsearch, 200 iterations, 27.8 s,
+  g from 0.5 to 0.42 on its TORO case) with ``scipy.optimize.minimize(method="Nelder-Mead")``,
+  started at V_ini (the rest VRPs of eq. (36) repeated by the waypoint map).
+- :func:`cmaes`: a stronger black-box baseline, a small (mu/mu_w, lambda)-CMA-ES written here
+  (Hansen, "The CMA Evolution Strategy: A Tutorial", 2016, default parameters), seeded.
+
+g(V) is piecewise constant (a count of feasible points), so both optimizers only see rank
+information; both return the best V they evaluated.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.optimize import minimize
+
+from dcm_gym._validation import as_float_array
+from dcm_gym.errors import InvalidArgumentError
+
+__all__ = ["OptimizationResult", "nelder_mead", "cmaes", "fminsearch_simplex"]
+
+
+@dataclass(frozen=True)
+class OptimizationResult:
+    """Outcome of a VRP optimization.
+
+    Attributes:
+        V: best VRP waypoints found, (n, 3), world frame, m.
+        cost: g(V) at ``V``.
+        initial_cost: g(V0).
+        iterations: optimizer iterations (Nelder-Mead steps or CMA-ES generations).
+        evaluations: g(V) evaluations, including the initial one.
+        seconds: wall-clock time of the optimization (without computing V0), s.
+        history: best cost so far after each iteration, (iterations + 1,), starting with
+            ``initial_cost``.
+        V0: the initial waypoints.
+        method: ``"nelder-mead"`` or ``"cmaes"``.
+        message: the optimizer's stop reason.
+    """
+
+    V: np.ndarray
+    cost: float
+    initial_cost: float
+    iterations: int
+    evaluations: int
+    seconds: float
+    history: np.ndarray
+    V0: np.ndarray = field(repr=False, default=None)
+    method: str = ""
+    message: str = ""
+
+
+class _Counted:
+    """Wraps g(V) on flat vectors: counts evaluations and tracks the best point."""
+
+    def __init__(self, function: Callable[[np.ndarray], float], shape: tuple[int, int]):
+        self.function = function
+        self.shape = shape
+        self.evaluations = 0
+        self.best_cost = math.inf
+        self.best_x: np.ndarray | None = None
+
+    def __call__(self, x: np.ndarray) -> float:
+        value = float(self.function(np.asarray(x, dtype=np.float64).reshape(self.shape)))
+        self.evaluations += 1
+        if value < self.best_cost:
+            self.best_cost = value
+            self.best_x = np.array(x, dtype=np.float64)
+        return value
+
+
+def _setup(scenario, V0, cost_model, max_iterations):
+    from dcm_gym.planning.cost import CostModel
+    from dcm_gym.planning.cost import cost_model as default_model
+    from dcm_gym.planning.initial import initial_waypoints
+
+    if isinstance(max_iterations, bool) or not isinstance(max_iterations, int | np.integer):
+        raise InvalidArgumentError(f"max_iterations: expected an integer, got {max_iterations!r}")
+    if max_iterations < 0:
+        raise InvalidArgumentError(f"max_iterations: must be >= 0, got {max_iterations}")
+    model = default_model(scenario) if cost_model is None else cost_model
+    if not isinstance(model, CostModel):
+        raise InvalidArgumentError(f"cost_model: expected a CostModel, got {type(model).__name__}")
+    n = scenario.n_waypoints
+    V0 = initial_waypoints(scenario) if V0 is None else as_float_array("V0", V0, (n, 3)).copy()
+    return model, V0
+
+
+def fminsearch_simplex(x0: np.ndarray, step: float | None = None) -> np.ndarray:
+    """Initial simplex of Nelder-Mead around x0, (len(x0) + 1, len(x0)).
+
+    Args:
+        x0: start point (d,).
+        step: edge length along each coordinate, m; ``None`` uses Matlab fminsearch's rule
+            (5 % of each nonzero coordinate, 0.00025 for zeros), which the paper used.
+
+    Returns:
+        The simplex, first row x0.
+    """
+    x0 = np.asarray(x0, dtype=np.float64)
+    if step is None:
+        deltas = np.where(x0 != 0.0, 0.05 * x0, 0.00025)
+    else:
+        deltas = np.full(x0.shape, float(step))
+    return np.vstack([x0, x0 + np.diag(deltas)])
+
+
+def nelder_mead(
+    scenario,
+    V0=None,
+    max_iterations: int = 200,
+    *,
+    cost_model=None,
+    initial_step: float | None = 0.05,
+    xatol: float = 1e-4,
+    fatol: float = 1e-4,
+    callback: Callable[[int, float], None] | None = None,
+) -> OptimizationResult:
+    """Minimize g(V) (39) with Nelder-Mead, the paper's setup.
+
+    Args:
+        scenario: the scenario.
+        V0: initial waypoints (n, 3); default V_ini from the rest VRPs (36).
+        max_iterations: Nelder-Mead iterations (paper: 200).
+        cost_model: a :class:`~dcm_gym.planning.cost.CostModel`; default the cached
+            Algorithm-1/batch model of the scenario.
+        initial_step: edge of the initial simplex along each coordinate, m (default 5 cm, a
+            step large enough to change which hull points are feasible); ``None`` uses
+            fminsearch's 5 %-of-coordinate rule (see :func:`fminsearch_simplex`).
+        xatol: simplex-size stop tolerance, m (fminsearch's TolX default 1e-4).
+        fatol: cost-spread stop tolerance (fminsearch's TolFun default 1e-4).
+        callback: called as ``callback(iteration, best_cost)`` after every iteration.
+
+    Returns:
+        The :class:`OptimizationResult`; Nelder-Mead is deterministic, so equal inputs give
+        equal results.
+    """
+    model, V0 = _setup(scenario, V0, cost_model, max_iterations)
+    if initial_step is not None and not (np.isfinite(initial_step) and initial_step > 0):
+        raise InvalidArgumentError(f"initial_step: must be > 0 or None, got {initial_step}")
+    shape = V0.shape
+    start = time.perf_counter()
+    counted = _Counted(model.cost, shape)
+    initial_cost = counted(V0.ravel())
+    history = [initial_cost]
+
+    def on_iteration(_xk) -> None:
+        history.append(counted.best_cost)
+        if callback is not None:
+            callback(len(history) - 1, counted.best_cost)
+        if counted.best_cost <= 0.0:
+            raise StopIteration  # g(V) = 0 cannot be improved
+
+    message = "max_iterations = 0"
+    iterations = 0
+    if max_iterations > 0:
+        result = minimize(
+            counted,
+            V0.ravel(),
+            method="Nelder-Mead",
+            callback=on_iteration,
+            options={
+                "maxiter": int(max_iterations),
+                "maxfev": 1_000_000,
+                "initial_simplex": fminsearch_simplex(V0.ravel(), initial_step),
+                "xatol": float(xatol),
+                "fatol": float(fatol),
+                "adaptive": False,
+            },
+        )
+        message = "g(V) = 0 reached" if counted.best_cost <= 0.0 else str(result.message)
+        iterations = len(history) - 1
+    seconds = time.perf_counter() - start
+    best = V0.ravel() if counted.best_x is None else counted.best_x
+    return OptimizationResult(
+        V=best.reshape(shape).copy(),
+        cost=float(counted.best_cost),
+        initial_cost=float(initial_cost),
+        iterations=iterations,
+        evaluations=counted.evaluations,
+        seconds=seconds,
+        history=np.array(history),
+        V0=V0,
+        method="nelder-mead",
+        message=message,
+    )
+
+
+def cmaes(
+    scenario,
+    V0=None,
+    max_iterations: int = 200,
+    *,
+    cost_model=None,
+    sigma0: float = 0.03,
+    population: int | None = None,
+    seed: int = 0,
+    max_evaluations: int | None = None,
+    callback: Callable[[int, float], None] | None = None,
+) -> OptimizationResult:
+    """Minimize g(V) (39) with a (mu/mu_w, lambda)-CMA-ES started at V0.
+
+    The strategy samples ``lambda`` candidates ``x_k = m + sigma B D z_k`` (z standard normal)
+    per generation, recombines the best ``mu = lambda / 2`` with log-decreasing weights, and
+    adapts the step size by cumulative step-size adaptation and the covariance C = B D^2 B^T by
+    rank-one plus rank-mu updates, with the default constants of Hansen's tutorial. Ties in
+    g(V) (frequent: g counts points) are broken by the candidate order, which is seeded.
+
+    Args:
+        scenario: the scenario.
+        V0: initial mean (n, 3); default V_ini from the rest VRPs (36).
+        max_iterations: generations.
+        cost_model: a :class:`~dcm_gym.planning.cost.CostModel`; default the cached one.
+        sigma0: initial step size, m (3 cm).
+        population: lambda; default ``4 + floor(3 ln d)`` with d = 3 n.
+        seed: seed of the sampling; equal seeds give equal results.
+        max_evaluations: optional cap on g(V) evaluations.
+        callback: called as ``callback(generation, best_cost)`` after every generation.
+
+    Returns:
+        The :class:`OptimizationResult` with the best V evaluated.
+    """
+    model, V0 = _setup(scenario, V0, cost_model, max_iterations)
+    if not (np.isfinite(sigma0) and sigma0 > 0):
+        raise InvalidArgumentError(f"sigma0: must be > 0, got {sigma0}")
+    d = V0.size
+    lam = 4 + int(3 * math.log(d)) if population is None else int(population)
+    if lam < 2:
+        raise InvalidArgumentError(f"population: must be >= 2, got {population}")
+    budget = math.inf if max_evaluations is None else int(max_evaluations)
+    rng = np.random.default_rng(seed)
+    mu = lam // 2
+    weights = math.log(mu + 0.5) - np.log(np.arange(1, mu + 1))
+    weights /= weights.sum()
+    mu_eff = 1.0 / float(np.sum(weights**2))
+    c_sigma = (mu_eff + 2.0) / (d + mu_eff + 5.0)
+    d_sigma = 1.0 + 2.0 * max(0.0, math.sqrt((mu_eff - 1.0) / (d + 1.0)) - 1.0) + c_sigma
+    c_c = (4.0 + mu_eff / d) / (d + 4.0 + 2.0 * mu_eff / d)
+    c_1 = 2.0 / ((d + 1.3) ** 2 + mu_eff)
+    c_mu = min(1.0 - c_1, 2.0 * (mu_eff - 2.0 + 1.0 / mu_eff) / ((d + 2.0) ** 2 + mu_eff))
+    chi_n = math.sqrt(d) * (1.0 - 1.0 / (4.0 * d) + 1.0 / (21.0 * d * d))
+
+    shape = V0.shape
+    start = time.perf_counter()
+    counted = _Counted(model.cost, shape)
+    initial_cost = counted(V0.ravel())
+    history = [initial_cost]
+    mean = V0.ravel().copy()
+    sigma = float(sigma0)
+    p_sigma = np.zeros(d)
+    p_c = np.zeros(d)
+    C = np.eye(d)
+    B = np.eye(d)
+    D = np.ones(d)
+    inv_sqrt_C = np.eye(d)
+    eigen_age = 0
+    message = "max_iterations reached"
+    generation = 0
+    for generation in range(1, max_iterations + 1):
+        if counted.evaluations + lam > budget:
+            message = "max_evaluations reached"
+            generation -= 1
+            break
+        z = rng.standard_normal((lam, d))
+        y = (z * D) @ B.T
+        x = mean + sigma * y
+        values = np.array([counted(xk) for xk in x])
+        order = np.argsort(values, kind="stable")[:mu]
+        y_w = weights @ y[order]
+        mean = mean + sigma * y_w
+        p_sigma = (1 - c_sigma) * p_sigma + math.sqrt(c_sigma * (2 - c_sigma) * mu_eff) * (
+            inv_sqrt_C @ y_w
+        )
+        norm_ps = float(np.linalg.norm(p_sigma))
+        h_sigma = (
+            norm_ps / math.sqrt(1 - (1 - c_sigma) ** (2 * generation))
+            < (1.4 + 2.0 / (d + 1.0)) * chi_n
+        )
+        p_c = (1 - c_c) * p_c + (h_sigma * math.sqrt(c_c * (2 - c_c) * mu_eff)) * y_w
+        rank_mu = (y[order].T * weights) @ y[order]
+        delta = (1 - h_sigma) * c_c * (2 - c_c)
+        C = (1 - c_1 - c_mu) * C + c_1 * (np.outer(p_c, p_c) + delta * C) + c_mu * rank_mu
+        sigma *= math.exp((c_sigma / d_sigma) * (norm_ps / chi_n - 1.0))
+        sigma = min(sigma, 1.0)
+        eigen_age += lam
+        if eigen_age > lam / (c_1 + c_mu) / d / 10.0:
+            eigen_age = 0
+            C = np.triu(C) + np.triu(C, 1).T
+            eigenvalues, B = np.linalg.eigh(C)
+            D = np.sqrt(np.maximum(eigenvalues, 1e-20))
+            inv_sqrt_C = (B / D) @ B.T
+        history.append(counted.best_cost)
+        if callback is not None:
+            callback(generation, counted.best_cost)
+        if counted.best_cost <= 0.0:
+            message = "g(V) = 0 reached"
+            break
+        if sigma * float(D.max()) < 1e-6:
+            message = "step size below 1e-6 m"
+            break
+    seconds = time.perf_counter() - start
+    return OptimizationResult(
+        V=counted.best_x.reshape(shape).copy(),
+        cost=float(counted.best_cost),
+        initial_cost=float(initial_cost),
+        iterations=int(generation),
+        evaluations=counted.evaluations,
+        seconds=seconds,
+        history=np.array(history),
+        V0=V0,
+        method="cmaes",
+        message=message,
+    )

@@ -1,0 +1,262 @@
+"""Rest VRPs of eq. (36): one CoM rest position per stance.
+
+For each stance sigma_i the paper finds a VRP waypoint v_i that can serve as CoM rest position,
+i.e. a CoM at which the stance can supply the gravity compensation wrench
+``w_d = [-m g; 0] = [0, 0, m g, 0, 0, 0]``, by minimizing
+
+    ||eps_sigma(x)||^2_{Q_d} + ||w_sigma(x)||^2_{Q_sigma} + ||x_z - dz||^2_{Q_z}        (36)
+
+where ``w_sigma(x)`` are the contact wrenches of QP (34) and ``eps`` its residual (35).
+
+Weights (diagonal, on dimensionless quantities; see :class:`RestWeights`):
+
+- Forces are divided by the weight m g, torques by ``m g * torque_length`` (0.1 m, about half
+  a foot length), heights by ``height_length`` (0.1 m), so every term is O(1) for typical
+  deviations and the defaults do not depend on the robot's mass.
+- ``Q_d`` (``residual = 1e3``) is large: the first term is the only one that encodes
+  feasibility, and a residual of 1 % of the weight must outweigh any preference of the other
+  terms. Inside the static-equilibrium region it vanishes.
+- ``Q_sigma`` weighs what the paper says the term is for: tangential forces (``tangential = 1``)
+  and contact torques (``torque = 1``, which centres each contact's centre of pressure); the
+  normal forces, which must carry the weight anyway, get a small weight (``normal = 1e-3``)
+  that only keeps ``Q_sigma`` positive definite.
+- ``Q_z`` (``height = 1``): a 10 cm height error costs as much as a 10 % of weight tangential
+  force. ``dz`` is measured from the stance's mean foot height (from all contacts when the
+  stance has no foot), which equals the paper's ``x_z - dz`` on flat ground at z = 0 and keeps
+  the CoM height meaningful on stairs.
+- One term beyond the paper (``reach = 1e3`` per (1 cm)^2... see :class:`RestWeights`): the
+  paper defines v_i as a *feasible* CoM position, which includes kinematic feasibility; a
+  squared hinge on the CoM-to-contact distances leaving the robot's reach (shrunk by
+  ``reach_margin``) keeps v_i inside the reach. It vanishes for every stance where the three
+  paper terms already place v_i within reach.
+
+The problem is solved per stance with ``scipy.optimize.minimize(method="Nelder-Mead")``, the
+counterpart of Matlab's fminsearch that the paper used (0.43 s for its four stances), started at
+the stance's mean foot position raised by dz.
+"""
+
+from __future__ import annotations
+
+import time
+import weakref
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import minimize
+
+from dcm_gym.errors import InvalidArgumentError
+
+__all__ = [
+    "RestWeights",
+    "RestVrps",
+    "solve_rest_vrps",
+    "rest_vrps",
+    "rest_objective",
+    "scenario_feasibility",
+]
+
+
+@dataclass(frozen=True)
+class RestWeights:
+    """Diagonal weights of eq. (36) on dimensionless terms (see the module docstring).
+
+    Attributes:
+        residual: Q_d on the residual (35) divided by m g (torques by m g * torque_length).
+        tangential: Q_sigma on the contact tangential forces divided by m g.
+        normal: Q_sigma on the contact normal forces divided by m g (small, keeps Q_sigma PD).
+        torque: Q_sigma on the contact torques divided by m g * torque_length.
+        height: Q_z on ``(x_z - z_ref) / height_length``.
+        reach: weight of the squared reach violation divided by ``height_length`` (not in the
+            paper; 0 disables it).
+        torque_length: length scale of torques, m.
+        height_length: length scale of heights and reach violations, m.
+        reach_margin: the reach interval is shrunk by this much on both sides, m.
+    """
+
+    residual: float = 1e3
+    tangential: float = 1.0
+    normal: float = 1e-3
+    torque: float = 1.0
+    height: float = 1.0
+    reach: float = 1e3
+    torque_length: float = 0.1
+    height_length: float = 0.1
+    reach_margin: float = 0.02
+
+    def __post_init__(self) -> None:
+        for name in ("residual", "tangential", "normal", "torque", "height", "reach"):
+            value = getattr(self, name)
+            if not np.isfinite(value) or value < 0:
+                raise InvalidArgumentError(f"weights.{name}: must be finite and >= 0, got {value}")
+        for name in ("torque_length", "height_length"):
+            value = getattr(self, name)
+            if not np.isfinite(value) or value <= 0:
+                raise InvalidArgumentError(f"weights.{name}: must be > 0, got {value}")
+        if not np.isfinite(self.reach_margin) or self.reach_margin < 0:
+            raise InvalidArgumentError("weights.reach_margin: must be >= 0")
+
+
+@dataclass(frozen=True)
+class RestVrps:
+    """Result of :func:`solve_rest_vrps`.
+
+    Attributes:
+        vrps: rest VRPs v_i, one row per stance, (n_stances, 3), world frame, m.
+        objective: value of eq. (36) (plus the reach term) at each v_i, (n_stances,).
+        feasible: whether each v_i is a feasible rest CoM (kinematic and dynamic FEASIBLE
+            with the gravity compensation wrench), bool (n_stances,).
+        evaluations: objective evaluations per stance, int (n_stances,).
+        seconds: wall-clock time of the whole solve, s (paper: 0.43 s with fminsearch).
+    """
+
+    vrps: np.ndarray
+    objective: np.ndarray
+    feasible: np.ndarray
+    evaluations: np.ndarray
+    seconds: float
+
+
+def _reference_height(stance, delta_z: float) -> float:
+    feet = [c.position[2] for c in stance.contacts if c.kind == "foot"]
+    heights = feet if feet else [c.position[2] for c in stance.contacts]
+    return float(np.mean(heights)) + delta_z
+
+
+def _start_point(stance, delta_z: float) -> np.ndarray:
+    feet = [c.position for c in stance.contacts if c.kind == "foot"]
+    points = np.array(feet if feet else [c.position for c in stance.contacts])
+    start = points.mean(axis=0)
+    start[2] = _reference_height(stance, delta_z)
+    return start
+
+
+def rest_objective(x, stance, feasibility, weights: RestWeights | None = None) -> float:
+    """Objective of eq. (36) (plus the reach term) at a CoM candidate x.
+
+    Args:
+        x: CoM candidate (3,), world frame, m.
+        stance: the stance sigma_i.
+        feasibility: a ``WrenchFeasibility`` for the scenario's robot.
+        weights: term weights; default :class:`RestWeights`.
+
+    Returns:
+        The objective value (dimensionless, >= 0).
+    """
+    weights = RestWeights() if weights is None else weights
+    robot = feasibility.robot
+    x = np.asarray(x, dtype=np.float64)
+    weight = robot.weight
+    scale_t = weight * weights.torque_length
+    dist = feasibility.distribute(x, stance, robot.weight_wrench)
+    residual = dist.residual
+    value = weights.residual * (
+        float(residual[:3] @ residual[:3]) / weight**2
+        + float(residual[3:] @ residual[3:]) / scale_t**2
+    )
+    w = dist.wrenches
+    value += weights.tangential * float(np.sum(w[:, :2] ** 2)) / weight**2
+    value += weights.normal * float(np.sum(w[:, 2] ** 2)) / weight**2
+    value += weights.torque * float(np.sum(w[:, 3:] ** 2)) / scale_t**2
+    z_ref = _reference_height(stance, robot.delta_z)
+    value += weights.height * ((x[2] - z_ref) / weights.height_length) ** 2
+    if weights.reach > 0:
+        reach = robot.reach
+        excess = 0.0
+        for contact in stance.contacts:
+            low, high = reach[contact.kind]
+            d = float(np.linalg.norm(x - contact.position))
+            low_m = low + weights.reach_margin
+            high_m = high - weights.reach_margin
+            excess += max(0.0, low_m - d) ** 2 + max(0.0, d - high_m) ** 2
+        value += weights.reach * excess / weights.height_length**2
+    return value
+
+
+_FEASIBILITY: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+_REST: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
+def scenario_feasibility(scenario):
+    """The cached ``WrenchFeasibility`` of a scenario's robot (piqp default backend)."""
+    from dcm_gym.contacts import WrenchFeasibility
+
+    checker = _FEASIBILITY.get(scenario)
+    if checker is None:
+        checker = WrenchFeasibility(scenario.robot)
+        _FEASIBILITY[scenario] = checker
+    return checker
+
+
+def solve_rest_vrps(
+    scenario,
+    weights: RestWeights | None = None,
+    *,
+    feasibility=None,
+    max_evaluations: int = 600,
+) -> RestVrps:
+    """Solve eq. (36) for every stance of a scenario with Nelder-Mead.
+
+    Args:
+        scenario: a :class:`~dcm_gym.scenarios.Scenario` (``.stances``, ``.robot``).
+        weights: term weights; default :class:`RestWeights`.
+        feasibility: a ``WrenchFeasibility``; default one cached per scenario.
+        max_evaluations: objective evaluations allowed per stance.
+
+    Returns:
+        The rest VRPs, their objective values, feasibility flags and the solve time.
+    """
+    weights = RestWeights() if weights is None else weights
+    if not isinstance(weights, RestWeights):
+        raise InvalidArgumentError(f"weights: expected RestWeights, got {type(weights).__name__}")
+    if isinstance(max_evaluations, bool) or int(max_evaluations) < 10:
+        raise InvalidArgumentError(f"max_evaluations: must be >= 10, got {max_evaluations}")
+    feasibility = scenario_feasibility(scenario) if feasibility is None else feasibility
+    robot = feasibility.robot
+    start_time = time.perf_counter()
+    count = len(scenario.stances)
+    vrps = np.zeros((count, 3))
+    objective = np.zeros(count)
+    evaluations = np.zeros(count, dtype=np.int64)
+    feasible = np.zeros(count, dtype=bool)
+    for k, stance in enumerate(scenario.stances):
+        x0 = _start_point(stance, robot.delta_z)
+        simplex = np.vstack([x0, x0 + 0.05 * np.eye(3)])
+        result = minimize(
+            rest_objective,
+            x0,
+            args=(stance, feasibility, weights),
+            method="Nelder-Mead",
+            options={
+                "initial_simplex": simplex,
+                "xatol": 1e-4,
+                "fatol": 1e-7,
+                "maxfev": int(max_evaluations),
+            },
+        )
+        vrps[k] = result.x
+        objective[k] = float(result.fun)
+        evaluations[k] = int(result.nfev)
+        feasible[k] = feasibility.feasible(result.x, stance, robot.weight_wrench)
+    seconds = time.perf_counter() - start_time
+    return RestVrps(vrps, objective, feasible, evaluations, seconds)
+
+
+def rest_vrps(scenario, weights: RestWeights | None = None) -> np.ndarray:
+    """Rest VRPs of eq. (36), one per stance, (n_stances, 3), world frame, m.
+
+    Results for the default weights are cached per scenario object.
+
+    Args:
+        scenario: the scenario.
+        weights: term weights; default :class:`RestWeights`.
+
+    Returns:
+        A fresh copy of the rest VRPs.
+    """
+    if weights is None:
+        cached = _REST.get(scenario)
+        if cached is None:
+            cached = solve_rest_vrps(scenario)
+            _REST[scenario] = cached
+        return cached.vrps.copy()
+    return solve_rest_vrps(scenario, weights).vrps

@@ -1,0 +1,93 @@
+"""Scenarios of the VRP placement problem: shipped YAML files and a seeded generator.
+
+- :func:`names` / :func:`load`: the scenarios shipped in ``dcm_gym/scenarios/data`` (also
+  reachable as ``configs/scenarios`` in the repository): ``toro_hemisphere`` (the paper's
+  Section VI case), ``flat_walk``, ``stairs_up`` and ``wall_support``.
+- :func:`generate`, :func:`training`, :func:`held_out`: random hand-supported multi-contact
+  sequences over uneven terrain, with disjoint training and held-out seed ranges.
+- :class:`Scenario` and the YAML schema (:mod:`dcm_gym.scenarios.scenario`).
+"""
+
+from __future__ import annotations
+
+from importlib import resources
+from pathlib import Path
+
+from dcm_gym.errors import ScenarioError
+from dcm_gym.scenarios.generator import (
+    HELD_OUT_SEED_START,
+    generate,
+    held_out,
+    held_out_seeds,
+    training,
+    training_seeds,
+)
+from dcm_gym.scenarios.scenario import (
+    Scenario,
+    contact_frame,
+    scenario_from_dict,
+    scenario_from_yaml,
+    scenario_to_dict,
+)
+
+__all__ = [
+    "HELD_OUT_SEED_START",
+    "Scenario",
+    "contact_frame",
+    "data_dir",
+    "generate",
+    "held_out",
+    "held_out_seeds",
+    "load",
+    "names",
+    "scenario_from_dict",
+    "scenario_from_yaml",
+    "scenario_to_dict",
+    "training",
+    "training_seeds",
+]
+
+
+def data_dir() -> Path:
+    """Folder of the shipped scenario YAML files (inside the installed package)."""
+    return Path(str(resources.files("dcm_gym.scenarios") / "data"))
+
+
+def names() -> list[str]:
+    """Names of the shipped scenarios, sorted."""
+    return sorted(p.stem for p in data_dir().glob("*.yaml"))
+
+
+def load(name_or_path: str | Path) -> Scenario:
+    """Load a shipped scenario by name, or any scenario YAML file by path.
+
+    Args:
+        name_or_path: a name from :func:`names` (for example ``"toro_hemisphere"``), or a path
+            to a ``.yaml`` file. ``"random-<seed>"`` returns :func:`generate` of that seed.
+
+    Returns:
+        The validated scenario.
+
+    Raises:
+        ScenarioError: unknown name, missing file, or a malformed file (the message names
+            the offending field).
+    """
+    if isinstance(name_or_path, Scenario):
+        return name_or_path
+    if not isinstance(name_or_path, str | Path):
+        raise ScenarioError(
+            f"name_or_path: expected a scenario name or path, got {type(name_or_path).__name__}"
+        )
+    text = str(name_or_path)
+    path = Path(text)
+    if path.suffix in (".yaml", ".yml") or path.is_file():
+        return scenario_from_yaml(path)
+    if text.startswith("random-") and text[len("random-") :].isdigit():
+        return generate(int(text[len("random-") :]))
+    shipped = data_dir() / f"{text}.yaml"
+    if not shipped.is_file():
+        raise ScenarioError(
+            f"name_or_path: unknown scenario {text!r}; shipped scenarios are {names()} "
+            "(or give a path to a .yaml file, or 'random-<seed>')"
+        )
+    return scenario_from_yaml(shipped)
