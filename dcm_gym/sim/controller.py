@@ -41,6 +41,7 @@ class ControllerGains:
         dcm_gain: DCM convergence rate k, 1/s.
         torso_stiffness: torso orientation stiffness, N m/rad.
         torso_damping: torso angular damping, N m s/rad.
+        max_torso_moment: bound on the norm of the torso PD moment, N m.
         swing_stiffness: swing end-point stiffness, N/m.
         swing_damping: swing end-point damping, N s/m.
         swing_rot_stiffness: swing end orientation stiffness, N m/rad.
@@ -52,15 +53,19 @@ class ControllerGains:
         swing_height: default swing apex above the higher end of the path, m.
         obstacle_clearance: extra apex height above obstacles near the path, m.
         press_depth: the swing target lies this far below the contact surface, m.
+        support_scale: the controller's QP uses contact rectangles shrunk by this factor (the
+            commanded centre of pressure keeps away from the edges of the real feet).
+        friction_scale: the controller's QP uses the friction coefficients times this factor.
     """
 
     dcm_gain: float = 4.0
-    torso_stiffness: float = 1200.0
-    torso_damping: float = 120.0
+    torso_stiffness: float = 800.0
+    torso_damping: float = 100.0
+    max_torso_moment: float = 100.0
     swing_stiffness: float = 3000.0
     swing_damping: float = 90.0
-    swing_rot_stiffness: float = 200.0
-    swing_rot_damping: float = 10.0
+    swing_rot_stiffness: float = 60.0
+    swing_rot_damping: float = 1.5
     posture_stiffness: float = 80.0
     posture_damping: float = 6.0
     joint_damping: float = 0.5
@@ -68,6 +73,8 @@ class ControllerGains:
     swing_height: float = 0.07
     obstacle_clearance: float = 0.06
     press_depth: float = 0.004
+    support_scale: float = 0.75
+    friction_scale: float = 0.8
 
 
 @dataclass
@@ -89,38 +96,43 @@ class ControlOutput:
     commanded_vrp: np.ndarray | None = None
 
 
+#: Per-joint scale of the posture gains (proximal 3, extension, distal 2): the distal joints
+#: carry only the light end box.
+_POSTURE_SCALE = np.array([1.0, 1.0, 1.0, 1.0, 0.1, 0.1])
+
+
 def _smooth5(u):
     u = np.clip(u, 0.0, 1.0)
     return u * u * u * (10.0 + u * (-15.0 + 6.0 * u))
 
 
-def swing_point(swing_from, swing_to, height: float, tau: float) -> np.ndarray:
+def swing_point(swing_from, swing_to, height: float, tau: float, rise: float = 0.3) -> np.ndarray:
     """Point of a raised minimum-jerk swing path at normalized time ``tau`` in [0, 1].
 
-    The end first rises (to ``height`` above the higher end point within the first 30 % of the
-    swing), moves across between 25 % and 75 %, and descends over the last 30 %; every component
-    has zero velocity and acceleration at both ends.
+    The end first rises (to ``height`` above the higher end point within the first ``rise``
+    share of the swing), moves across between ``rise - 0.05`` and ``1.05 - rise`` (never
+    earlier than 5 % or later than 95 %), and descends over the last ``rise`` share; every
+    component has zero velocity and acceleration at both ends.
 
     Args:
         swing_from: start point (3,), m.
         swing_to: end point (3,), m.
         height: apex above ``max(z_from, z_to)``, m.
         tau: normalized time.
+        rise: share of the swing spent rising (and descending), in (0.1, 0.5).
 
     Returns:
         The point (3,), m.
     """
     p0 = np.asarray(swing_from, dtype=float)
     p1 = np.asarray(swing_to, dtype=float)
-    across = _smooth5((tau - 0.25) / 0.5)
-    rise = _smooth5(tau / 0.3)
-    fall = _smooth5((1.0 - tau) / 0.3)
+    begin = max(rise - 0.05, 0.05)
+    across = _smooth5((tau - begin) / (1.0 - 2.0 * begin))
+    up = _smooth5(tau / rise)
+    down = _smooth5((1.0 - tau) / rise)
     top = max(p0[2], p1[2]) + height
     point = p0 + across * (p1 - p0)
-    # vertical: from z0 up to top, hold, down to z1
-    z_up = p0[2] + rise * (top - p0[2])
-    z_down = p1[2] + fall * (top - p1[2])
-    point[2] = z_up if tau < 0.5 else z_down
+    point[2] = p0[2] + up * (top - p0[2]) if tau < 0.5 else p1[2] + down * (top - p1[2])
     return point
 
 
@@ -188,19 +200,23 @@ class WholeBodyController:
         force = self.mass * (state.com - v_cmd) / self.b**2 - self.mass * self.gravity
         err = rotation_error(self.torso_rotation, state.base_rotation)
         moment = g.torso_stiffness * err - g.torso_damping * state.base_angular_velocity
+        size = float(np.linalg.norm(moment))
+        if size > g.max_torso_moment:
+            moment *= g.max_torso_moment / size
         return np.concatenate([force, moment]), v_cmd
 
     def _distribute(self, com, stance: Stance, wrench) -> tuple[dict[bytes, np.ndarray], float]:
         """Contact key -> world wrench (6,) at the contact point, and the residual norm."""
         cached = self._generators.get(stance.key)
         if cached is None:
-            qp = self.feasibility.qp(stance)
+            margin = self._control_stance(stance)
+            qp = self.feasibility.qp(margin)
             gens, start = [], 0
-            for contact in stance:
+            for original, contact in zip(stance, margin, strict=True):
                 gen = contact_wrench_generators(contact)
                 rot = np.asarray(contact.rotation)
                 world = np.vstack([rot @ gen[:3], rot @ gen[3:]])
-                gens.append((contact.key, world, slice(start, start + gen.shape[1])))
+                gens.append((original.key, world, slice(start, start + gen.shape[1])))
                 start += gen.shape[1]
             cached = (qp, gens)
             self._generators[stance.key] = cached
@@ -213,6 +229,25 @@ class WholeBodyController:
         residual = solution.residual.copy()
         residual[3:] /= self.feasibility.torque_scale
         return out, float(np.linalg.norm(residual))
+
+    def _control_stance(self, stance: Stance) -> Stance:
+        """The stance with shrunk rectangles and reduced friction used by the controller."""
+        g = self.gains
+        contacts = []
+        for c in stance:
+            half = None if c.half_extents is None else g.support_scale * np.asarray(c.half_extents)
+            contacts.append(
+                Contact(
+                    c.position,
+                    c.rotation,
+                    half_extents=half,
+                    friction=g.friction_scale * c.friction,
+                    max_normal_force=c.max_normal_force,
+                    name=c.name,
+                    kind=c.kind,
+                )
+            )
+        return Stance(contacts)
 
     def contact_wrenches(self, t: float, com, wrench) -> tuple[dict[bytes, np.ndarray], float]:
         """Distributed contact wrenches at time t, blended across stance changes."""
@@ -282,8 +317,9 @@ class WholeBodyController:
         dt = 1e-3
         tau0 = np.clip((t - swing.start) / span, 0.0, 1.0)
         tau1 = np.clip((t + dt - swing.start) / span, 0.0, 1.0)
-        p_des = swing_point(p0, target, height, tau0)
-        p_next = swing_point(p0, target, height, tau1)
+        rise = 0.3 if height > g.swing_height + 1e-9 else 0.15
+        p_des = swing_point(p0, target, height, tau0, rise)
+        p_next = swing_point(p0, target, height, tau1, rise)
         v_des = (p_next - p_des) / dt
         rel = _log_rotation(r0.T @ r1)
         r_des = r0 @ _rodrigues(_smooth5(tau0) * rel)

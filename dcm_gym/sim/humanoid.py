@@ -163,7 +163,7 @@ class HumanoidSpec:
         hip_height = com_height - 0.08
         ankle = 0.07
         leg_length = hip_height - ankle
-        leg_masses = tuple(scale * m for m in (0.3, 0.3, 2.5, 1.5, 0.2, 1.0))
+        leg_masses = tuple(scale * m for m in (0.2, 0.2, 1.6, 1.0, 0.1, 0.8))
         arm_masses = tuple(scale * m for m in (0.2, 0.2, 1.0, 0.8, 0.1, 0.4))
         leg_limits = (250.0, 400.0, 400.0, 2500.0, 300.0, 200.0)
         arm_limits = (100.0, 150.0, 150.0, 1200.0, 100.0, 100.0)
@@ -347,6 +347,8 @@ def _limb_xml(limb: LimbSpec) -> list[str]:
         revolute = [(-1.5, 1.5), (-1.6, 1.6), (-2.6, 2.6), None, (-1.6, 1.6), (-1.2, 1.2)]
     m = limb.masses
     hx, hy, hz = limb.end_half_extents
+    # floor on the end box inertia: keeps the distal joints well conditioned at a 1 kHz step
+    floor = 0.01 if limb.kind == "foot" else 0.005
     box_centre = (0.0, 0.0, -(limb.end_height - hz))
     links = [
         _link(names[0] + "_link", m[0], (3e-4, 3e-4, 3e-4)),
@@ -375,7 +377,7 @@ def _limb_xml(limb: LimbSpec) -> list[str]:
         _link(
             names[5] + "_link",
             m[5],
-            _box_inertia(m[5], hx, hy, hz),
+            tuple(max(v, floor) for v in _box_inertia(m[5], hx, hy, hz)),
             com=box_centre,
             visuals=[_box_xml(box_centre, (hx, hy, hz), end_colour)],
             collisions=[_box_xml(box_centre, (hx, hy, hz), end_colour, collision=True)],
