@@ -12,6 +12,7 @@ except for wrenches within about ``tolerance`` of the cone's boundary.
 
 from __future__ import annotations
 
+import warnings
 from collections import OrderedDict
 from dataclasses import dataclass
 
@@ -20,6 +21,7 @@ import numpy as np
 from dcm_gym._validation import as_float_array, as_point, positive_scalar
 from dcm_gym.contacts.cones import contact_wrench_generators
 from dcm_gym.contacts.contact import Stance
+from dcm_gym.contacts.polytope import PolytopeTooLargeError, WrenchPolytope
 from dcm_gym.contacts.qp import StanceQP
 from dcm_gym.contacts.robot import RobotModel
 from dcm_gym.errors import InvalidArgumentError, ShapeError
@@ -79,7 +81,7 @@ class WrenchFeasibility:
         self,
         robot: RobotModel,
         tolerance: float = 1e-3,
-        backend: str = "qp",
+        backend: str = "polytope",
         torque_scale: float = 1.0,
         regularization: float = 1e-9,
     ) -> None:
@@ -91,7 +93,7 @@ class WrenchFeasibility:
         self.torque_scale = positive_scalar("torque_scale", torque_scale)
         self.regularization = positive_scalar("regularization", regularization)
         self._qps: OrderedDict[bytes, StanceQP] = OrderedDict()
-        self._polytopes: OrderedDict[bytes, object] = OrderedDict()
+        self._polytopes: OrderedDict[bytes, WrenchPolytope | None] = OrderedDict()
 
     # ------------------------------------------------------------------ helpers
     @staticmethod
@@ -107,13 +109,13 @@ class WrenchFeasibility:
 
     def _cached(self, cache: OrderedDict, stance: Stance, build):
         key = stance.key
-        item = cache.get(key)
-        if item is None:
+        if key not in cache:
             item = build(stance)
             cache[key] = item
             if len(cache) > _CACHE_SIZE:
                 cache.popitem(last=False)
         else:
+            item = cache[key]
             cache.move_to_end(key)
         return item
 
@@ -236,7 +238,10 @@ class WrenchFeasibility:
                 sol = qp.solve(xa[i], wa[i])
                 out[i] = self._residual_norm(sol.residual) <= self.absolute_tolerance
             return out
-        return self.polytope(stance).contains(xa, wa, self.absolute_tolerance)
+        polytope = self.polytope(stance)
+        if polytope is None:  # too large for the double description: exact piqp fallback
+            return self.dynamically_feasible_batch(xa, stance, wa, backend="qp")
+        return polytope.contains(xa, wa, self.absolute_tolerance)
 
     def feasible_batch(self, X, stance: Stance, W, backend: str | None = None) -> np.ndarray:
         """FEASIBLE for many points: kinematic and dynamic feasibility, bool (k,).
@@ -250,13 +255,19 @@ class WrenchFeasibility:
             ok[idx] = self.dynamically_feasible_batch(xa[idx], stance, wa[idx], backend=backend)
         return ok
 
-    def polytope(self, stance: Stance):
-        """The cached wrench polytope of a stance (fast path)."""
-        from dcm_gym.contacts.polytope import WrenchPolytope
+    def polytope(self, stance: Stance) -> WrenchPolytope | None:
+        """The cached wrench polytope of a stance (fast path).
 
+        Returns ``None`` (after one warning) for stances whose bounded-normal-force polytope is
+        too large for the double description (see :class:`WrenchPolytope`); their batches are
+        then answered by the piqp path.
+        """
         stance = _check_stance(stance)
-        return self._cached(
-            self._polytopes,
-            stance,
-            lambda s: WrenchPolytope(s, self.robot.weight, torque_scale=self.torque_scale),
-        )
+        return self._cached(self._polytopes, stance, self._build_polytope)
+
+    def _build_polytope(self, stance: Stance) -> WrenchPolytope | None:
+        try:
+            return WrenchPolytope(stance, self.robot.weight, torque_scale=self.torque_scale)
+        except PolytopeTooLargeError as exc:
+            warnings.warn(f"{exc}; falling back to the piqp path", RuntimeWarning, stacklevel=3)
+            return None

@@ -1,0 +1,252 @@
+"""Fast exact feasibility: the stance's wrench set in halfspace form (Section V future work).
+
+For a stance, the total wrenches its contacts can produce about a fixed reference point
+``p_ref`` form a polyhedron ``H_w = {A w <= b, E w = e}``: a cone when every contact's normal
+force is unbounded, a bounded polytope along the directions limited by finite
+``max_normal_force``. It is computed once per stance by double description (generators ->
+facets): the generators ``[f; tau]`` of all contacts' wrench cones (rays) and the Minkowski sum
+of the finite contacts' polytopes ``conv(0, f_max g_j)`` (points) are homogenized to a cone in
+R^7, whose facets come from the convex hull of ``{0}`` and the normalized generators (facets
+through the origin), computed in the generators' linear span so that lower-dimensional sets
+(a single point contact, two point contacts, coplanar or collinear contacts) are handled exactly:
+directions outside the span become equality rows.
+
+A wrench ``[f; tau]`` needed about the CoM x is moved to the reference,
+``tau_ref = tau + (x - p_ref) x f``, and tested against all rows by one matrix product.
+Wrenches are normalized by the robot weight m g (torques also by the length scale L), and each
+row is scaled to unit norm, so a row's value is the signed distance to that facet in units of
+m g.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.spatial import ConvexHull, QhullError
+
+from dcm_gym._validation import as_float_array
+from dcm_gym.contacts.contact import Stance
+from dcm_gym.contacts.qp import stance_generators
+from dcm_gym.errors import ShapeError, SolverError
+
+__all__ = [
+    "MAX_VERTICES",
+    "PolytopeTooLargeError",
+    "WrenchPolytope",
+    "cone_halfspaces",
+    "extreme_points",
+]
+
+#: Default bound on the vertices of the Minkowski sum of bounded contacts (see WrenchPolytope).
+MAX_VERTICES = 300
+
+
+class PolytopeTooLargeError(SolverError):
+    """The bounded-normal-force polytope has too many vertices for the double description."""
+
+
+_RANK_RTOL = 1e-9
+_ORIGIN_TOL = 1e-9
+_CHUNK = 1 << 22  # entries of the (points x rows) product evaluated at once
+
+
+def _span(points: np.ndarray, rtol: float = _RANK_RTOL) -> tuple[np.ndarray, np.ndarray]:
+    """Orthonormal bases ``(U (D, r), C (D - r, D))`` of the row span and its complement."""
+    dim = points.shape[1]
+    if points.shape[0] == 0:
+        return np.zeros((dim, 0)), np.eye(dim)
+    _, sing, vt = np.linalg.svd(points, full_matrices=True)
+    if sing.size == 0 or sing[0] <= 0.0:
+        return np.zeros((dim, 0)), np.eye(dim)
+    rank = int(np.sum(sing > rtol * sing[0]))
+    return vt[:rank].T, vt[rank:]
+
+
+def _hull(points: np.ndarray) -> ConvexHull:
+    try:
+        return ConvexHull(points)
+    except QhullError:
+        try:
+            return ConvexHull(points, qhull_options="QJ")
+        except QhullError as exc:  # pragma: no cover - qhull failure on valid full-rank input
+            raise SolverError(f"qhull failed on the wrench generators: {exc}") from None
+
+
+def _unique_rows(rows: np.ndarray, decimals: int = 9) -> np.ndarray:
+    if rows.shape[0] == 0:
+        return rows
+    _, idx = np.unique(np.round(rows, decimals), axis=0, return_index=True)
+    return rows[np.sort(idx)]
+
+
+def cone_halfspaces(generators) -> tuple[np.ndarray, np.ndarray]:
+    """Halfspace form of the cone spanned by generators: ``{w : A w <= 0, C w = 0}``.
+
+    Works for cones of any dimension (lower-dimensional ones get equality rows) and for cones
+    that contain lines (their lineality needs no row).
+
+    Args:
+        generators: (m, D) array, one generator per row (zero rows are ignored).
+
+    Returns:
+        ``(A (p, D), C (q, D))`` with unit-norm rows.
+    """
+    gens = as_float_array("generators", generators, (None, None))
+    dim = gens.shape[1]
+    norms = np.linalg.norm(gens, axis=1)
+    scale = norms.max() if norms.size else 0.0
+    keep = norms > 1e-12 * max(scale, 1e-300)
+    gens = gens[keep] / norms[keep, None]
+    basis, complement = _span(gens)
+    rank = basis.shape[1]
+    if rank == 0:
+        return np.zeros((0, dim)), complement
+    proj = gens @ basis
+    if rank == 1:
+        h = proj[:, 0]
+        if np.all(h > 0):
+            return -basis.T.copy(), complement
+        if np.all(h < 0):
+            return basis.T.copy(), complement
+        return np.zeros((0, dim)), complement
+    hull = _hull(np.vstack([np.zeros(rank), proj]))
+    eq = hull.equations
+    through_origin = np.abs(eq[:, -1]) <= _ORIGIN_TOL
+    normals = eq[through_origin, :-1]
+    normals /= np.linalg.norm(normals, axis=1, keepdims=True)
+    normals = _unique_rows(normals)
+    return normals @ basis.T, complement
+
+
+def extreme_points(points) -> np.ndarray:
+    """Extreme points of a finite point set (rows), in its affine span; (k, D) -> (j, D)."""
+    pts = as_float_array("points", points, (None, None))
+    if pts.shape[0] <= 1:
+        return pts.copy()
+    center = pts.mean(axis=0)
+    basis, _ = _span(pts - center)
+    rank = basis.shape[1]
+    if rank == 0:
+        return pts[:1].copy()
+    proj = (pts - center) @ basis
+    if rank == 1:
+        return pts[[int(np.argmin(proj[:, 0])), int(np.argmax(proj[:, 0]))]]
+    if proj.shape[0] <= rank + 1:
+        return pts.copy()
+    return pts[np.sort(_hull(proj).vertices)]
+
+
+class WrenchPolytope:
+    """Feasible total wrenches of a stance about a reference point, in halfspace form.
+
+    Args:
+        stance: the stance.
+        weight: robot weight m g in N (normalization).
+        torque_scale: length L in m dividing torques (the same metric as the QP (34)).
+        reference: reference point p_ref (3,) in m; default the mean of the contact points.
+        max_vertices: bound on the vertices of the Minkowski sum of the contacts with finite
+            ``max_normal_force`` (each adds up to 17 candidates per vertex). Unbounded contacts
+            cost nothing here; one or two bounded contacts stay well below the default, three
+            or more bounded rectangles exceed it (their facet enumeration takes many seconds).
+
+    Raises:
+        PolytopeTooLargeError: the bounded part exceeds ``max_vertices``; use the QP instead.
+
+    Attributes:
+        reference: p_ref (3,).
+        A, b: inequality rows ``A w_n <= b`` (p, 6), (p,), unit-norm rows, normalized wrench
+            ``w_n`` about p_ref.
+        E, e: equality rows ``E w_n = e`` (q, 6), (q,).
+    """
+
+    def __init__(
+        self,
+        stance: Stance,
+        weight: float,
+        torque_scale: float = 1.0,
+        reference=None,
+        max_vertices: int = MAX_VERTICES,
+    ) -> None:
+        self.stance = stance
+        self.weight = float(weight)
+        self.torque_scale = float(torque_scale)
+        if reference is None:
+            self.reference = stance.positions.mean(axis=0)
+        else:
+            self.reference = as_float_array("reference", reference, (3,)).copy()
+        forces, torques, owner = stance_generators(stance)
+        torques = (torques - np.cross(self.reference, forces.T).T) / self.torque_scale
+        columns = np.vstack([forces, torques]).T  # (n, 6) normalized wrench per unit lam_n
+        fmax = np.array([c.max_normal_force for c in stance]) / self.weight
+        rays = columns[np.isinf(fmax[owner])]
+        vertices = np.zeros((1, 6))
+        for k in np.flatnonzero(np.isfinite(fmax)):
+            local = np.vstack([np.zeros((1, 6)), fmax[k] * columns[owner == k]])
+            sums = (vertices[:, None, :] + local[None, :, :]).reshape(-1, 6)
+            vertices = extreme_points(sums)
+            if vertices.shape[0] > max_vertices:
+                raise PolytopeTooLargeError(
+                    f"stance {stance}: the bounded-force wrench polytope has more than "
+                    f"{max_vertices} vertices ({vertices.shape[0]} after contact {k})"
+                )
+        self.vertices = vertices
+        self.rays = rays
+        gens = np.vstack(
+            [
+                np.hstack([vertices, np.ones((vertices.shape[0], 1))]),
+                np.hstack([rays, np.zeros((rays.shape[0], 1))]),
+            ]
+        )
+        a7, c7 = cone_halfspaces(gens)
+        a_w, a_t = a7[:, :6], a7[:, 6]
+        nrm = np.linalg.norm(a_w, axis=1)
+        keep = nrm > 1e-9
+        self.A = a_w[keep] / nrm[keep, None]
+        self.b = -a_t[keep] / nrm[keep]
+        e_w, e_t = c7[:, :6], c7[:, 6]
+        nrm = np.linalg.norm(e_w, axis=1)
+        keep = nrm > 1e-9
+        self.E = e_w[keep] / nrm[keep, None]
+        self.e = -e_t[keep] / nrm[keep]
+
+    @property
+    def n_facets(self) -> int:
+        """Number of inequality rows."""
+        return int(self.A.shape[0])
+
+    def normalized_wrenches(self, X, W) -> np.ndarray:
+        """Move CoM wrenches W (k, 6) at CoMs X (k, 3) to p_ref and normalize; (k, 6)."""
+        xa = as_float_array("X", X, (None, 3))
+        wa = as_float_array("W", W)
+        if wa.shape == (6,):
+            wa = np.broadcast_to(wa, (xa.shape[0], 6))
+        if wa.shape != (xa.shape[0], 6):
+            raise ShapeError(f"W: expected shape (6,) or ({xa.shape[0]}, 6), got {wa.shape}")
+        f = wa[:, :3] / self.weight
+        tau = wa[:, 3:] / self.weight + np.cross(xa - self.reference, f)
+        return np.hstack([f, tau / self.torque_scale])
+
+    def violation(self, X, W) -> np.ndarray:
+        """Largest signed facet distance (inequalities) or |equality residual|, in N; (k,).
+
+        Non-positive values mean the wrench lies in the set; positive values are the largest
+        facet violation, a lower bound of the distance to the set (in the QP's metric at p_ref).
+        """
+        w = self.normalized_wrenches(X, W)
+        out = np.full(w.shape[0], -np.inf)
+        rows = max(self.A.shape[0] + self.E.shape[0], 1)
+        step = max(1, _CHUNK // rows)
+        for start in range(0, w.shape[0], step):
+            block = w[start : start + step]
+            worst = np.full(block.shape[0], -np.inf)
+            if self.A.shape[0]:
+                worst = np.max(block @ self.A.T - self.b, axis=1)
+            if self.E.shape[0]:
+                worst = np.maximum(worst, np.max(np.abs(block @ self.E.T - self.e), axis=1))
+            out[start : start + step] = worst
+        if not self.A.shape[0] and not self.E.shape[0]:
+            out[:] = 0.0
+        return out * self.weight
+
+    def contains(self, X, W, atol: float) -> np.ndarray:
+        """Whether each CoM wrench is feasible within ``atol`` N (facet distance); bool (k,)."""
+        return self.violation(X, W) <= atol
