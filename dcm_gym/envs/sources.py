@@ -15,6 +15,7 @@ from __future__ import annotations
 from collections import OrderedDict
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -168,9 +169,17 @@ class GeneratedSource(ScenarioSource):
             split).
         seed: first seed of the split (``dcm_gym.scenarios.training_seeds`` /
             ``held_out_seeds``); pool index ``k`` is generator seed ``seed + k`` of the split.
+        generator_kwargs: keyword arguments of ``dcm_gym.scenarios.generate`` (terrain tilt,
+            step height, number of steps, ...).
     """
 
-    def __init__(self, split: str, pool_size: int, seed: int = 0) -> None:
+    def __init__(
+        self,
+        split: str,
+        pool_size: int,
+        seed: int = 0,
+        generator_kwargs: dict[str, Any] | None = None,
+    ) -> None:
         if split not in SPLITS:
             raise ScenarioError(f"scenario: unknown split {split!r}; expected one of {SPLITS}")
         if int(pool_size) < 1:
@@ -178,6 +187,10 @@ class GeneratedSource(ScenarioSource):
         self.split = split
         self.pool_size = int(pool_size)
         self.seed = int(seed)
+        self.generator_kwargs = dict(generator_kwargs or {})
+        self._suffix = (
+            "" if not self.generator_kwargs else repr(sorted(self.generator_kwargs.items()))
+        )
 
     def draw(self, rng: np.random.Generator) -> tuple[str, Callable[[], object]]:
         """Pick one pool index uniformly."""
@@ -190,7 +203,11 @@ class GeneratedSource(ScenarioSource):
 
         seeds = scenarios.training_seeds if self.split == "training" else scenarios.held_out_seeds
         generator_seed = seeds(1, self.seed + int(index))[0]
-        return f"random-{generator_seed}", lambda: scenarios.generate(generator_seed)
+        kwargs = self.generator_kwargs
+        return (
+            f"random-{generator_seed}{self._suffix}",
+            lambda: scenarios.generate(generator_seed, **kwargs),
+        )
 
     def describe(self) -> str:
         """Split, pool size and seed."""
@@ -198,7 +215,10 @@ class GeneratedSource(ScenarioSource):
 
 
 def make_source(
-    scenario: object, n_scenarios: int | None = None, split_seed: int = 0
+    scenario: object,
+    n_scenarios: int | None = None,
+    split_seed: int = 0,
+    generator_kwargs: dict[str, Any] | None = None,
 ) -> ScenarioSource:
     """Build the source of the ``scenario`` environment argument.
 
@@ -207,6 +227,7 @@ def make_source(
             ``"held_out"`` for the seeded generator's splits, or a ready :class:`ScenarioSource`.
         n_scenarios: pool size of a generator split (default 1000); ignored otherwise.
         split_seed: seed of the generator split.
+        generator_kwargs: keyword arguments of ``dcm_gym.scenarios.generate`` for the splits.
 
     Returns:
         The :class:`ScenarioSource`.
@@ -217,7 +238,8 @@ def make_source(
     if isinstance(scenario, ScenarioSource):
         return scenario
     if isinstance(scenario, str) and scenario in SPLITS:
-        return GeneratedSource(scenario, 1000 if n_scenarios is None else n_scenarios, split_seed)
+        pool = 1000 if n_scenarios is None else n_scenarios
+        return GeneratedSource(scenario, pool, split_seed, generator_kwargs)
     if isinstance(scenario, (list, tuple)):
         return FixedSource(list(scenario))
     return FixedSource([scenario])

@@ -100,6 +100,7 @@ class VrpPlacementEnv(gym.Env):
     |                        |                  |                   | `"held_out"` split |
     | `n_scenarios`          | int or None      | `None` (1000)     | pool of a split   |
     | `split_seed`           | int              | `0`               | first split seed  |
+    | `generator_kwargs`     | dict or None     | `None`            | of `generate`     |
     | `max_waypoints`        | int              | `12`              | waypoint slots    |
     | `max_contacts`         | int              | `4`               | contacts / stance |
     | `max_step`             | float or (3,)    | `0.03`            | m per step, axis  |
@@ -111,7 +112,8 @@ class VrpPlacementEnv(gym.Env):
     | `render_mode`          | str or None      | `None`            | `"rgb_array"`     |
 
     ``n_scenarios`` is the pool size of a generator split (pool index k is split seed
-    ``split_seed + k``, see ``dcm_gym.scenarios.training_seeds`` / ``held_out_seeds``);
+    ``split_seed + k``, see ``dcm_gym.scenarios.training_seeds`` / ``held_out_seeds``, drawn
+    by ``dcm_gym.scenarios.generate(seed, **generator_kwargs)``);
     ``max_step`` is the largest waypoint displacement per step and axis; every waypoint stays in
     the box ``r_i +- region_half_extents`` around its stance's rest VRP.
 
@@ -135,6 +137,7 @@ class VrpPlacementEnv(gym.Env):
         scenario: object = "training",
         n_scenarios: int | None = None,
         split_seed: int = 0,
+        generator_kwargs: dict[str, Any] | None = None,
         max_waypoints: int = 12,
         max_contacts: int = 4,
         max_step: float | Sequence[float] = 0.03,
@@ -166,7 +169,7 @@ class VrpPlacementEnv(gym.Env):
             position_scale=_positive_float("position_scale", position_scale),
             position_bound=_positive_float("position_bound", position_bound),
         )
-        self.source = make_source(scenario, n_scenarios, int(split_seed))
+        self.source = make_source(scenario, n_scenarios, int(split_seed), generator_kwargs)
         self.observation_space = self.layout.space()
         self.action_space = spaces.Box(
             low=-1.0, high=1.0, shape=(3 * self.max_waypoints,), dtype=np.float32

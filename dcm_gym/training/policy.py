@@ -144,14 +144,22 @@ class TrainedPolicy:
         )
 
 
-def load_policy(path: str | Path, device: str = "cpu") -> TrainedPolicy:
+def load_policy(
+    path: str | Path, device: str = "cpu", torch_threads: int | None = 1
+) -> TrainedPolicy:
     """Load a policy folder (or its ``model.zip``).
+
+    ``torch_threads`` sets ``torch.set_num_threads`` (default 1, fastest for the small MLP
+    on a single observation); None leaves it unchanged.
 
     Raises:
         ConfigError: the folder lacks ``model.zip`` or ``config.yml``, or names an unknown algo.
     """
+    import torch
     from stable_baselines3 import PPO, SAC
 
+    if torch_threads is not None:
+        torch.set_num_threads(int(torch_threads))
     folder = Path(path)
     if folder.suffix == ".zip":
         folder = folder.parent

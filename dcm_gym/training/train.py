@@ -81,6 +81,7 @@ def train(
     progress_bar: bool = True,
     verbose: int = 0,
     device: str = "cpu",
+    torch_threads: int | None = 1,
 ) -> TrainingRun:
     """Train an agent and save model, normalization statistics and the settings used.
 
@@ -96,6 +97,8 @@ def train(
         progress_bar: show SB3's progress bar.
         verbose: SB3 verbosity.
         device: torch device.
+        torch_threads: ``torch.set_num_threads`` for this process (default 1: the networks
+            are small, and more threads only contend with the environments); None leaves it.
 
     Returns:
         The :class:`TrainingRun`.
@@ -128,6 +131,10 @@ def train(
         raise InvalidArgumentError(f"vec_env: expected 'dummy' or 'subproc', got {vec_kind!r}")
     vec_cls = SubprocVecEnv if vec_kind == "subproc" else DummyVecEnv
 
+    if torch_threads is not None:
+        import torch
+
+        torch.set_num_threads(int(torch_threads))
     run_dir = make_run_dir("train", out)
     set_random_seed(seed)
     env = make_vec_env(
@@ -279,9 +286,9 @@ def _write_record(
         "env_kwargs": dict(settings.env_kwargs),
         "versions": {
             "dcm_gym": dcm_gym.__version__,
-            "gymnasium": gymnasium.__version__,
-            "stable_baselines3": stable_baselines3.__version__,
-            "torch": torch.__version__,
+            "gymnasium": str(gymnasium.__version__),
+            "stable_baselines3": str(stable_baselines3.__version__),
+            "torch": str(torch.__version__),
         },
     }
     path.write_text(yaml.safe_dump(record, sort_keys=False))
