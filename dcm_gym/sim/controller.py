@@ -308,7 +308,13 @@ class WholeBodyController:
                 start = (point.copy(), rot.copy())
             self._swing_start[key] = start
             target = np.asarray(swing.target.position) - g.press_depth * swing.target.normal
-            self._swing_height[key] = self._swing_height_for(swing, start[0], target)
+            offset = start[0] - target
+            normal = np.asarray(swing.target.normal)
+            lateral = offset - (offset @ normal) * normal
+            if swing.origin is None and offset @ normal > 0.02 and np.linalg.norm(lateral) < 0.05:
+                self._swing_height[key] = 0.0  # hovering above the target: straight approach
+            else:
+                self._swing_height[key] = self._swing_height_for(swing, start[0], target)
         p0, r0 = self._swing_start[key]
         target = np.asarray(swing.target.position) - g.press_depth * swing.target.normal
         r1 = np.asarray(swing.target.rotation)
@@ -317,9 +323,13 @@ class WholeBodyController:
         dt = 1e-3
         tau0 = np.clip((t - swing.start) / span, 0.0, 1.0)
         tau1 = np.clip((t + dt - swing.start) / span, 0.0, 1.0)
-        rise = 0.3 if height > g.swing_height + 1e-9 else 0.15
-        p_des = swing_point(p0, target, height, tau0, rise)
-        p_next = swing_point(p0, target, height, tau1, rise)
+        if height == 0.0:
+            p_des = p0 + _smooth5(tau0) * (target - p0)
+            p_next = p0 + _smooth5(tau1) * (target - p0)
+        else:
+            rise = 0.3 if height > g.swing_height + 1e-9 else 0.15
+            p_des = swing_point(p0, target, height, tau0, rise)
+            p_next = swing_point(p0, target, height, tau1, rise)
         v_des = (p_next - p_des) / dt
         rel = _log_rotation(r0.T @ r1)
         r_des = r0 @ _rodrigues(_smooth5(tau0) * rel)

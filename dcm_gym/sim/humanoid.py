@@ -183,7 +183,7 @@ class HumanoidSpec:
             ]
         )
         leg_moment = 2.0 * float(np.dot(leg_masses, leg_z))
-        arm_upper, arm_lower, wrist = 0.22, 0.22, 0.06
+        arm_upper, arm_lower, wrist = 0.18, 0.18, 0.06
         shoulder_offset = 0.20  # shoulder above the torso CoM
         arm_rel = np.array(
             [
@@ -227,7 +227,7 @@ class HumanoidSpec:
                         attach=(0.0, (torso_half[1] + 0.06) * side, shoulder_offset),
                         upper_length=arm_upper,
                         lower_length=arm_lower,
-                        extension_range=(-0.2, 0.35),
+                        extension_range=(-0.22, 0.4),
                         end_height=wrist,
                         end_half_extents=(float(hand[0]), float(hand[1]), 0.015),
                         masses=arm_masses,
@@ -284,10 +284,16 @@ def _fmt(values) -> str:
     return " ".join(f"{float(v):.6g}" for v in values)
 
 
+def _material(rgba: str) -> str:
+    """A material element named after its colour (URDF materials are shared by name)."""
+    name = "rgba_" + rgba.replace(" ", "_").replace(".", "p")
+    return f'<material name="{name}"><color rgba="{rgba}"/></material>'
+
+
 def _box_xml(origin, half, rgba, collision: bool = False) -> str:
     tag = "collision" if collision else "visual"
     size = _fmt(2.0 * np.asarray(half, dtype=float))
-    material = "" if collision else f'<material name="m"><color rgba="{rgba}"/></material>'
+    material = "" if collision else _material(rgba)
     return (
         f'<{tag}><origin xyz="{_fmt(origin)}"/><geometry><box size="{size}"/></geometry>'
         f"{material}</{tag}>"
@@ -297,15 +303,14 @@ def _box_xml(origin, half, rgba, collision: bool = False) -> str:
 def _sphere_xml(origin, radius, rgba) -> str:
     return (
         f'<visual><origin xyz="{_fmt(origin)}"/><geometry><sphere radius="{radius:.6g}"/>'
-        f'</geometry><material name="m"><color rgba="{rgba}"/></material></visual>'
+        f"</geometry>{_material(rgba)}</visual>"
     )
 
 
 def _cylinder_xml(origin, length, radius, rgba) -> str:
     return (
         f'<visual><origin xyz="{_fmt(origin)}"/><geometry><cylinder length="{length:.6g}" '
-        f'radius="{radius:.6g}"/></geometry><material name="m"><color rgba="{rgba}"/>'
-        f"</material></visual>"
+        f'radius="{radius:.6g}"/></geometry>{_material(rgba)}</visual>'
     )
 
 

@@ -37,6 +37,10 @@ __all__ = [
 
 #: Largest CoM tracking error (m) of a successful rollout.
 SUCCESS_COM_ERROR = 0.05
+#: Largest normal force (N) on a limb outside its planned contacts in a successful rollout.
+SUCCESS_UNPLANNED_FORCE = 50.0
+#: Height above its first contact at which a free limb starts when it can reach there, m.
+HOVER_HEIGHT = 0.08
 #: Largest contact slip (m) of a successful rollout.
 SUCCESS_SLIP = 0.02
 
@@ -63,9 +67,13 @@ class RolloutRecord:
             (outside the force-blend windows), N; the normal-force margin.
         min_normal_force_ratio: ``min_normal_force`` divided by the robot weight.
         max_residual: largest wrench-QP residual norm (35) met by the controller, N.
+        max_unplanned_force: largest normal force on a foot or hand that holds no contact
+            (touching an obstacle, scuffing the ground), N; touching the target surface near
+            the target in the second half of a swing (an early touch-down) is not counted.
         fell: True when the robot fell (CoM low, torso tilted or CoM error > 0.3 m).
         fall_time: time of the fall, s (``None`` if it did not fall).
-        success: no fall, CoM error below 5 cm and slip below 2 cm.
+        success: no fall, CoM error below 5 cm, slip below 2 cm and no unplanned contact force
+            above 50 N.
         motion_duration: planned motion duration, s.
         simulated_seconds: simulated time, s.
         wall_seconds: wall-clock time of the simulation loop, s.
@@ -89,6 +97,7 @@ class RolloutRecord:
     min_normal_force: float
     min_normal_force_ratio: float
     max_residual: float
+    max_unplanned_force: float
     fell: bool
     fall_time: float | None
     success: bool
@@ -118,6 +127,7 @@ class RolloutRecord:
             "min_normal_force_N": float(self.min_normal_force),
             "min_normal_force_ratio": float(self.min_normal_force_ratio),
             "max_qp_residual_N": float(self.max_residual),
+            "max_unplanned_contact_force_N": float(self.max_unplanned_force),
             "motion_duration_s": float(self.motion_duration),
             "simulated_seconds": float(self.simulated_seconds),
             "wall_seconds": float(self.wall_seconds),
@@ -246,23 +256,37 @@ def build_world(sim: Simulation, scenario, friction: float = 1.0) -> None:
 
 
 def _initial_pose(humanoid: Humanoid, schedule: LimbSchedule, x_start: np.ndarray) -> None:
-    """Put the contact limbs of the first segment on their contacts with the CoM at x_start."""
+    """Put the contact limbs of the first segment on their contacts with the CoM at x_start.
+
+    Free limbs that make a contact later start hovering :data:`HOVER_HEIGHT` above it when
+    they can reach there (else they hang). This is the only pose reset, before the first step.
+    """
     spec = humanoid.spec
     base = x_start + np.array([0.0, 0.0, spec.hip_height + spec.torso_offset - spec.com_height])
     q = np.zeros(humanoid.n_joints)
-    q[3::6] = 0.0
     holding = schedule.assignment[0]
-    for _ in range(5):
+    hovering = {}
+    for limb, runs in schedule.intervals.items():
+        if limb not in holding and runs:
+            target = runs[0].contact
+            hover = np.asarray(target.position) + HOVER_HEIGHT * np.asarray(target.normal)
+            hovering[limb] = (hover, np.asarray(target.rotation))
+    for _ in range(8):
         for limb, contact in holding.items():
             q = humanoid.solve_limb_ik(limb, base, q, contact.position, contact.rotation)
+        for limb, (hover, rot) in list(hovering.items()):
+            trial = humanoid.solve_limb_ik(limb, base, q, hover, rot)
+            humanoid.reset_configuration(base, trial)
+            point, _ = humanoid.end_pose(humanoid.read_state(), limb)
+            if np.linalg.norm(point - hover) < 0.005:
+                q = trial
+            else:
+                q[humanoid.limb_joints[limb]] = 0.0
         humanoid.reset_configuration(base, q)
-        com = humanoid.read_state().com
-        shift = x_start - com
-        base = base + shift
-        if np.linalg.norm(shift) < 1e-6:
+        shift = x_start - humanoid.read_state().com
+        if np.linalg.norm(shift) < 1e-5:
             break
-    for limb, contact in holding.items():
-        q = humanoid.solve_limb_ik(limb, base, q, contact.position, contact.rotation)
+        base = base + shift
     humanoid.reset_configuration(base, q)
     state = humanoid.read_state()
     for limb, contact in holding.items():
@@ -272,6 +296,19 @@ def _initial_pose(humanoid: Humanoid, schedule: LimbSchedule, x_start: np.ndarra
                 f"trajectory: the start CoM {np.round(x_start, 3).tolist()} is out of reach of "
                 f"contact {contact.name!r} for the {limb.replace('_', ' ')}"
             )
+
+
+def _near_target(schedule: LimbSchedule, limb: str, t: float, position) -> bool:
+    """True for a contact point of a swinging limb on its target surface late in the swing."""
+    swing = schedule.swing_at(limb, t)
+    if swing is None or t < 0.5 * (swing.start + swing.end):
+        return False
+    target = swing.target
+    offset = np.asarray(position) - np.asarray(target.position)
+    normal = np.asarray(target.normal)
+    lateral = offset - (offset @ normal) * normal
+    half = 0.0 if target.half_extents is None else float(np.max(target.half_extents))
+    return abs(offset @ normal) < 0.01 and float(np.linalg.norm(lateral)) < half + 0.05
 
 
 def _check_reach(trajectory, schedule: LimbSchedule, robot, margin: float = 0.15) -> None:
@@ -431,13 +468,22 @@ def _run(
     steps = int(round((duration + hold) / dt))
     times = np.arange(steps) * dt
     ref = trajectory.sample(np.minimum(times, duration))
-    xi_dot_ref = np.where((times <= duration)[:, None], ref.dcm_velocity, 0.0)
+    ref_com, ref_dcm = ref.com.copy(), ref.dcm.copy()
+    xi_dot_ref = ref.dcm_velocity.copy()
+    after = times > duration
+    if np.any(after):
+        # after the motion the DCM rests at its end point and the CoM converges to it, eq. (1)
+        xi_end, x_end = ref.dcm[-1], ref.com[-1]
+        decay = np.exp(-(times[after] - duration) / trajectory.b)[:, None]
+        ref_dcm[after] = xi_end
+        ref_com[after] = xi_end + (x_end - xi_end) * decay
+        xi_dot_ref[after] = 0.0
     blend = controller.gains.blend_time
     limbs = list(humanoid.limbs)
     rec_t, rec_com, rec_ref, rec_dcm, rec_dref, rec_seg = [], [], [], [], [], []
     rec_fn = {limb: [] for limb in limbs}
     anchors: dict[tuple[str, float], np.ndarray] = {}
-    max_slip, min_fn, max_res = 0.0, np.inf, 0.0
+    max_slip, min_fn, max_res, max_unplanned = 0.0, np.inf, 0.0, 0.0
     fell, fall_time = False, None
     frames = []
     next_frame = 0.0
@@ -446,21 +492,27 @@ def _run(
     for i in range(steps):
         t = times[i]
         state = humanoid.read_state()
-        out = controller.compute(t, state, ref.dcm[i], xi_dot_ref[i])
+        out = controller.compute(t, state, ref_dcm[i], xi_dot_ref[i])
         max_res = max(max_res, out.residual_norm)
         if i % every == 0:
             forces = dict.fromkeys(limbs, 0.0)
+            stray = dict.fromkeys(limbs, 0.0)
+            k = schedule.segment_index(t)
+            holding = schedule.assignment[k]
             for point in sim.contact_points(humanoid.body):
                 limb = link_of.get(point[3])
-                if limb is not None:
-                    forces[limb] += point[9]
+                if limb is None:
+                    continue
+                forces[limb] += point[9]
+                if limb not in holding and not _near_target(schedule, limb, t, point[5]):
+                    stray[limb] += point[9]
+            max_unplanned = max(max_unplanned, max(stray.values()))
             dcm = state.com + robot.b * state.com_velocity
-            k = schedule.segment_index(t)
             rec_t.append(t)
             rec_com.append(state.com)
-            rec_ref.append(ref.com[i])
+            rec_ref.append(ref_com[i])
             rec_dcm.append(dcm)
-            rec_dref.append(ref.dcm[i])
+            rec_dref.append(ref_dcm[i])
             rec_seg.append(k)
             for limb in limbs:
                 rec_fn[limb].append(forces[limb])
@@ -481,7 +533,7 @@ def _run(
                 slip = float(np.linalg.norm(delta - (delta @ normal) * normal))
                 max_slip = max(max_slip, slip)
             tilt = float(np.arccos(np.clip(state.base_rotation[2, 2], -1.0, 1.0)))
-            err = float(np.linalg.norm(state.com - ref.com[i]))
+            err = float(np.linalg.norm(state.com - ref_com[i]))
             if state.com[2] < 0.6 * robot.delta_z or tilt > 0.7 or err > 0.3:
                 fell, fall_time = True, float(t)
         if frame_fps > 0 and t >= next_frame - 1e-12:
@@ -505,7 +557,12 @@ def _run(
     dcm_err = np.linalg.norm(dcm - dcm_ref, axis=1)
     min_fn = 0.0 if not np.isfinite(min_fn) else float(min_fn)
     com_max = float(com_err.max())
-    success = (not fell) and com_max < SUCCESS_COM_ERROR and max_slip < SUCCESS_SLIP
+    success = (
+        (not fell)
+        and com_max < SUCCESS_COM_ERROR
+        and max_slip < SUCCESS_SLIP
+        and max_unplanned < SUCCESS_UNPLANNED_FORCE
+    )
     return RolloutRecord(
         scenario=str(getattr(scenario, "name", "")),
         time=np.array(rec_t),
@@ -523,6 +580,7 @@ def _run(
         min_normal_force=min_fn,
         min_normal_force_ratio=min_fn / robot.weight,
         max_residual=float(max_res),
+        max_unplanned_force=float(max_unplanned),
         fell=fell,
         fall_time=fall_time,
         success=bool(success),

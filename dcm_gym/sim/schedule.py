@@ -143,27 +143,32 @@ class LimbSchedule:
                     else:
                         limb = free[0] if contact.position[1] < ref[1] else free[1]
                 else:
-                    limb = self._closest_free(contact, free, previous, maps)
+                    limb = self._closest_free(contact, free, maps, ref)
                 current[limb] = contact
             maps.append(current)
             previous = current
         return maps
 
     @staticmethod
-    def _closest_free(contact, free, previous, maps) -> str:
-        """The free limb whose last contact is laterally on the contact's side."""
+    def _closest_free(contact, free, maps, ref) -> str:
+        """The free limb on the contact's side.
+
+        A limb that held a contact before takes the new contact nearest to its last one; else
+        the side is judged against the other limb of the kind (when it holds a contact) or
+        against the reference point.
+        """
         last: dict[str, np.ndarray] = {}
         for segment in maps:
             for limb, c in segment.items():
-                last[limb] = c.position
+                last[limb] = np.asarray(c.position)
+        position = np.asarray(contact.position)
+        if all(limb in last for limb in free):
+            return min(free, key=lambda limb: float(np.linalg.norm(last[limb] - position)))
         others = [limb for limb in LIMBS_BY_KIND[contact.kind] if limb not in free]
-        known = [limb for limb in free if limb in last]
-        if len(known) == len(free):
-            return min(free, key=lambda limb: float(np.linalg.norm(last[limb] - contact.position)))
-        if others and others[0] in last:
-            # the other limb of this kind is in contact: right limb if the contact is to its right
-            return free[0] if contact.position[1] < last[others[0]][1] else free[-1]
-        return free[0]
+        side_y = last[others[0]][1] if others and others[0] in last else ref[1]
+        right, left = LIMBS_BY_KIND[contact.kind]
+        preferred = right if position[1] < side_y else left
+        return preferred if preferred in free else free[0]
 
     def _limb_intervals(self) -> tuple[dict[str, list[ContactInterval]], list[SwingPlan]]:
         intervals: dict[str, list[ContactInterval]] = {}
