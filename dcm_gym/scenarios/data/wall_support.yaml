@@ -15,9 +15,9 @@ t_max: 10.0
 contacts:
   l0: {kind: foot, position: [0.0, 0.1, 0.0], normal: [0, 0, 1], half_extents: [0.11, 0.05], friction: 0.7}
   r0: {kind: foot, position: [0.0, -0.1, 0.0], normal: [0, 0, 1], half_extents: [0.11, 0.05], friction: 0.7}
-  h1: {kind: hand, position: [0.3, -0.5, 1.1], normal: [0, 1, 0], half_extents: [0.05, 0.04], friction: 0.7}
-  r1: {kind: foot, position: [0.55, -0.1, 0.0], normal: [0, 0, 1], half_extents: [0.11, 0.05], friction: 0.7}
-  l1: {kind: foot, position: [0.55, 0.1, 0.0], normal: [0, 0, 1], half_extents: [0.11, 0.05], friction: 0.7}
+  h1: {kind: hand, position: [0.35, -0.5, 1.1], normal: [0, 1, 0], half_extents: [0.05, 0.04], friction: 0.7}
+  r1: {kind: foot, position: [0.65, -0.1, 0.0], normal: [0, 0, 1], half_extents: [0.11, 0.05], friction: 0.7}
+  l1: {kind: foot, position: [0.65, 0.1, 0.0], normal: [0, 0, 1], half_extents: [0.11, 0.05], friction: 0.7}
 stances:
   - [l0, r0]
   - [l0, r0, h1]
