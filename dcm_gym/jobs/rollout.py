@@ -1,10 +1,182 @@
-"""``dcm-gym rollout``: placeholder until its issue lands (owned by one developer)."""
+"""``dcm-gym rollout``: plan durations for a VRP placement and roll the motion out in PyBullet.
+
+The waypoints V come from the rest VRPs (``--baseline rest``), the paper's Nelder-Mead on g(V)
+(``--baseline nelder-mead``, the default) or a trained policy (``--policy PATH``). The duration
+planner turns V into phase durations and a contact schedule; the whole-body controller tracks
+the CoM plan on the simulated humanoid. Writes ``rollout.json`` (tracking metrics, planner time
+and motion duration beside the paper's 1.7 s and 3.8 s), ``com_tracking.png`` (planned vs
+tracked CoM, like the paper's Fig. 11) and ``rollout.gif`` under the run folder.
+"""
 
 from __future__ import annotations
 
+import json
+import time
+from pathlib import Path
+from typing import Annotated
+
+import numpy as np
 import typer
 
+from dcm_gym.errors import InvalidArgumentError
+from dcm_gym.jobs._runs import make_run_dir
 
-def command() -> None:
-    """Not available yet in this build."""
-    raise typer.Exit("dcm-gym rollout is not available in this build yet")
+__all__ = ["command", "run_rollout", "format_report", "BASELINES"]
+
+#: Waypoint sources of ``--baseline``.
+BASELINES = ("nelder-mead", "rest")
+
+
+def _waypoints(scenario, V, baseline: str, policy: str | Path | None, iterations: int):
+    """VRP waypoints and a description of where they came from."""
+    from dcm_gym import planning
+
+    if V is not None:
+        return np.asarray(V, dtype=float), {"source": "given"}
+    if policy is not None:
+        from dcm_gym.training.policy import load_policy
+
+        started = time.perf_counter()
+        placed = load_policy(policy).place(scenario)
+        return placed.V, {
+            "source": f"policy {policy}",
+            "cost": placed.cost,
+            "initial_cost": placed.initial_cost,
+            "seconds": time.perf_counter() - started,
+        }
+    if baseline == "rest":
+        V0 = planning.initial_waypoints(scenario)
+        return V0, {"source": "rest VRPs (36)", "cost": planning.cost(V0, scenario)}
+    if baseline == "nelder-mead":
+        result = planning.nelder_mead(scenario, max_iterations=iterations)
+        return result.V, {
+            "source": f"Nelder-Mead on g(V), {result.iterations} iterations",
+            "cost": result.cost,
+            "initial_cost": result.initial_cost,
+            "seconds": result.seconds,
+        }
+    raise InvalidArgumentError(f"baseline: must be one of {BASELINES}, got {baseline!r}")
+
+
+def run_rollout(
+    scenario_name: str,
+    out_dir: str | Path | None = None,
+    V=None,
+    gif: bool = True,
+    *,
+    baseline: str = "nelder-mead",
+    policy: str | Path | None = None,
+    iterations: int = 200,
+    seed: int = 0,
+    hold: float = 0.5,
+    fps: float = 20.0,
+) -> dict:
+    """Plan durations for V on a scenario, simulate the motion and write the outputs.
+
+    Args:
+        scenario_name: a shipped scenario name, a YAML path or ``random-<seed>``.
+        out_dir: run folder (default ``runs/rollout-<UTC time>``).
+        V: VRP waypoints (n, 3) in m; default from ``policy`` or ``baseline``.
+        gif: render frames and write ``rollout.gif``.
+        baseline: ``"nelder-mead"`` (default) or ``"rest"``, used when V and policy are None.
+        policy: folder of a trained policy (see :func:`dcm_gym.training.load_policy`).
+        iterations: Nelder-Mead iterations.
+        seed: seed of the rollout's initial CoM offset.
+        hold: simulated time after the motion, s.
+        fps: GIF frames per simulated second.
+
+    Returns:
+        A JSON-ready dict: scenario, waypoint source, planner_seconds, motion_duration and the
+        paper's figures (1.7 s, 3.8 s), the rollout metrics (success, fell, CoM/DCM errors,
+        slip, normal-force margin), simulated seconds per wall second and the written files.
+
+    Raises:
+        ScenarioError: unknown scenario. InfeasibleError: the duration planner found no
+        feasible durations. InvalidArgumentError: bad V or options.
+    """
+    from dcm_gym import scenarios
+    from dcm_gym.planning.durations import plan_durations
+    from dcm_gym.planning.durations_plan import (
+        PAPER_MOTION_SECONDS,
+        PAPER_PLANNER_SECONDS,
+        plan_report,
+    )
+    from dcm_gym.sim.rollout import rollout_plan
+
+    run_dir = make_run_dir("rollout", out_dir)
+    scenario = scenarios.load(scenario_name)
+    V, source = _waypoints(scenario, V, baseline, policy, iterations)
+    plan = plan_durations(V, scenario)
+    record = rollout_plan(
+        plan, scenario, hold=hold, seed=seed, frame_fps=fps if gif else 0.0, frame_size=(400, 300)
+    )
+    files = {"plot": str(record.plot(run_dir / "com_tracking.png"))}
+    if gif and record.frames:
+        files["gif"] = str(record.save_gif(run_dir / "rollout.gif"))
+    planned = plan_report(plan)
+    summary = {
+        "scenario": scenario.name,
+        "waypoints": source,
+        "V": np.round(V, 5).tolist(),
+        "planner_seconds": planned["planner_seconds"],
+        "motion_duration": planned["motion_duration"],
+        "paper_planner_seconds": PAPER_PLANNER_SECONDS,
+        "paper_motion_duration": PAPER_MOTION_SECONDS,
+        "durations": planned["durations"],
+        "swings": planned["swings"],
+        **record.summary(),
+        "files": files,
+        "out_dir": str(run_dir),
+    }
+    summary["report"] = format_report(summary)
+    with open(run_dir / "rollout.json", "w") as stream:
+        json.dump(summary, stream, indent=2, default=str)
+    return summary
+
+
+def format_report(summary: dict) -> str:
+    """Human-readable report of :func:`run_rollout`'s result."""
+    outcome = "SUCCESS" if summary["success"] else ("FELL" if summary["fell"] else "NOT SUCCESS")
+    lines = [
+        f"rollout of {summary['scenario']} ({summary['waypoints']['source']}): {outcome}",
+        f"  duration planner: {summary['planner_seconds']:.2f} s  "
+        f"(paper: {summary['paper_planner_seconds']} s, Matlab)",
+        f"  motion duration:  {summary['motion_duration']:.2f} s  "
+        f"(paper: {summary['paper_motion_duration']} s)",
+        f"  CoM error: RMS {100 * summary['com_error_rms_m']:.2f} cm, "
+        f"max {100 * summary['com_error_max_m']:.2f} cm (success below 5 cm)",
+        f"  DCM error: RMS {100 * summary['dcm_error_rms_m']:.2f} cm, "
+        f"max {100 * summary['dcm_error_max_m']:.2f} cm",
+        f"  contact slip: max {1000 * summary['max_slip_m']:.2f} mm; minimum normal force of a "
+        f"loaded contact {summary['min_normal_force_N']:.0f} N "
+        f"({100 * summary['min_normal_force_ratio']:.0f} % of the weight)",
+        f"  simulation: {summary['simulated_seconds']:.2f} s simulated in "
+        f"{summary['wall_seconds']:.1f} s ({summary['sim_seconds_per_wall_second']:.2f} x real "
+        "time)",
+    ]
+    return "\n".join(lines)
+
+
+def command(
+    scenario: Annotated[str, typer.Option(help="Scenario name or YAML path.")] = "toro_hemisphere",
+    policy: Annotated[
+        Path | None, typer.Option(help="Trained policy folder placing the VRP waypoints.")
+    ] = None,
+    baseline: Annotated[
+        str, typer.Option(help="Waypoints without a policy: nelder-mead or rest.")
+    ] = "nelder-mead",
+    out: Annotated[Path | None, typer.Option(help="Run folder (default runs/rollout-<time>).")] = (
+        None
+    ),
+    gif: Annotated[bool, typer.Option("--gif/--no-gif", help="Write rollout.gif.")] = True,
+    iterations: Annotated[int, typer.Option(help="Nelder-Mead iterations.")] = 200,
+    seed: Annotated[int, typer.Option(help="Seed of the initial CoM offset.")] = 0,
+) -> None:
+    """Plan durations for a VRP placement and roll the motion out on the PyBullet humanoid."""
+    if baseline not in BASELINES:
+        raise typer.BadParameter(f"must be one of {BASELINES}", param_hint="--baseline")
+    summary = run_rollout(
+        scenario, out, gif=gif, baseline=baseline, policy=policy, iterations=iterations, seed=seed
+    )
+    typer.echo(summary["report"])
+    typer.echo(f"[rollout] wrote {summary['out_dir']}")

@@ -140,9 +140,9 @@ class Simulation:
         width: int = 320,
         height: int = 240,
         target=(0.3, 0.0, 0.6),
-        distance: float = 2.6,
-        yaw: float = 45.0,
-        pitch: float = -15.0,
+        distance: float = 2.4,
+        yaw: float = 30.0,
+        pitch: float = -20.0,
     ) -> np.ndarray:
         """Render an RGB frame with the software (tiny) renderer.
 

@@ -541,7 +541,7 @@ def _run(
                 sim.render(
                     frame_size[0],
                     frame_size[1],
-                    target=(float(state.com[0]), float(state.com[1]), 0.6),
+                    target=(float(state.com[0]), float(state.com[1]), 0.55),
                 )
             )
             next_frame += 1.0 / frame_fps
