@@ -181,6 +181,12 @@ class WrenchPolytope:
         vertices = np.zeros((1, 6))
         for k in np.flatnonzero(np.isfinite(fmax)):
             local = np.vstack([np.zeros((1, 6)), fmax[k] * columns[owner == k]])
+            if vertices.shape[0] * local.shape[0] > 3 * max_vertices:
+                raise PolytopeTooLargeError(
+                    f"stance {stance}: the bounded-force wrench polytope would need "
+                    f"{vertices.shape[0] * local.shape[0]} candidate vertices "
+                    f"(limit {3 * max_vertices}) at contact {k}"
+                )
             sums = (vertices[:, None, :] + local[None, :, :]).reshape(-1, 6)
             vertices = extreme_points(sums)
             if vertices.shape[0] > max_vertices:
