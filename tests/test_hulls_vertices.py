@@ -59,12 +59,21 @@ def random_points(rng, n, kind):
         P = np.outer(rng.normal(size=n), rng.normal(size=3)) + rng.normal(size=3)
     elif kind == "point":
         P = np.tile(rng.normal(size=3), (n, 1))
+    elif kind == "duplicates":  # [V; xi_f = v_n; x_s = v_1] as in the CoM waypoint hulls
+        P[-1] = P[0]
+        P[-2] = P[-3] if n >= 3 else P[0]
+    elif kind == "grid":  # many coplanar quadruples and collinear triples
+        P = rng.integers(0, 3, size=(n, 3)).astype(float)
+    elif kind == "flat-grid":  # flat hull with collinear triples
+        P = rng.integers(0, 3, size=(n, 3)).astype(float)
+        P[:, 2] = 0.0
     return P
 
 
-KINDS = ["full", "flat", "tilted-flat", "line", "point"]
+KINDS = ["full", "flat", "tilted-flat", "line", "point", "duplicates", "grid", "flat-grid"]
 
 
+@pytest.mark.parametrize("method", ["facets", "expansion"])
 @settings(max_examples=60, deadline=None)
 @given(
     st.integers(min_value=2, max_value=9),
@@ -72,11 +81,11 @@ KINDS = ["full", "flat", "tilted-flat", "line", "point"]
     st.booleans(),
     st.integers(min_value=0, max_value=2**31 - 1),
 )
-def test_same_hull_as_algorithm1(n, kind, degenerate, seed):
+def test_same_hull_as_algorithm1(method, n, kind, degenerate, seed):
     rng = np.random.default_rng(seed)
     lo, hi = random_bounds(rng, n, degenerate=0.3 if degenerate else 0.0)
     P = random_points(rng, n, kind)
-    fast = bounded_hull_vertices(P, lo, hi)
+    fast = bounded_hull_vertices(P, lo, hi, method=method)
     reference = bounded_hull_points(P, lo, hi)
     assert_same_hull(fast, reference)
     # every returned point is an extreme point: not inside the hull of the others
@@ -149,5 +158,7 @@ def test_bad_input():
         bounded_hull_vertices(P, [0.5, 0.5, 0.5], [0.9, 0.9, 0.9])
     with pytest.raises(InvalidArgumentError, match="tol"):
         bounded_hull_vertices(P, [0.1] * 3, [0.9] * 3, tol=-1.0)
+    with pytest.raises(InvalidArgumentError, match="method"):
+        bounded_hull_vertices(P, [0.1] * 3, [0.9] * 3, method="qhull")
     with pytest.raises(ValueError, match="P"):
         bounded_hull_vertices(np.full((3, 3), np.nan), [0.1] * 3, [0.9] * 3)

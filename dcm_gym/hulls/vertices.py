@@ -23,12 +23,16 @@ The hull is found by facet expansion with this oracle:
 
 from __future__ import annotations
 
+import itertools
+from functools import lru_cache
+
 import numpy as np
 from scipy.spatial import ConvexHull, QhullError
 
 from dcm_gym._validation import as_float_array
 from dcm_gym.errors import InvalidArgumentError, SolverError
-from dcm_gym.hulls.algorithm1 import validate_coefficient_bounds
+from dcm_gym.hulls.algorithm1 import _enumerate_vertices, validate_coefficient_bounds
+from dcm_gym.hulls.geometry import affine_hull
 
 __all__ = ["bounded_hull_vertices", "support_points", "DEFAULT_TOLERANCE"]
 
@@ -39,7 +43,7 @@ _MAX_ROUNDS = 200
 
 def _greedy_fill(weights: np.ndarray, lo: np.ndarray, width: np.ndarray, budget: float):
     """Maximizers of ``weights[k] · a`` over ``O_A``, one row per direction (k, N)."""
-    order = np.argsort(-weights, axis=1, kind="stable")
+    order = np.argsort(-weights, axis=1)
     caps = width[order]
     before = np.cumsum(caps, axis=1) - caps
     fill = np.clip(budget - before, 0.0, caps)
@@ -77,7 +81,140 @@ def _dedupe(points: np.ndarray, scale: float) -> np.ndarray:
     return points[np.sort(index)]
 
 
-def bounded_hull_vertices(P, lower, upper, *, tol: float = DEFAULT_TOLERANCE) -> np.ndarray:
+@lru_cache(maxsize=64)
+def _combinations(m: int, k: int) -> np.ndarray:
+    """All k-subsets of range(m) as rows (cached, read-only)."""
+    out = np.array(list(itertools.combinations(range(m), k)), dtype=np.intp).reshape(-1, k)
+    out.setflags(write=False)
+    return out
+
+
+def _box_plane_vertices(width: np.ndarray, budget: float) -> np.ndarray:
+    """Vertices of ``{0 <= f <= width, Σ f = budget}`` (budget > 0), by Algorithm 1."""
+    return _enumerate_vertices(np.zeros_like(width), width / budget) * budget
+
+
+def _extreme_rows(points: np.ndarray) -> np.ndarray:
+    """Extreme points of a small set lying in a plane or on a line (facet of a 3-D or 2-D hull)."""
+    origin, basis = affine_hull(points)
+    if basis.shape[1] == 0:
+        return points[:1]
+    coords = (points - origin) @ basis
+    if basis.shape[1] == 1:
+        return points[[int(np.argmin(coords[:, 0])), int(np.argmax(coords[:, 0]))]]
+    try:
+        return points[ConvexHull(coords).vertices]
+    except QhullError:  # pragma: no cover - affine_hull reported a full-dimensional set
+        return points
+
+
+def _facet_vertices(points, lo, width, budget, basis, tol) -> np.ndarray | None:
+    """Extreme points of the bounded hull from its facets, found combinatorially (r = 2, 3).
+
+    Every edge of the coefficient polytope runs along some ``e_i - e_j``, so a facet normal c
+    of the r-dimensional hull (in the coordinates of ``basis``) has a tie of at least r points
+    ``c·p_i = μ`` at the greedy fill's margin: c is the normal of a triangle (r = 3) or of a
+    segment (r = 2) of the points. For every such candidate the maximizing face is read off the
+    sorted weights (coordinates above the margin at their upper bound, the tie group sharing
+    what is left); faces of full facet dimension are kept and their vertices enumerated: the
+    r! fill orders of an r-point tie group (an affine bijection onto the facet), or Algorithm 1
+    on the tie group's sub-box plus a small hull for larger ties. Every vertex of the hull lies
+    on a facet, so the union is exactly the vertex set. Returns None if no facet was found
+    (numerically unexpected; the caller falls back to the facet expansion).
+    """
+    rank = basis.shape[1]
+    free = width > 0.0
+    unique, inverse = np.unique(points[free], axis=0, return_inverse=True)
+    merged = np.bincount(inverse.ravel(), weights=width[free], minlength=len(unique))
+    base = lo @ points
+    y = (unique - unique.mean(axis=0)) @ basis
+    m = len(unique)
+    scale = float(np.abs(y).max())
+    if m < rank + 1 or scale == 0.0:
+        return None
+    groups = _combinations(m, rank)
+    if rank == 3:
+        normals = np.cross(y[groups[:, 1]] - y[groups[:, 0]], y[groups[:, 2]] - y[groups[:, 0]])
+    else:
+        edge = y[groups[:, 1]] - y[groups[:, 0]]
+        normals = np.column_stack([-edge[:, 1], edge[:, 0]])
+    length = np.linalg.norm(normals, axis=1)
+    keep = length > 1e-12 * scale ** (rank - 1)
+    normals = normals[keep] / length[keep, None]
+    normals = np.vstack([normals, -normals])
+    weights = normals @ y.T
+    order = np.argsort(-weights, axis=1)
+    caps = merged[order]
+    before = np.cumsum(caps, axis=1) - caps
+    margin = np.sum(before < budget, axis=1) - 1
+    rows = np.arange(len(weights))
+    mu = weights[rows, order[rows, margin]]
+    eps = tol * scale
+    tie = np.abs(weights - mu[:, None]) <= eps
+    above = weights > mu[:, None] + eps
+    remaining = budget - above.astype(float) @ merged
+    tie_caps = tie.astype(float) @ merged
+    counts = tie.sum(axis=1)
+    facet = (counts >= rank) & (remaining > 1e-12) & (remaining < tie_caps - 1e-12)
+    if not np.any(facet):
+        return None
+    # one row per distinct face (the same face is found from every triangle of a larger tie)
+    if m <= 31:  # pack (above, tie) masks into one int64 key per face
+        bits = np.int64(1) << np.arange(m, dtype=np.int64)
+        keys = (above[facet] @ bits) * (np.int64(1) << np.int64(m)) + tie[facet] @ bits
+        _, first = np.unique(keys, return_index=True)
+    else:
+        _, first = np.unique(np.hstack([above[facet], tie[facet]]), axis=0, return_index=True)
+    above, tie = above[facet][first], tie[facet][first]
+    remaining = budget - above.astype(float) @ merged
+    offset = base + (above.astype(float) * merged) @ unique
+    found = []
+    simple = tie.sum(axis=1) == rank
+    if np.any(simple):
+        members = np.argsort(~tie[simple], axis=1, kind="stable")[:, :rank]  # (F, r)
+        perms = np.array(list(itertools.permutations(range(rank))))
+        ordered = members[:, perms]  # (F, r!, r)
+        caps = merged[ordered]
+        left = np.broadcast_to(remaining[simple][:, None], caps.shape[:2]).copy()
+        fills = np.empty_like(caps)
+        for step in range(rank):
+            fills[:, :, step] = np.minimum(caps[:, :, step], left)
+            left -= fills[:, :, step]
+        pts = offset[simple][:, None, :] + np.einsum("fps,fpsd->fpd", fills, unique[ordered])
+        found.append(pts.reshape(-1, points.shape[1]))
+    for f in np.flatnonzero(~simple):
+        members = np.flatnonzero(tie[f])
+        sub = _box_plane_vertices(merged[members], float(remaining[f]))
+        found.append(_extreme_rows(offset[f] + sub @ unique[members]))
+    return np.vstack(found)
+
+
+def _spread_directions(dim: int, count: int) -> np.ndarray:
+    """``count`` roughly evenly spread unit vectors in R^dim (Fibonacci sphere / circle)."""
+    if count <= 0:
+        return np.zeros((0, dim))
+    i = np.arange(count) + 0.5
+    if dim == 2:
+        angle = 2.0 * np.pi * i / count
+        return np.column_stack([np.cos(angle), np.sin(angle)])
+    if dim == 3:
+        z = 1.0 - 2.0 * i / count
+        radius = np.sqrt(1.0 - z * z)
+        angle = np.pi * (3.0 - np.sqrt(5.0)) * i
+        return np.column_stack([radius * np.cos(angle), radius * np.sin(angle), z])
+    directions = np.random.default_rng(0).normal(size=(count, dim))
+    return directions / np.linalg.norm(directions, axis=1, keepdims=True)
+
+
+def bounded_hull_vertices(
+    P,
+    lower,
+    upper,
+    *,
+    tol: float = DEFAULT_TOLERANCE,
+    method: str = "facets",
+    seeds: int = 64,
+) -> np.ndarray:
     """Extreme points of the bounded hull (32), by support-function facet expansion.
 
     The same hull as ``Conv(bounded_hull_points(P, lower, upper))`` (Algorithm 1), computed
@@ -90,6 +227,11 @@ def bounded_hull_vertices(P, lower, upper, *, tol: float = DEFAULT_TOLERANCE) ->
         upper: upper coefficient bounds, shape (N,), ``lower <= upper``.
         tol: relative tolerance (fraction of the hull's extent) below which a point beyond a
             facet, or a thickness, counts as zero.
+        method: ``"facets"`` (default): facets enumerated combinatorially from the points'
+            triangles, no Qhull (hulls of dimension 2 and 3); ``"expansion"``: Qhull rounds of
+            support queries until no facet moves (any dimension; used for dimension > 3).
+        seeds: for ``"expansion"``, evenly spread directions queried first (fewer rounds; any
+            count >= 0 gives the same hull).
 
     Returns:
         Array (K, d): the extreme points (K = 1 for a point hull, 2 for a segment).
@@ -103,6 +245,8 @@ def bounded_hull_vertices(P, lower, upper, *, tol: float = DEFAULT_TOLERANCE) ->
     points = as_float_array("P", P, (lo.size, None))
     if not (np.isfinite(tol) and 0.0 < tol < 1e-2):
         raise InvalidArgumentError(f"tol: must lie in (0, 0.01), got {tol}")
+    if method not in ("facets", "expansion"):
+        raise InvalidArgumentError(f"method: must be 'facets' or 'expansion', got {method!r}")
     dim = points.shape[1]
     width = hi - lo
     budget = 1.0 - float(lo.sum())
@@ -156,12 +300,17 @@ def bounded_hull_vertices(P, lower, upper, *, tol: float = DEFAULT_TOLERANCE) ->
         ends = found[[int(np.argmin(coords)), int(np.argmax(coords))]]
         return _dedupe(ends, extent)
 
-    # Step 3: facet expansion.
+    if method == "facets" and rank in (2, 3):
+        vertices = _facet_vertices(points, lo, width, budget, basis, 1e-10)
+        if vertices is not None:
+            return _dedupe(vertices, extent)
+    # Step 3: facet expansion, seeded with support points of evenly spread directions.
     threshold = tol * extent
+    spread_dirs = _spread_directions(rank, seeds)
+    found = _dedupe(np.vstack([found, support(spread_dirs @ basis.T)]), extent)
     for _ in range(_MAX_ROUNDS):
-        coords = (found - anchor) @ basis
         try:
-            hull = ConvexHull(coords)
+            hull = ConvexHull((found - anchor) @ basis)
         except QhullError as exc:  # pragma: no cover - the seeds span the subspace
             raise SolverError(f"bounded_hull_vertices: Qhull failed ({exc})") from None
         normals = hull.equations[:, :rank]
