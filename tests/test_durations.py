@@ -143,6 +143,15 @@ def test_plan_is_feasible_at_1ms_with_piqp(fixture, request):
     assert report["paper_planner_seconds"] == 1.7 and report["paper_motion_duration"] == 3.8
 
 
+@pytest.mark.slow
+@pytest.mark.parametrize("name", ["stairs_up", "wall_support"])
+def test_other_shipped_scenarios_plan_feasibly(name):
+    scenario = load(name)
+    V = _rest_vrps(scenario)[np.asarray(scenario.waypoint_stances)]
+    plan = plan_durations(V, scenario, min_swing_time=0.4)
+    _recheck(plan, scenario, V, 0.4)
+
+
 def test_plan_without_shortening_keeps_feasible_first_guess(toro):
     scenario, V = toro
     plan = plan_durations(V, scenario, shorten=False, initial_duration=0.7, min_swing_time=0.6)

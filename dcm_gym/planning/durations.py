@@ -447,7 +447,7 @@ def _evaluate(problem: _Problem, durations: np.ndarray, dt: float) -> DurationEv
             bad = int(np.count_nonzero(~m["before"]))
             lift = touch = None
         else:
-            margin = int(math.ceil(problem.switch_margin / step - 1e-9))
+            margin = max(1, int(math.ceil(problem.switch_margin / step - 1e-9)))
             bad_f, lift, touch = _choose_switch(spec, m, step, margin, problem.min_swing_time)
             bad = bad_f
         failure = ""
@@ -561,7 +561,8 @@ def evaluate_durations(
         x_s: CoM start x_s (3,) in m; default ``V[0]``.
         dt: largest sampling step in s, in (0, 0.01].
         min_swing_time: least time in s between lift-off and touch-down of a re-made contact.
-        switch_margin: time in s by which each stance must stay feasible beyond its switch.
+        switch_margin: time in s by which each stance must stay feasible beyond its switch
+            (at least one sample).
         feasibility: the :class:`~dcm_gym.contacts.WrenchFeasibility` to use (default: a new
             one for ``scenario.robot``).
 
@@ -644,7 +645,7 @@ def plan_durations(
     touch down at a later time inside phase i; in between, the active stance is ``A ∩ B``
     (which must be non-empty). A broken contact that is re-made (paired by kind: an identical
     contact first, else first broken first re-made) stays in the air at least
-    ``min_swing_time``. Every stance must stay feasible ``switch_margin`` beyond its switches.
+    ``min_swing_time``. Every stance should stay feasible ``switch_margin`` beyond its switches.
 
     Search: start from ``initial_duration`` for every phase and evaluate the whole trajectory
     (Section III, sampled every ``dt`` or less, batch feasibility path); while infeasible, sweep
@@ -665,8 +666,10 @@ def plan_durations(
         dt: largest sampling step of the search's feasibility checks, in s, in (0, 0.01].
         min_swing_time: least time in s between lift-off and touch-down of a contact that is
             broken and re-made.
-        switch_margin: time in s for which each stance must remain feasible past its switch
-            (robustness of the switch times to the sampling).
+        switch_margin: time in s for which each stance should remain feasible past its switch
+            (robustness of the switch times to the sampling and to tracking errors; never less
+            than one sample); when no plan exists with it, the search is repeated with the
+            one-sample minimum (``plan.switch_margin`` is then 0).
         initial_duration: first guess of every phase duration, in s (clipped to the bounds).
         t_min: shortest phase duration in s; default ``scenario.t_min``.
         t_max: longest phase duration in s; default ``scenario.t_max``.
@@ -708,26 +711,29 @@ def plan_durations(
     )
     floor = min(max(shortest_duration, problem.t_min), problem.t_max)
     n_phases = len(problem.phases)
-    tau0 = np.full(n_phases, float(np.clip(initial_duration, problem.t_min, problem.t_max)))
+    first_guess = np.full(n_phases, float(np.clip(initial_duration, problem.t_min, problem.t_max)))
 
-    step = dt
     sweeps = 0
     last = None
-    for _attempt in range(3):
-        result, n_sweeps = _search(problem, tau0, step, max_sweeps, grid_size)
-        sweeps += n_sweeps
-        last = result
-        if not result.feasible:
-            break
-        if shorten:
-            result = _shorten(problem, result, step, duration_safety, floor)
-        fine = _evaluate(problem, result.durations, step / check_refinement)
-        if fine.feasible:
-            return _make_plan(problem, fine, started, sweeps)
-        last = fine
-        tau0 = result.durations
-        step = step / check_refinement
-    raise _infeasible(problem, last, step)
+    margins = (problem.switch_margin, 0.0) if problem.switch_margin > 0.0 else (0.0,)
+    for margin in margins:
+        problem.switch_margin = margin
+        step, tau0 = dt, first_guess
+        for _attempt in range(3):
+            result, n_sweeps = _search(problem, tau0, step, max_sweeps, grid_size)
+            sweeps += n_sweeps
+            last = (result, step)
+            if not result.feasible:
+                break
+            if shorten:
+                result = _shorten(problem, result, step, duration_safety, floor)
+            fine = _evaluate(problem, result.durations, step / check_refinement)
+            if fine.feasible:
+                return _make_plan(problem, fine, started, sweeps)
+            last = (fine, step / check_refinement)
+            tau0 = result.durations
+            step = step / check_refinement
+    raise _infeasible(problem, *last)
 
 
 def _check_int(name: str, value, minimum: int) -> int:
@@ -885,6 +891,8 @@ def _make_plan(
         evaluations=problem.evaluations,
         sweeps=sweeps,
         scenario_name=str(getattr(problem.scenario, "name", "")),
+        switch_margin=problem.switch_margin,
+        min_swing_time=problem.min_swing_time,
     )
 
 

@@ -137,6 +137,8 @@ class DurationPlan:
         evaluations: number of full-trajectory feasibility evaluations.
         sweeps: number of coordinate sweeps over the phases (0 when the first guess was feasible).
         scenario_name: name of the planned scenario.
+        switch_margin: time in s each stance stays feasible past its switches in this plan.
+        min_swing_time: least swing time in s the plan was made for.
     """
 
     durations: np.ndarray
@@ -149,6 +151,8 @@ class DurationPlan:
     evaluations: int
     sweeps: int
     scenario_name: str = ""
+    switch_margin: float = 0.0
+    min_swing_time: float = 0.0
     _segment_starts: np.ndarray = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
@@ -256,6 +260,8 @@ def plan_report(plan: DurationPlan) -> dict:
         "evaluations": int(plan.evaluations),
         "sweeps": int(plan.sweeps),
         "check_dt": float(plan.check_dt),
+        "switch_margin": float(plan.switch_margin),
+        "min_swing_time": float(plan.min_swing_time),
         "paper_planner_seconds": PAPER_PLANNER_SECONDS,
         "paper_motion_duration": PAPER_MOTION_SECONDS,
     }
