@@ -10,6 +10,7 @@ app = typer.Typer(
     help="DCM/CoM planning, bounded CoM hulls and learned VRP placement (Mesesan et al. 2018).",
     no_args_is_help=True,
     add_completion=False,
+    pretty_exceptions_show_locals=False,
 )
 app.command("demo")(demo.command)
 app.command("train")(train.command)
