@@ -594,4 +594,5 @@ def _run(
 
 def rollout_plan(plan, scenario, **kwargs) -> RolloutRecord:
     """Simulate a :class:`~dcm_gym.planning.durations_plan.DurationPlan` (see :func:`simulate`)."""
-    return simulate(scenario, plan.trajectory, segments_from_plan(plan), **kwargs)
+    segments = segments_from_plan(plan)
+    return simulate(scenario, plan.trajectory, segments, **kwargs)

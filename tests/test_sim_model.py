@@ -1,0 +1,136 @@
+"""The simulated humanoid: mass, CoM, kinematics and gravity torques against PyBullet itself."""
+
+import numpy as np
+import pytest
+
+pytest.importorskip("pybullet")
+
+from dcm_gym.errors import InvalidArgumentError  # noqa: E402
+from dcm_gym.sim import Humanoid, HumanoidSpec, Simulation  # noqa: E402
+from dcm_gym.sim.humanoid import LIMB_NAMES, matrix_to_quaternion, quaternion_to_matrix  # noqa: E402
+
+
+@pytest.fixture(scope="module")
+def robot():
+    sim = Simulation()
+    sim.add_ground()
+    humanoid = Humanoid(sim, HumanoidSpec.from_robot(76.0, 0.9))
+    yield sim, humanoid
+    sim.close()
+
+
+def _standing(humanoid):
+    spec = humanoid.spec
+    base = np.array([0.0, 0.0, spec.hip_height + spec.torso_offset])
+    humanoid.reset_configuration(base, np.zeros(humanoid.n_joints))
+    return humanoid.read_state()
+
+
+def test_mass_and_standing_com_match_the_robot_model(robot):
+    sim, humanoid = robot
+    masses = [sim.physics.getDynamicsInfo(humanoid.body, j)[0] for j in range(-1, 24)]
+    assert sum(masses) == pytest.approx(76.0, rel=1e-9)
+    state = _standing(humanoid)
+    # whole-body CoM computed plainly from PyBullet's link CoMs
+    links = sim.physics.getLinkStates(humanoid.body, list(range(24)))
+    base = sim.physics.getBasePositionAndOrientation(humanoid.body)[0]
+    points = np.array([base] + [s[0] for s in links])
+    com = np.average(points, axis=0, weights=masses)
+    np.testing.assert_allclose(state.com, com, atol=1e-9)
+    assert com[2] == pytest.approx(0.9, abs=1e-3)
+    for leg in ("right_leg", "left_leg"):
+        sole, _ = humanoid.end_pose(state, leg)
+        assert sole[2] == pytest.approx(0.0, abs=1e-6)
+
+
+def test_limb_jacobian_matches_pybullet(robot):
+    sim, humanoid = robot
+    rng = np.random.default_rng(3)
+    spec = humanoid.spec
+    base = np.array([0.0, 0.0, spec.hip_height + spec.torso_offset])
+    q = rng.normal(0.0, 0.3, 24)
+    q[3::6] = rng.uniform(-0.1, 0.1, 4)
+    humanoid.reset_configuration(base, q)
+    state = humanoid.read_state()
+    for limb in LIMB_NAMES:
+        point, rot = humanoid.end_pose(state, limb)
+        link = humanoid.end_link[limb]
+        local = state.frame_rotation[link].T @ (point - state.frame_position[link])
+        lin, ang = sim.physics.calculateJacobian(
+            humanoid.body, link, local.tolist(), q.tolist(), [0.0] * 24, [0.0] * 24
+        )
+        lin, ang = np.array(lin)[:, 6:], np.array(ang)[:, 6:]
+        idx = humanoid.limb_joints[limb]
+        jac = humanoid.limb_jacobian(state, limb, point)
+        np.testing.assert_allclose(jac[:3], lin[:, idx], atol=1e-6)
+        np.testing.assert_allclose(jac[3:], ang[:, idx], atol=1e-6)
+
+
+def test_limb_jacobian_matches_finite_differences(robot):
+    _, humanoid = robot
+    spec = humanoid.spec
+    base = np.array([0.0, 0.0, spec.hip_height + spec.torso_offset])
+    q = np.full(24, 0.1)
+    humanoid.reset_configuration(base, q)
+    state = humanoid.read_state()
+    limb = "left_arm"
+    idx = humanoid.limb_joints[limb]
+    p0, _ = humanoid.end_pose(state, limb)
+    jac = humanoid.limb_jacobian(state, limb, p0)
+    eps = 1e-3  # PyBullet reports link frames in single precision
+    for col, j in enumerate(idx):
+        points = []
+        for sign in (1.0, -1.0):
+            dq = q.copy()
+            dq[j] += sign * eps
+            humanoid.reset_configuration(base, dq)
+            points.append(humanoid.end_pose(humanoid.read_state(), limb)[0])
+        np.testing.assert_allclose((points[0] - points[1]) / (2 * eps), jac[:3, col], atol=2e-3)
+
+
+def test_gravity_torques_equal_the_weighted_com_jacobians(robot):
+    sim, humanoid = robot
+    rng = np.random.default_rng(5)
+    spec = humanoid.spec
+    base = np.array([0.0, 0.0, spec.hip_height + spec.torso_offset])
+    q = rng.normal(0.0, 0.3, 24)
+    humanoid.reset_configuration(base, q)
+    state = humanoid.read_state()
+    expected = np.zeros(24)
+    for j in range(24):
+        local = state.frame_rotation[j].T @ (state.link_com[j] - state.frame_position[j])
+        lin, _ = sim.physics.calculateJacobian(
+            humanoid.body, j, local.tolist(), q.tolist(), [0.0] * 24, [0.0] * 24
+        )
+        expected += np.array(lin)[2, 6:] * humanoid.link_masses[j] * 9.81
+    np.testing.assert_allclose(humanoid.gravity_torques(state), expected, atol=1e-6)
+
+
+def test_quaternion_round_trip():
+    rng = np.random.default_rng(0)
+    for _ in range(20):
+        quat = rng.normal(size=4)
+        quat /= np.linalg.norm(quat)
+        rot = quaternion_to_matrix(quat)
+        np.testing.assert_allclose(rot.T @ rot, np.eye(3), atol=1e-12)
+        back = np.array(matrix_to_quaternion(rot))
+        assert min(np.abs(back - quat).max(), np.abs(back + quat).max()) < 1e-9
+
+
+def test_spec_rejects_bad_robot():
+    with pytest.raises(InvalidArgumentError, match="com_height"):
+        HumanoidSpec.from_robot(76.0, 3.0)
+    with pytest.raises(ValueError, match="mass"):
+        HumanoidSpec.from_robot(-1.0, 0.9)
+
+
+def test_render_and_close_are_safe():
+    sim = Simulation()
+    sim.add_ground()
+    frame = sim.render(32, 24)
+    assert frame.shape == (24, 32, 3) and frame.dtype == np.uint8
+    with pytest.raises(InvalidArgumentError, match="already exists"):
+        sim.add_ground()
+    sim.close()
+    sim.close()
+    assert not sim.connected
