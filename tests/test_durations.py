@@ -115,8 +115,9 @@ def _recheck(plan, scenario, V, min_swing_time):
         if swing.touch_down is not None:
             assert first_seen[key_of[swing.to_contact]] >= swing.touch_down - 1e-9
             assert first_seen[key_of[swing.to_contact]] <= swing.touch_down + CHECK_STEP + 1e-9
-        if swing.lift_off is not None and swing.touch_down is not None:
-            assert swing.touch_down - swing.lift_off >= min_swing_time - 1e-9
+        if swing.touch_down is not None:  # a limb free from the start swings from t = 0
+            start = 0.0 if swing.lift_off is None else swing.lift_off
+            assert swing.touch_down - start >= min_swing_time - 1e-9
     # one switch per phase with different stances, inside that phase
     changing = [
         i

@@ -14,7 +14,7 @@ Stance model of a phase i (waypoint i of stance A to waypoint i + 1 of stance B)
 ``[touch_down, T_i]``. The contacts of ``A - B`` are broken at lift-off, those of ``B - A``
 made at touch-down. A contact that is broken and later re-made (paired by kind, an identical
 contact first, otherwise first broken first re-made) must stay in the air at least
-``min_swing_time``.
+``min_swing_time``, and a limb free from the start touches down no earlier than that.
 """
 
 from __future__ import annotations
@@ -82,6 +82,7 @@ class _PhaseSpec:
     pair_later: bool  # a contact broken here is re-made in a later phase
     pair_earlier: bool  # a contact made here was broken in an earlier phase
     pair_within: bool  # a contact broken here is re-made in this phase
+    free_make: bool = False  # a contact made here by a limb in the air since the start
 
 
 @dataclass(frozen=True)
@@ -180,6 +181,7 @@ def _build_phases(scenario) -> tuple[list[Contact], list[_PhaseSpec], list[_Swin
         pair_later = any(s.lift_phase == i and s.touch_phase > i for s in paired)
         pair_earlier = any(s.touch_phase == i and s.lift_phase < i for s in paired)
         pair_within = any(s.lift_phase == i and s.touch_phase == i for s in paired)
+        free_make = any(s.lift_phase is None and s.touch_phase == i for s in swings)
         phases.append(
             _PhaseSpec(
                 i,
@@ -193,6 +195,7 @@ def _build_phases(scenario) -> tuple[list[Contact], list[_PhaseSpec], list[_Swin
                 pair_later,
                 pair_earlier,
                 pair_within,
+                free_make,
             )
         )
     return contacts, phases, swings
@@ -349,8 +352,14 @@ def _choose_switch(
     step: float,
     margin: int,
     min_swing: float,
+    earliest_touch: int = 0,
 ) -> tuple[float, int | None, int | None]:
     """Best lift-off / touch-down sample indices for a transition phase.
+
+    Among the choices with the fewest infeasible samples, a lift-off paired with a later
+    touch-down is taken as early as possible, a touch-down paired with an earlier lift-off as late
+    as possible, others in the middle of their window (a free limb's touch-down at or after
+    sample ``earliest_touch`` when possible).
 
     Returns ``(infeasible_count, lift_index, touch_index)``; ``lift_index`` is ``None`` when no
     contact is broken, ``touch_index`` when none is made.
@@ -370,7 +379,11 @@ def _choose_switch(
         cost = count(bad_a, 0, j + margin) + count(bad_b, j - margin, k)
         best = cost.min()
         ok = cost <= best + _COST_TOL
-        d = int(np.flatnonzero(ok)[-1]) if spec.pair_earlier else _run_lengths_best(ok)
+        late = ok & (j >= earliest_touch)
+        if spec.pair_earlier or not late.any():
+            d = int(np.flatnonzero(ok)[-1])
+        else:
+            d = _run_lengths_best(late)
         return float(best), None, d
     if not spec.made:  # only broken contacts: A until lift-off, then B (= swing support)
         cost = count(bad_a, 0, j + margin) + count(bad_b, j - margin, k)
@@ -448,7 +461,13 @@ def _evaluate(problem: _Problem, durations: np.ndarray, dt: float) -> DurationEv
             lift = touch = None
         else:
             margin = max(1, int(math.ceil(problem.switch_margin / step - 1e-9)))
-            bad_f, lift, touch = _choose_switch(spec, m, step, margin, problem.min_swing_time)
+            earliest = 0
+            if spec.free_make:  # a limb free since t = 0 needs min_swing_time to get there
+                wait = problem.min_swing_time - float(starts[spec.index])
+                earliest = max(0, int(math.ceil(wait / step - 1e-9)))
+            bad_f, lift, touch = _choose_switch(
+                spec, m, step, margin, problem.min_swing_time, earliest
+            )
             bad = bad_f
         failure = ""
         if bad > 0:
@@ -466,15 +485,17 @@ def _evaluate(problem: _Problem, durations: np.ndarray, dt: float) -> DurationEv
     deficits = []
     failures = [r.failure for r in results if r.failure]
     for s in problem.swings:
-        if s.lift_phase is None or s.touch_phase is None:
+        if s.touch_phase is None:
             continue
-        swing = touch_down[s.touch_phase] - lift_off[s.lift_phase]
+        # a limb in the air from the start of the motion swings from t = 0
+        start = 0.0 if s.lift_phase is None else lift_off[s.lift_phase]
+        swing = touch_down[s.touch_phase] - start
         deficit = max(0.0, problem.min_swing_time - swing)
         deficits.append(deficit)
         if deficit > 1e-9:
             failures.append(
                 f"swing {_label(problem, s.broken_contact)} -> {_label(problem, s.made_contact)}"
-                f" (phases {s.lift_phase}-{s.touch_phase}) lasts {swing:.3f} s < "
+                f" (phases {s.lift_phase or 0}-{s.touch_phase}) lasts {swing:.3f} s < "
                 f"min_swing_time {problem.min_swing_time:g} s"
             )
     phase_violation = np.array([r.violation for r in results])
@@ -645,7 +666,9 @@ def plan_durations(
     touch down at a later time inside phase i; in between, the active stance is ``A ∩ B``
     (which must be non-empty). A broken contact that is re-made (paired by kind: an identical
     contact first, else first broken first re-made) stays in the air at least
-    ``min_swing_time``. Every stance should stay feasible ``switch_margin`` beyond its switches.
+    ``min_swing_time``; a contact made by a limb that is free from the start (made, never
+    broken before) touches down no earlier than ``min_swing_time`` after the start. Every
+    stance should stay feasible ``switch_margin`` beyond its switches.
 
     Search: start from ``initial_duration`` for every phase and evaluate the whole trajectory
     (Section III, sampled every ``dt`` or less, batch feasibility path); while infeasible, sweep
