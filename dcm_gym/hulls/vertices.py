@@ -5,20 +5,23 @@ The bounded hull is the projection ``Q = {a @ P : a ∈ O_A}`` of the coefficien
 over ``O_A`` that a greedy fill solves exactly: start from ``a = lo`` and hand the remaining
 budget ``1 - Σ lo`` to the coordinates in decreasing order of ``p_i · c``, each up to ``hi_i``.
 
-The hull is found by facet expansion with this oracle:
-
-1. The affine hull of ``Q`` is known in closed form: with F the coordinates whose bounds are not
-   degenerate, ``aff(Q) = p(lo') + span{p_i - p_j : i, j ∈ F}`` (unless the plane only touches the
-   box, when Q is a point). Its dimension r (0 to 3) is the numerical rank of those differences;
-   the hull is computed in r-dimensional coordinates of that subspace, so flat, line and point
-   hulls need no special treatment beyond r.
-2. Seed points: support points for ± every axis of the subspace; while they do not span it,
-   query the normal of their span (both signs). A direction along which Q is thinner than the
-   tolerance is dropped from the subspace.
-3. Repeat: take the convex hull of the points found (Qhull), query the support point for every
-   facet normal; a facet is final when no point of Q lies beyond it by more than the tolerance.
-   Stop when every facet is final. Then ``Conv(points) ⊆ Q ⊆ ∩ facet half-spaces = Conv(points)``,
-   so the hull vertices are exactly the extreme points of Q (up to the tolerance).
+1. Affine hull. With F the coordinates whose bounds are not degenerate,
+   ``aff(Q) = p(lo') + span{p_i - p_j : i, j ∈ F}`` (unless the plane only touches the box, when
+   Q is a point). Its dimension r is the numerical rank of those differences; the hull is
+   computed in r-dimensional coordinates of that subspace, so flat (walking on flat ground),
+   line and point hulls are ordinary cases. Support points for ± every axis seed the work; a
+   direction along which Q is thinner than the tolerance is dropped from the subspace.
+2. ``method="facets"`` (default, r = 2 or 3). Every edge of ``O_A`` runs along some
+   ``e_i - e_j``, so every facet normal of Q is the normal of a triangle (r = 3) or segment
+   (r = 2) of the points ``p_i``. For each such candidate the maximizing face is read off the
+   sorted weights (above the margin: at the upper bound; the tie group at the margin shares the
+   rest); faces of facet dimension are kept and their vertices enumerated exactly (the r! fill
+   orders of the tie group, or Algorithm 1 on a larger tie group's sub-box). Every vertex of Q
+   lies on a facet, so the union is exactly the vertex set: O(N^3) candidates, no Qhull.
+3. ``method="expansion"`` (any r). Repeat: Qhull of the points found, one support query per
+   facet normal; a facet is final when no point of Q lies beyond it by more than the
+   tolerance. When every facet is final, ``Conv(points) ⊆ Q ⊆ ∩ facet half-spaces =
+   Conv(points)``, so the hull vertices are exactly the extreme points of Q.
 """
 
 from __future__ import annotations
@@ -170,8 +173,14 @@ def _facet_vertices(points, lo, width, budget, basis, tol) -> np.ndarray | None:
     offset = base + (above.astype(float) * merged) @ unique
     found = []
     simple = tie.sum(axis=1) == rank
+    members = np.argsort(~tie, axis=1, kind="stable")[:, :rank]  # tie members first
+    if rank == 3:  # an r-point tie spans a facet only when affinely independent
+        span = np.cross(y[members[:, 1]] - y[members[:, 0]], y[members[:, 2]] - y[members[:, 0]])
+        simple &= np.linalg.norm(span, axis=1) > 1e-12 * scale**2
+    else:
+        simple &= np.linalg.norm(y[members[:, 1]] - y[members[:, 0]], axis=1) > 1e-12 * scale
     if np.any(simple):
-        members = np.argsort(~tie[simple], axis=1, kind="stable")[:, :rank]  # (F, r)
+        members = members[simple]  # (F, r)
         perms = np.array(list(itertools.permutations(range(rank))))
         ordered = members[:, perms]  # (F, r!, r)
         caps = merged[ordered]
