@@ -228,6 +228,20 @@ def test_batch_and_piqp_backends_agree(toro, small):
             np.testing.assert_allclose(a.feasible_fractions, b.feasible_fractions, atol=0.01)
 
 
+@pytest.mark.parametrize("name", ["toro_hemisphere", "wall_support", "random-3"])
+def test_fused_batch_equals_feasible_batch(name):
+    # the fused test in CostModel against WrenchFeasibility.feasible_batch (polytope path)
+    s = _toro() if name == "toro_hemisphere" else scenarios.load(name)
+    fused = planning.CostModel(s, backend="batch")
+    reference = planning.CostModel(s, backend="polytope")
+    rng = np.random.default_rng(2)
+    V0 = planning.initial_waypoints(s)
+    for k in range(4):
+        V = V0 + (0 if k == 0 else rng.normal(scale=0.06, size=V0.shape))
+        a, b = fused.evaluate(V), reference.evaluate(V)
+        np.testing.assert_array_equal(a.feasible_fractions, b.feasible_fractions)
+
+
 def test_cost_zero_when_every_point_feasible(small):
     # all waypoints at the double-support rest point of a scenario whose stances all hold it:
     # every hull point is that point, with the gravity compensation wrench

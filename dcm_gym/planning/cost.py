@@ -22,9 +22,16 @@ extreme points of each hull, from ``bounded_hull_vertices``, recomputed per eval
 ``"samples"`` (uniform samples of each hull through a Delaunay split, recomputed per
 evaluation with a fixed seed, the alternative the paper mentions and rejects for speed).
 
-Backends (``backend=``): ``"batch"`` stacks every waypoint's points of a stance and makes one
-call to ``WrenchFeasibility.feasible_batch`` on the cached wrench polytope; ``"piqp"`` checks
-every point with its own piqp QP (34), the paper's way and the reference.
+Backends (``backend=``):
+
+- ``"batch"`` (default): every waypoint's points of a stance are stacked and tested at once
+  against the stance's cached wrench polytope ``{A w <= b, E w = e}`` of
+  ``WrenchFeasibility.polytope`` (the same rows, normalization and tolerance as its
+  ``feasible_batch``), fused with the wrench construction of (37) and the reach test so that
+  one g(V) is a handful of matrix products (the env needs thousands per second);
+- ``"polytope"``: the same decision through ``WrenchFeasibility.feasible_batch(...,
+  backend="polytope")``, one call per stance (the reference of the fused path);
+- ``"piqp"``: one piqp QP (34) per point, the paper's way and the reference of both.
 """
 
 from __future__ import annotations
@@ -40,8 +47,8 @@ from dcm_gym.errors import InvalidArgumentError
 __all__ = ["CostModel", "CostBreakdown", "cost", "cost_model", "POINT_SETS", "COST_BACKENDS"]
 
 POINT_SETS = ("algorithm1", "vertices", "samples")
-COST_BACKENDS = ("batch", "piqp")
-_FEASIBILITY_BACKEND = {"batch": "polytope", "piqp": "qp"}
+COST_BACKENDS = ("batch", "polytope", "piqp")
+_FEASIBILITY_BACKEND = {"batch": "polytope", "polytope": "polytope", "piqp": "qp"}
 
 _VERTEX_CACHE: dict[bytes, list[np.ndarray]] = {}
 _VERTEX_CACHE_SIZE = 64
@@ -83,7 +90,8 @@ class CostModel:
     Args:
         scenario: the scenario (stances, waypoint map, robot, interpolation, duration bounds).
         points: ``"algorithm1"`` (default, the paper's Q_i), ``"vertices"`` or ``"samples"``.
-        backend: ``"batch"`` (default, cached wrench polytope) or ``"piqp"`` (one QP per point).
+        backend: ``"batch"`` (default, fused polytope test), ``"polytope"``
+            (``feasible_batch`` per stance) or ``"piqp"`` (one QP per point).
         feasibility: a ``WrenchFeasibility`` for the scenario's robot; default a cached one.
         n_samples: points per waypoint for ``points="samples"``.
         seed: seed of the samples (the same samples pattern on every evaluation).
@@ -140,6 +148,37 @@ class CostModel:
             relative = stacked.copy()
             relative[np.arange(stacked.shape[0]), owner] -= 1.0
             self._stance_groups.append((s, waypoints, stacked, relative, owner))
+        self._fused = (
+            [self._fused_data(group[0]) for group in self._stance_groups]
+            if backend == "batch"
+            else None
+        )
+        self._fused_by_stance = (
+            {}
+            if self._fused is None
+            else {g[0]: d for g, d in zip(self._stance_groups, self._fused, strict=True)}
+        )
+
+    def _fused_data(self, s: int) -> dict:
+        """Per-stance constants of the fused batch test (polytope rows, reach limits)."""
+        stance = self.scenario.stances[s]
+        polytope = self.feasibility.polytope(stance)
+        reach = self.robot.reach
+        contacts = list(stance.contacts)
+        A, b = np.asarray(polytope.A, dtype=np.float64), np.asarray(polytope.b, dtype=np.float64)
+        return {
+            # augmented rows: [w, -1] @ [A^T; b] = A w - b in one product
+            "Ab": np.ascontiguousarray(np.vstack([A.T, b[None, :]])),
+            "b": b,
+            "E": np.ascontiguousarray(polytope.E.T),
+            "e": np.asarray(polytope.e, dtype=np.float64),
+            "reference": np.asarray(polytope.reference, dtype=np.float64),
+            "weight": float(polytope.weight),
+            "torque_scale": float(polytope.torque_scale),
+            "positions": np.array([c.position for c in contacts]),
+            "low": np.array([reach[c.kind][0] for c in contacts]),
+            "high": np.array([reach[c.kind][1] for c in contacts]),
+        }
 
     # ------------------------------------------------------------------ helpers
     def validate(self, V) -> np.ndarray:
@@ -196,7 +235,10 @@ class CostModel:
                 stance = self.scenario.stances[s]
                 q = np.vstack([points[i] for i in waypoints])
                 owner = np.repeat(waypoints, [points[i].shape[0] for i in waypoints])
-                ok = self._check(q, q - V[owner], stance)
+                if self._fused is not None:
+                    ok = self._fused_check(q, q - V[owner], self._fused_by_stance[s])
+                else:
+                    ok = self._check(q, q - V[owner], stance)
                 feasible += np.bincount(owner, weights=ok, minlength=self.n)
         fractions = feasible / n_points
         fractions = np.clip(fractions, 0.0, 1.0)
@@ -214,11 +256,49 @@ class CostModel:
 
     def _feasible_counts_algorithm1(self, P: np.ndarray) -> np.ndarray:
         feasible = np.zeros(self.n)
+        if self._fused is not None:
+            for (_s, _w, stacked, relative, owner), data in zip(
+                self._stance_groups, self._fused, strict=True
+            ):
+                ok = self._fused_check(stacked @ P, relative @ P, data)
+                feasible += np.bincount(owner, weights=ok, minlength=self.n)
+            return feasible
         for s, _waypoints, stacked, relative, owner in self._stance_groups:
             q = stacked @ P
             ok = self._check(q, relative @ P, self.scenario.stances[s])
             feasible += np.bincount(owner, weights=ok, minlength=self.n)
         return feasible
+
+    def _fused_check(self, q: np.ndarray, q_minus_v: np.ndarray, data: dict) -> np.ndarray:
+        """FEASIBLE of (37) for CoMs q (k, 3): reach test and polytope rows in one pass.
+
+        The wrench ``[m (q - v)/b^2 - m g; 0]`` about q is moved to the polytope's reference,
+        ``tau_ref = (q - p_ref) x f``, normalized by m g (torques also by L) and tested
+        against ``A w <= b`` (and ``|E w - e| = 0``) within ``tolerance * m g``, exactly as
+        ``WrenchFeasibility.feasible_batch(..., backend="polytope")``.
+        """
+        robot = self.robot
+        weight = data["weight"]
+        f = q_minus_v * (robot.mass / robot.b**2 / weight)
+        f[:, 2] += robot.mass * robot.gravity / weight
+        c = q - data["reference"]
+        w = np.empty((q.shape[0], 7))
+        w[:, 6] = -1.0
+        w[:, :3] = f
+        w[:, 3] = c[:, 1] * f[:, 2] - c[:, 2] * f[:, 1]
+        w[:, 4] = c[:, 2] * f[:, 0] - c[:, 0] * f[:, 2]
+        w[:, 5] = c[:, 0] * f[:, 1] - c[:, 1] * f[:, 0]
+        w[:, 3:6] /= data["torque_scale"]
+        limit = self.feasibility.absolute_tolerance / weight
+        ok = np.ones(q.shape[0], dtype=bool)
+        if data["b"].size:
+            ok &= np.max(w @ data["Ab"], axis=1) <= limit
+        if data["e"].size:
+            ok &= np.max(np.abs(w[:, :6] @ data["E"] - data["e"]), axis=1) <= limit
+        diff = q[:, None, :] - data["positions"][None, :, :]
+        dist = np.sqrt(np.einsum("kcd,kcd->kc", diff, diff))
+        ok &= np.all((dist >= data["low"]) & (dist <= data["high"]), axis=1)
+        return ok.astype(np.float64)
 
     def _check(self, q: np.ndarray, q_minus_v: np.ndarray, stance) -> np.ndarray:
         """FEASIBLE for CoMs q with wrenches ``[m (q - v)/b^2 - m g; 0]`` (37)."""

@@ -120,6 +120,7 @@ def nelder_mead(
     initial_step: float | None = 0.05,
     xatol: float = 1e-4,
     fatol: float = 1e-4,
+    stop_at_zero: bool = True,
     callback: Callable[[int, float], None] | None = None,
 ) -> OptimizationResult:
     """Minimize g(V) (39) with Nelder-Mead, the paper's setup.
@@ -135,6 +136,8 @@ def nelder_mead(
             fminsearch's 5 %-of-coordinate rule (see :func:`fminsearch_simplex`).
         xatol: simplex-size stop tolerance, m (fminsearch's TolX default 1e-4).
         fatol: cost-spread stop tolerance (fminsearch's TolFun default 1e-4).
+        stop_at_zero: stop as soon as g(V) = 0 (nothing left to improve); benchmarks that
+            time the full iteration count pass False (with ``xatol = fatol = 0``).
         callback: called as ``callback(iteration, best_cost)`` after every iteration.
 
     Returns:
@@ -154,7 +157,7 @@ def nelder_mead(
         history.append(counted.best_cost)
         if callback is not None:
             callback(len(history) - 1, counted.best_cost)
-        if counted.best_cost <= 0.0:
+        if stop_at_zero and counted.best_cost <= 0.0:
             raise StopIteration  # g(V) = 0 cannot be improved
 
     message = "max_iterations = 0"
@@ -174,7 +177,8 @@ def nelder_mead(
                 "adaptive": False,
             },
         )
-        message = "g(V) = 0 reached" if counted.best_cost <= 0.0 else str(result.message)
+        stopped = stop_at_zero and counted.best_cost <= 0.0
+        message = "g(V) = 0 reached" if stopped else str(result.message)
         iterations = len(history) - 1
     seconds = time.perf_counter() - start
     best = V0.ravel() if counted.best_x is None else counted.best_x
