@@ -41,7 +41,7 @@ def time_cost(scenario, evaluations: int, seed: int = 0) -> float:
     model = planning.CostModel(scenario)
     rest = planning.initial_waypoints(scenario)
     rng = np.random.default_rng(seed)
-    region = np.array([0.3, 0.3, 0.2])
+    region = np.full(3, 0.3)
     samples = [rest + rng.uniform(-1.0, 1.0, rest.shape) * region * 0.3 for _ in range(evaluations)]
     model.evaluate(rest)
     start = time.perf_counter()

@@ -80,7 +80,7 @@ def prepared(key: str, build: Callable[[], object]) -> PreparedScenario:
     from dcm_gym import planning
 
     scenario = build()
-    cost_model = planning.CostModel(scenario)
+    cost_model = planning.cost_model(scenario)  # shared with planning.cost / the optimizers
     rest = np.array(planning.initial_waypoints(scenario), dtype=float)
     rest.setflags(write=False)
     breakdown = cost_model.evaluate(rest)

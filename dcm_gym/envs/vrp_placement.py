@@ -104,7 +104,7 @@ class VrpPlacementEnv(gym.Env):
     | `max_waypoints`        | int              | `12`              | waypoint slots    |
     | `max_contacts`         | int              | `4`               | contacts / stance |
     | `max_step`             | float or (3,)    | `0.03`            | m per step, axis  |
-    | `region_half_extents`  | float or (3,)    | `(0.3, 0.3, 0.2)` | m around r_i      |
+    | `region_half_extents`  | float or (3,)    | `0.3`             | m around r_i      |
     | `success_threshold`    | float            | `0.0`             | success: g <= it  |
     | `terminate_on_success` | bool             | `True`            | end on success    |
     | `position_scale`       | float            | `1.0`             | m, contact scale  |
@@ -141,7 +141,7 @@ class VrpPlacementEnv(gym.Env):
         max_waypoints: int = 12,
         max_contacts: int = 4,
         max_step: float | Sequence[float] = 0.03,
-        region_half_extents: float | Sequence[float] = (0.3, 0.3, 0.2),
+        region_half_extents: float | Sequence[float] = 0.3,
         success_threshold: float = 0.0,
         terminate_on_success: bool = True,
         position_scale: float = 1.0,

@@ -108,6 +108,8 @@ class ExperimentConfig:
         n_eval_episodes: episodes per evaluation.
         checkpoint_freq: environment steps between checkpoints; 0 disables.
         vec_env: ``"dummy"`` or ``"subproc"``.
+        hyperparams: overrides of the agent file's hyperparameters (rl-zoo3's
+            ``--hyperparams key:value`` on the command line), e.g. ``{gamma: 0.0}``.
         raw: the settings exactly as read.
     """
 
@@ -117,15 +119,20 @@ class ExperimentConfig:
     n_eval_episodes: int = 10
     checkpoint_freq: int = 0
     vec_env: str = "dummy"
+    hyperparams: dict[str, Any] = field(default_factory=dict)
     raw: dict[str, Any] = field(default_factory=dict)
 
 
-def load_agent_config(path: str | Path, env_id: str = ENV_ID) -> AgentConfig:
+def load_agent_config(
+    path: str | Path, env_id: str = ENV_ID, overrides: dict[str, Any] | None = None
+) -> AgentConfig:
     """Read the rl-zoo3 hyperparameters of ``env_id`` from a YAML file.
 
     Args:
         path: the YAML file (``configs/ppo.yml``).
         env_id: the top-level key to read.
+        overrides: values replacing the file's (rl-zoo3's ``--hyperparams``); recorded in
+            ``raw`` as used.
 
     Returns:
         The parsed :class:`AgentConfig`.
@@ -144,8 +151,8 @@ def load_agent_config(path: str | Path, env_id: str = ENV_ID) -> AgentConfig:
     settings = document[env_id]
     if not isinstance(settings, dict):
         raise ConfigError(f"{where}: {env_id}: expected a mapping of hyperparameters")
+    settings = {**settings, **(overrides or {})}
     raw = copy.deepcopy(settings)
-    settings = dict(settings)
     for key in _UNSUPPORTED:
         if key in settings:
             raise ConfigError(f"{where}: {env_id}.{key}: not supported by dcm_gym's trainer")
@@ -196,7 +203,7 @@ def load_experiment_config(path: str | Path | None) -> ExperimentConfig:
     unknown = set(document) - known
     if unknown:
         raise ConfigError(f"{where}: unknown keys {sorted(unknown)}; expected {sorted(known)}")
-    for key in ("env_kwargs", "eval_env_kwargs"):
+    for key in ("env_kwargs", "eval_env_kwargs", "hyperparams"):
         if key in document and not isinstance(document[key], dict):
             raise ConfigError(f"{where}: {key}: expected a mapping")
     for key in ("eval_freq", "n_eval_episodes", "checkpoint_freq"):

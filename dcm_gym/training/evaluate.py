@@ -115,19 +115,24 @@ def run_comparison(
         entry = prepared(scenario_key(scenario), lambda s=scenario: s)
         prep_seconds = time.perf_counter() - start
         rest = entry.rest.copy()
+        model = entry.cost_model
         results: dict[str, tuple[float, float, int]] = {}
         if "rest" in chosen:
             results["rest"] = (entry.start_cost, prep_seconds, 1)
         nm_evaluations = None
         if "nelder_mead" in chosen:
             start = time.perf_counter()
-            nm = planning.nelder_mead(scenario, V0=rest, max_iterations=int(nm_iterations))
+            nm = planning.nelder_mead(
+                scenario, V0=rest, max_iterations=int(nm_iterations), cost_model=model
+            )
             results["nelder_mead"] = (float(nm.cost), time.perf_counter() - start, nm.evaluations)
             nm_evaluations = int(nm.evaluations)
         if "cmaes" in chosen:
             budget = cmaes_evaluations or nm_evaluations or 22 * int(nm_iterations) // 10
             start = time.perf_counter()
-            cma = planning.cmaes(scenario, V0=rest, max_evaluations=int(budget), seed=0)
+            cma = planning.cmaes(
+                scenario, V0=rest, max_evaluations=int(budget), seed=0, cost_model=model
+            )
             results["cmaes"] = (float(cma.cost), time.perf_counter() - start, cma.evaluations)
         if policy is not None:
             placed = policy.place(scenario, env=policy_env)
@@ -138,7 +143,10 @@ def run_comparison(
                 refined_cost, evaluations = placed.cost, 0
                 if int(refine_iterations) > 0:
                     refined = planning.nelder_mead(
-                        scenario, V0=placed.V, max_iterations=int(refine_iterations)
+                        scenario,
+                        V0=placed.V,
+                        max_iterations=int(refine_iterations),
+                        cost_model=model,
                     )
                     refined_cost = min(placed.cost, float(refined.cost))
                     evaluations = int(refined.evaluations)

@@ -29,7 +29,7 @@ __all__ = [
 ]
 
 #: Folder name of the shipped policy inside ``dcm_gym/policies``.
-SHIPPED_POLICY = "vrp_placement_ppo"
+SHIPPED_POLICY = "vrp_placement"
 
 
 @dataclass(frozen=True)
@@ -80,6 +80,7 @@ class TrainedPolicy:
         env_kwargs.pop("n_scenarios", None)
         env_kwargs.pop("split_seed", None)
         env_kwargs.pop("render_mode", None)
+        self.generator_kwargs = dict(env_kwargs.pop("generator_kwargs", None) or {})
         self.env_kwargs = env_kwargs
 
     def __repr__(self) -> str:

@@ -118,8 +118,8 @@ def train(
     algo = str(algo).lower()
     if algo not in ALGOS:
         raise InvalidArgumentError(f"algo: expected one of {ALGOS}, got {algo!r}")
-    agent = load_agent_config(config)
     settings = load_experiment_config(experiment)
+    agent = load_agent_config(config, overrides=settings.hyperparams)
     budget = agent.n_timesteps if timesteps is None else int(timesteps)
     if budget < 1:
         raise InvalidArgumentError(f"timesteps: must be >= 1, got {timesteps}")

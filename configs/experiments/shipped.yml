@@ -1,0 +1,22 @@
+# Settings of the policy shipped in dcm_gym/policies/vrp_placement (see docs/results_rl.md).
+#
+# One-step episodes (a contextual bandit): from the rest VRPs and the scene geometry the policy
+# proposes all waypoints at once, anywhere in the +-0.3 m box around each rest VRP. One g(V)
+# evaluation per scenario is what makes it ~100x cheaper than Nelder-Mead's 200 iterations.
+env_kwargs:
+  scenario: training        # generator training split, seeds 0 .. 149
+  n_scenarios: 150
+  max_episode_steps: 1
+  max_step: 0.3
+eval_env_kwargs:
+  scenario: held_out        # held-out seeds 1001000 ...: disjoint from the 50 scenarios of
+  n_scenarios: 10           # `dcm-gym evaluate` (held-out seeds 1000000 ... 1000049)
+  split_seed: 1000
+  max_episode_steps: 1
+  max_step: 0.3
+hyperparams:                # rl-zoo3 --hyperparams overrides of configs/<algo>.yml
+  gamma: 0.0                # one-step episodes: no bootstrapping through the time limit
+eval_freq: 2500
+n_eval_episodes: 10
+checkpoint_freq: 5000
+vec_env: dummy
