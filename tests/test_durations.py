@@ -153,6 +153,21 @@ def test_other_shipped_scenarios_plan_feasibly(name):
     _recheck(plan, scenario, V, 0.4)
 
 
+@pytest.mark.slow
+@pytest.mark.parametrize("seed", [1, 2, 5])
+def test_generated_scenarios_plan_feasibly_or_fail_cleanly(seed):
+    from dcm_gym.scenarios import generate
+
+    scenario = generate(seed)
+    V = _rest_vrps(scenario)[np.asarray(scenario.waypoint_stances)]
+    try:
+        plan = plan_durations(V, scenario, min_swing_time=0.4)
+    except InfeasibleError as error:
+        assert error.report["violation"] > 0.0 and error.report["failures"]
+        return
+    _recheck(plan, scenario, V, 0.4)
+
+
 def test_plan_without_shortening_keeps_feasible_first_guess(toro):
     scenario, V = toro
     plan = plan_durations(V, scenario, shorten=False, initial_duration=0.7, min_swing_time=0.6)
