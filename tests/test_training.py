@@ -1,0 +1,230 @@
+"""Tests of the rl-zoo3 config loader, the training and evaluation commands (tiny budgets)."""
+
+from __future__ import annotations
+
+import csv
+import inspect
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+from typer.testing import CliRunner
+
+from dcm_gym import planning, scenarios
+from dcm_gym.cli import app
+from dcm_gym.errors import ConfigError
+from dcm_gym.training import load_agent_config, load_experiment_config, load_policy
+from dcm_gym.training.config import ENV_ID, linear_schedule, parse_python_literal
+
+ROOT = Path(__file__).resolve().parents[1]
+SMOKE = ROOT / "configs" / "experiments" / "smoke.yml"
+runner = CliRunner()
+
+
+# ----------------------------------------------------------------------------- config files
+@pytest.mark.parametrize("algo", ["ppo", "sac"])
+def test_shipped_configs_follow_rl_zoo3_format(algo):
+    from stable_baselines3 import PPO, SAC
+
+    path = ROOT / "configs" / f"{algo}.yml"
+    document = yaml.safe_load(path.read_text())
+    assert list(document) == [ENV_ID]  # keyed by env id, as rl-zoo3 looks it up
+    agent = load_agent_config(path)
+    assert agent.n_timesteps >= 1000 and agent.policy == "MlpPolicy"
+    accepted = set(inspect.signature((PPO if algo == "ppo" else SAC).__init__).parameters)
+    assert set(agent.hyperparams) <= accepted, set(agent.hyperparams) - accepted
+    kwargs = agent.model_kwargs()
+    assert callable(kwargs["learning_rate"]) or isinstance(kwargs["learning_rate"], float)
+
+
+@pytest.mark.parametrize("name", ["default", "smoke", "shipped"])
+def test_experiment_files_load(name):
+    settings = load_experiment_config(ROOT / "configs" / "experiments" / f"{name}.yml")
+    assert settings.vec_env in ("dummy", "subproc")
+    assert "max_episode_steps" in settings.env_kwargs
+
+
+def test_python_literal_strings_as_rl_zoo3_writes_them():
+    parsed = parse_python_literal(
+        "dict(log_std_init=-2, net_arch=dict(pi=[64, 64], vf=[32]), activation_fn=nn.ReLU)"
+    )
+    assert parsed == {
+        "log_std_init": -2,
+        "net_arch": {"pi": [64, 64], "vf": [32]},
+        "activation_fn": "nn.ReLU",
+    }
+    assert parse_python_literal("dict(info_keywords=('is_success',))") == {
+        "info_keywords": ("is_success",)
+    }
+    assert parse_python_literal("{'a': [1, 2.5]}") == {"a": [1, 2.5]}
+
+
+def test_linear_schedule_and_activation_resolution(tmp_path):
+    from torch import nn
+
+    schedule = linear_schedule(3e-4)
+    assert schedule(1.0) == pytest.approx(3e-4) and schedule(0.5) == pytest.approx(1.5e-4)
+    path = tmp_path / "ppo.yml"
+    path.write_text(
+        f"{ENV_ID}:\n  n_timesteps: 1000\n  policy: MlpPolicy\n  learning_rate: lin_0.001\n"
+        '  policy_kwargs: "dict(activation_fn=nn.Tanh)"\n  normalize: true\n  gamma: 0.5\n'
+    )
+    agent = load_agent_config(path)
+    kwargs = agent.model_kwargs()
+    assert kwargs["learning_rate"](0.25) == pytest.approx(0.00025)
+    assert kwargs["policy_kwargs"]["activation_fn"] is nn.Tanh
+    assert agent.normalize and agent.normalize_kwargs == {"gamma": 0.5}
+    overridden = load_agent_config(path, overrides={"gamma": 0.0})
+    assert overridden.hyperparams["gamma"] == 0.0 and overridden.raw["gamma"] == 0.0
+
+
+@pytest.mark.parametrize(
+    ("text", "match"),
+    [
+        ("{ not yaml: [", "invalid YAML"),
+        ("- a list\n", "mapping at the top level"),
+        ("Other-v0:\n  n_timesteps: 10\n  policy: MlpPolicy\n", "no settings for env id"),
+        (f"{ENV_ID}:\n  policy: MlpPolicy\n", "n_timesteps"),
+        (f"{ENV_ID}:\n  n_timesteps: -5\n  policy: MlpPolicy\n", "n_timesteps"),
+        (f"{ENV_ID}:\n  n_timesteps: 10\n", "policy"),
+        (f"{ENV_ID}:\n  n_timesteps: 10\n  policy: MlpPolicy\n  normalize: 3\n", "normalize"),
+        (
+            f"{ENV_ID}:\n  n_timesteps: 10\n  policy: MlpPolicy\n"
+            "  policy_kwargs: \"__import__('os').system('true')\"\n",
+            "policy_kwargs",
+        ),
+        (
+            f"{ENV_ID}:\n  n_timesteps: 10\n  policy: MlpPolicy\n  learning_rate: exp_0.1\n",
+            "learning_rate",
+        ),
+        (f"{ENV_ID}:\n  n_timesteps: 10\n  policy: MlpPolicy\n  env_wrapper: x\n", "env_wrapper"),
+    ],
+)
+def test_malformed_agent_config_is_a_clear_error(tmp_path, text, match):
+    path = tmp_path / "bad.yml"
+    path.write_text(text)
+    with pytest.raises(ConfigError, match=match):
+        load_agent_config(path)
+
+
+def test_malformed_experiment_config_and_missing_file(tmp_path):
+    path = tmp_path / "exp.yml"
+    path.write_text("env_kwargs: {scenario: toro_hemisphere}\nevaluation_freq: 10\n")
+    with pytest.raises(ConfigError, match="evaluation_freq"):
+        load_experiment_config(path)
+    path.write_text("env_kwargs: [1, 2]\n")
+    with pytest.raises(ConfigError, match="env_kwargs"):
+        load_experiment_config(path)
+    with pytest.raises(ConfigError, match="not found"):
+        load_agent_config(tmp_path / "missing.yml")
+
+
+def test_train_command_reports_malformed_config(tmp_path):
+    bad = tmp_path / "bad.yml"
+    bad.write_text(f"{ENV_ID}:\n  policy: MlpPolicy\n")
+    result = runner.invoke(app, ["train", "--config", str(bad), "--out", str(tmp_path / "run")])
+    assert result.exit_code == 2
+    assert "n_timesteps" in result.output
+
+
+# ----------------------------------------------------------------------------- smoke runs
+@pytest.fixture(scope="module")
+def ppo_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("ppo")
+    args = ["train", "--algo", "ppo", "--config", str(ROOT / "configs" / "ppo.yml")]
+    args += ["--timesteps", "256", "--seed", "3", "--out", str(out), "--n-envs", "2"]
+    args += ["--experiment", str(SMOKE), "--no-progress"]
+    result = runner.invoke(app, args)
+    assert result.exit_code == 0, result.output
+    return out
+
+
+def test_ppo_training_saves_model_stats_config_and_logs(ppo_run):
+    for name in ("model.zip", "vecnormalize.pkl", "config.yml"):
+        assert (ppo_run / name).is_file(), name
+    assert len(list((ppo_run / "monitor").glob("*.monitor.csv"))) == 2
+    assert list((ppo_run / "checkpoints").glob("*.zip"))
+    assert (ppo_run / "eval" / "evaluations.npz").is_file()
+    assert list((ppo_run / "tb").rglob("events.out.tfevents.*"))
+    record = yaml.safe_load((ppo_run / "config.yml").read_text())
+    assert record["algo"] == "ppo" and record["seed"] == 3 and record["timesteps"] == 256
+    assert record["hyperparams"][ENV_ID]["policy"] == "MlpPolicy"
+    assert record["env_kwargs"]["scenario"] == "toro_hemisphere" and record["commit"]
+
+
+def test_sac_training_from_its_config(tmp_path):
+    from dcm_gym.training import train
+
+    run = train(
+        "sac",
+        ROOT / "configs" / "sac.yml",
+        timesteps=300,
+        seed=1,
+        out=tmp_path,
+        experiment=SMOKE,
+        progress_bar=False,
+    )
+    assert run.model_path.is_file() and run.vecnormalize_path.is_file()
+    policy = load_policy(tmp_path)
+    assert policy.record["algo"] == "sac"
+
+
+def test_saved_model_loads_and_places_waypoints(ppo_run):
+    toro = scenarios.load("toro_hemisphere")
+    policy = load_policy(ppo_run)
+    assert policy.max_episode_steps == 5  # from the smoke experiment
+    result = policy.place(toro)
+    rest = planning.initial_waypoints(toro)
+    assert result.V.shape == rest.shape and np.all(np.abs(result.V - rest) <= 0.3 + 1e-9)
+    assert result.cost == pytest.approx(planning.cost(result.V, toro))
+    assert result.cost <= result.initial_cost == pytest.approx(planning.cost(rest, toro))
+    assert result.steps == len(result.history) <= 5
+    again = policy.place(toro)  # deterministic policy, deterministic env
+    np.testing.assert_array_equal(again.V, result.V)
+
+
+def test_load_policy_rejects_folders_without_model(tmp_path):
+    with pytest.raises(ConfigError, match="model.zip"):
+        load_policy(tmp_path)
+
+
+def test_evaluate_command_on_two_scenarios(ppo_run, tmp_path):
+    out = tmp_path / "eval"
+    args = ["evaluate", "--policy", str(ppo_run), "--n-scenarios", "1", "--out", str(out)]
+    args += ["--nm-iterations", "3", "--refine-iterations", "2", "--no-progress"]
+    result = runner.invoke(app, args)
+    assert result.exit_code == 0, result.output
+    with (out / "results.csv").open() as handle:
+        rows = list(csv.DictReader(handle))
+    assert {r["scenario"] for r in rows} == {"toro_hemisphere", "random-1000000"}
+    methods = {"rest", "nelder_mead", "cmaes", "policy", "policy+nm"}
+    assert {r["method"] for r in rows} == methods and len(rows) == 10
+    for name in {r["scenario"] for r in rows}:
+        mine = [r for r in rows if r["scenario"] == name]
+        best = min(float(r["g"]) for r in mine)
+        assert {r["method"] for r in mine if r["best"] == "True"} == {
+            r["method"] for r in mine if float(r["g"]) <= best + 1e-9
+        }
+        rest = next(float(r["g"]) for r in mine if r["method"] == "rest")
+        assert all(float(r["g"]) <= rest + 1e-12 for r in mine)  # all start at V_ini
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["policy"]["n"] == 1 and summary["policy"]["toro_g"] is not None
+    table = (out / "table.md").read_text()
+    assert "Nelder-Mead" in table and "policy + Nelder-Mead" in table
+    for figure in ("g_bar.png", "g_vs_time.png", "training_curves.png"):
+        assert (out / figure).stat().st_size > 1000, figure
+
+
+def test_shipped_policy_loads():
+    from dcm_gym.training import load_shipped_policy, shipped_policy_path
+
+    if not (shipped_policy_path() / "model.zip").is_file():
+        pytest.skip("no policy shipped in this checkout")
+    policy = load_shipped_policy()
+    record = policy.record
+    assert record["commit"] and record["seed"] is not None and record["timesteps"] > 0
+    obs, _ = policy.make_env("toro_hemisphere").reset(seed=0)
+    action = policy.act(obs)
+    assert action.shape == (36,) and np.all(np.abs(action) <= 1.0)
