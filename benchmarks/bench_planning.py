@@ -52,12 +52,14 @@ def main() -> None:
     batch = planning.CostModel(scenario, backend="batch")
     build_s = time.perf_counter() - build_start
     piqp = planning.CostModel(scenario, backend="piqp")
+    polytope = planning.CostModel(scenario, backend="polytope")
     points = int(batch.evaluate(V0).n_points.sum())
     rng = np.random.default_rng(0)
     V1 = V0 + rng.normal(scale=0.03, size=V0.shape)
     g_batch, g_piqp = batch.cost(V1), piqp.cost(V1)
     t_batch = median_time(lambda: batch.cost(V1), 300)
     t_piqp = median_time(lambda: piqp.cost(V1), 3)
+    t_polytope = median_time(lambda: polytope.cost(V1), 100)
 
     nm_batch = planning.nelder_mead(
         scenario, V0, args.iterations, cost_model=batch, xatol=0.0, fatol=0.0, stop_at_zero=False
@@ -87,13 +89,17 @@ def main() -> None:
         f"{build_s:.2f} s."
     )
     print()
-    print("| measurement | batch (wrench polytope) | piqp per point | ratio | paper (Matlab) |")
+    print("| measurement | batch (fused polytope) | piqp per point | ratio | paper (Matlab) |")
     print("|---|---|---|---|---|")
     print(
         f"| one g(V) | {t_batch * 1e3:.2f} ms ({1 / t_batch:.0f} g/s) | {t_piqp:.2f} s | "
         f"{t_piqp / t_batch:.0f}x | - |"
     )
     print(f"| g(V) value at a perturbed V_ini | {g_batch:.4f} | {g_piqp:.4f} | - | - |")
+    print(
+        f"| one g(V), unfused (`feasible_batch` per stance) | {t_polytope * 1e3:.2f} ms | - | "
+        f"{t_polytope / t_batch:.1f}x slower than fused | - |"
+    )
     print(
         f"| Nelder-Mead, {args.iterations} iterations ({nm_batch.evaluations} evaluations) | "
         f"{nm_batch.seconds:.2f} s | {nm_piqp_extrapolated:.0f} s (extrapolated from "
