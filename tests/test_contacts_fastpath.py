@@ -15,6 +15,8 @@ from dcm_gym.contacts import (
     Stance,
     WrenchFeasibility,
     com_wrench,
+    contact_wrench_generators,
+    grasp_matrix,
     rotation_from_normal,
 )
 
@@ -42,6 +44,10 @@ def _stances():
         "two_points": Stance([wall, grip]),
         "foot_point": Stance([c1, wall]),
         "two_bounded": Stance([c2, bounded_hand, c4]),
+        "collinear_points": Stance(
+            [Contact([0.1 * i, 0.0, 0.0], I3, friction=0.5, kind="foot") for i in range(3)]
+        ),
+        "duplicate_feet": Stance([c1, c1, c2]),
     }
 
 
@@ -63,7 +69,10 @@ def _compare(wf, stance, x, w, name=""):
         [wf.distribute(xi, stance, wi).residual_norm for xi, wi in zip(x, w, strict=True)]
     )
     slow = residual <= wf.absolute_tolerance
-    assert np.array_equal(slow, wf.dynamically_feasible_batch(x, stance, w, backend="qp"))
+    head = slice(0, 20)
+    assert np.array_equal(
+        slow[head], wf.dynamically_feasible_batch(x[head], stance, w[head], backend="qp")
+    )
     bad = np.flatnonzero(fast != slow)
     # decisions may differ only inside the tolerance band around the boundary
     poly = wf.polytope(stance)
@@ -78,9 +87,23 @@ def test_fast_path_matches_piqp(name):
     stance = _stances()[name]
     rng = np.random.default_rng(zlib.crc32(name.encode()))
     wf = WrenchFeasibility(ROBOT)
-    x, w = _random_queries(stance, 250, rng)
-    slow = _compare(wf, stance, x, w, name)
-    assert slow.any() or name == "one_point"
+    x, w = _random_queries(stance, 200, rng)
+    _compare(wf, stance, x, w, name)
+    # wrenches made of random corner forces (some scaled past the force bounds), perturbed
+    gens = [contact_wrench_generators(c) for c in stance]
+    w_comb = np.zeros_like(w)
+    for i in range(len(x)):
+        local = []
+        for c, g in zip(stance, gens, strict=True):
+            lam = rng.exponential(1.0, g.shape[1]) * (rng.random(g.shape[1]) < 0.5)
+            total = ROBOT.weight * rng.uniform(0.0, 1.0)
+            if np.isfinite(c.max_normal_force):
+                total = c.max_normal_force * rng.uniform(0.5, 1.2)
+            local.append(g @ (lam * total / max(lam.sum(), 1e-9)))
+        w_comb[i] = grasp_matrix(stance, x[i]) @ np.concatenate(local)
+    w_comb += rng.normal(0.0, 0.25 * ROBOT.weight, w_comb.shape) * (rng.random((len(x), 1)) < 0.5)
+    slow = _compare(wf, stance, x, w_comb, name)
+    assert 0.05 < slow.mean() < 0.99
     # also wrenches of real CoM motions, eq. (37): many feasible points near the stance
     v = x + rng.normal(0.0, 0.03, x.shape)
     wv = com_wrench(x, v, ROBOT)

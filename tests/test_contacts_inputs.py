@@ -226,3 +226,19 @@ def test_distribution_balances_the_wrench():
         assert abs(wk[0]) <= c.friction * fz + 1e-6 and abs(wk[1]) <= c.friction * fz + 1e-6
         assert abs(wk[3]) <= c.half_extents[1] * fz + 1e-6
         assert abs(wk[4]) <= c.half_extents[0] * fz + 1e-6
+
+
+def test_feasibility_pickles_and_deepcopies():
+    import copy
+    import pickle
+
+    r = RobotModel()
+    wf = WrenchFeasibility(r)
+    feet = _feet()
+    pts = np.array([[0.0, 0.0, 0.9], [0.3, 0.0, 0.9]])
+    before = wf.feasible_batch(pts, feet, r.weight_wrench)
+    assert wf.feasible(pts[0], feet, r.weight_wrench)
+    for clone in (pickle.loads(pickle.dumps(wf)), copy.deepcopy(wf)):
+        assert np.array_equal(clone.feasible_batch(pts, feet, r.weight_wrench), before)
+        assert clone.feasible(pts[0], feet, r.weight_wrench)
+        assert not clone.feasible(pts[1], feet, r.weight_wrench)

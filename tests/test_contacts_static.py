@@ -197,7 +197,7 @@ def _check(name, count, seed):
     return pts, truth
 
 
-@pytest.mark.parametrize("name", sorted(STANCES))
+@pytest.mark.parametrize("name", ["flat_feet", "hand_feet"])  # wall_stairs: slow suite only
 def test_static_equilibrium_matches_lp(name):
     _check(name, 2000, seed=11)
 

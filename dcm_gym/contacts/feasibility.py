@@ -95,6 +95,15 @@ class WrenchFeasibility:
         self._qps: OrderedDict[bytes, StanceQP] = OrderedDict()
         self._polytopes: OrderedDict[bytes, WrenchPolytope | None] = OrderedDict()
 
+    def __getstate__(self) -> dict:
+        """Pickle support (vector envs, deepcopy): piqp solvers are rebuilt on demand."""
+        state = self.__dict__.copy()
+        state["_qps"] = OrderedDict()
+        return state
+
+    def __setstate__(self, state: dict) -> None:
+        self.__dict__.update(state)
+
     # ------------------------------------------------------------------ helpers
     @staticmethod
     def _check_backend(backend: str | None) -> str:
