@@ -50,6 +50,8 @@ POINT_SETS = ("algorithm1", "vertices", "samples")
 COST_BACKENDS = ("batch", "polytope", "piqp")
 _FEASIBILITY_BACKEND = {"batch": "polytope", "polytope": "polytope", "piqp": "qp"}
 
+_CHUNK_ENTRIES = 1 << 16  # (points x facets) entries per product in the fused test
+
 _VERTEX_CACHE: dict[bytes, list[np.ndarray]] = {}
 _VERTEX_CACHE_SIZE = 64
 
@@ -270,13 +272,19 @@ class CostModel:
         return feasible
 
     def _fused_check(self, q: np.ndarray, q_minus_v: np.ndarray, data: dict) -> np.ndarray:
-        """FEASIBLE of (37) for CoMs q (k, 3): reach test and polytope rows in one pass.
+        """FEASIBLE of (37) for CoMs q (k, 3): reach test, then the polytope rows.
 
         The wrench ``[m (q - v)/b^2 - m g; 0]`` about q is moved to the polytope's reference,
         ``tau_ref = (q - p_ref) x f``, normalized by m g (torques also by L) and tested
         against ``A w <= b`` (and ``|E w - e| = 0``) within ``tolerance * m g``, exactly as
         ``WrenchFeasibility.feasible_batch(..., backend="polytope")``.
         """
+        diff = q[:, None, :] - data["positions"][None, :, :]
+        dist = np.sqrt(np.einsum("kcd,kcd->kc", diff, diff))
+        ok = np.all((dist >= data["low"]) & (dist <= data["high"]), axis=1)
+        rows = np.flatnonzero(ok) if ok.sum() < 0.9 * ok.size else None
+        if rows is not None:  # only the kinematically feasible points need the wrench test
+            q, q_minus_v = q[rows], q_minus_v[rows]
         robot = self.robot
         weight = data["weight"]
         f = q_minus_v * (robot.mass / robot.b**2 / weight)
@@ -290,14 +298,19 @@ class CostModel:
         w[:, 5] = c[:, 0] * f[:, 1] - c[:, 1] * f[:, 0]
         w[:, 3:6] /= data["torque_scale"]
         limit = self.feasibility.absolute_tolerance / weight
-        ok = np.ones(q.shape[0], dtype=bool)
+        dynamic = np.ones(q.shape[0], dtype=bool)
         if data["b"].size:
-            ok &= np.max(w @ data["Ab"], axis=1) <= limit
+            Ab = data["Ab"]
+            step = max(64, _CHUNK_ENTRIES // Ab.shape[1])  # keep each product cache-sized
+            for start in range(0, q.shape[0], step):
+                block = w[start : start + step]
+                dynamic[start : start + step] = np.max(block @ Ab, axis=1) <= limit
         if data["e"].size:
-            ok &= np.max(np.abs(w[:, :6] @ data["E"] - data["e"]), axis=1) <= limit
-        diff = q[:, None, :] - data["positions"][None, :, :]
-        dist = np.sqrt(np.einsum("kcd,kcd->kc", diff, diff))
-        ok &= np.all((dist >= data["low"]) & (dist <= data["high"]), axis=1)
+            dynamic &= np.max(np.abs(w[:, :6] @ data["E"] - data["e"]), axis=1) <= limit
+        if rows is None:
+            ok &= dynamic
+        else:
+            ok[rows] = dynamic
         return ok.astype(np.float64)
 
     def _check(self, q: np.ndarray, q_minus_v: np.ndarray, stance) -> np.ndarray:
