@@ -4,8 +4,8 @@
 # proposes all waypoints at once, anywhere in the +-0.3 m box around each rest VRP. One g(V)
 # evaluation per scenario is what makes it ~100x cheaper than Nelder-Mead's 200 iterations.
 env_kwargs:
-  scenario: training        # generator training split, seeds 0 .. 149
-  n_scenarios: 150
+  scenario: training        # generator training split, seeds 0 .. 99
+  n_scenarios: 100
   max_episode_steps: 1
   max_step: 0.3
 eval_env_kwargs:
@@ -16,7 +16,7 @@ eval_env_kwargs:
   max_step: 0.3
 hyperparams:                # rl-zoo3 --hyperparams overrides of configs/<algo>.yml
   gamma: 0.0                # one-step episodes: no bootstrapping through the time limit
-eval_freq: 2500
+eval_freq: 2000
 n_eval_episodes: 10
-checkpoint_freq: 5000
+checkpoint_freq: 2000
 vec_env: dummy
