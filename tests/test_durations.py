@@ -301,6 +301,14 @@ def test_bad_input_is_rejected(toro):
         evaluate_durations(V, scenario, [0.5, 0.5])
     with pytest.raises(OutOfRangeError, match="durations"):
         evaluate_durations(V, scenario, [0.5, 0.5, 0.0, 0.5, 0.5, 0.5])
+    with pytest.raises(InvalidArgumentError, match="durations"):
+        evaluate_durations(V, scenario, ["a"] * 6)
+    with pytest.raises(NonFiniteError, match="durations"):
+        evaluate_durations(V, scenario, [0.5, np.nan, 0.5, 0.5, 0.5, 0.5])
+    with pytest.raises(InvalidArgumentError, match="max_sweeps"):
+        plan_durations(V, scenario, max_sweeps=1.5)
+    with pytest.raises(OutOfRangeError, match="duration_safety"):
+        plan_durations(V, scenario, duration_safety=0.5)
 
 
 def test_schedule_queries_reject_times_outside_the_motion(toro):

@@ -25,7 +25,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from dcm_gym._validation import as_point, as_points, finite_scalar, positive_scalar
+from dcm_gym._validation import (
+    as_float_array,
+    as_point,
+    as_points,
+    finite_scalar,
+    positive_scalar,
+)
 from dcm_gym.contacts import Contact, Stance, WrenchFeasibility, com_wrench
 from dcm_gym.dcm import Trajectory
 from dcm_gym.errors import (
@@ -598,7 +604,6 @@ def evaluate_durations(
     problem = _make_problem(
         V, scenario, xi_f, x_s, None, None, min_swing_time, switch_margin, feasibility
     )
-    durations = np.asarray(durations, dtype=float) if np.ndim(durations) else durations
     tau = _check_durations(durations, len(problem.phases))
     return _evaluate(problem, tau, dt)
 
@@ -613,8 +618,6 @@ def _check_dt(dt) -> float:
 
 
 def _check_durations(durations, n_phases: int) -> np.ndarray:
-    from dcm_gym._validation import as_float_array
-
     tau = as_float_array("durations", durations, (n_phases,))
     if np.any(tau <= 0.0):
         raise OutOfRangeError("durations: every phase duration must be > 0 s")
