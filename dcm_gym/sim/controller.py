@@ -66,8 +66,8 @@ class ControllerGains:
     swing_damping: float = 90.0
     swing_rot_stiffness: float = 60.0
     swing_rot_damping: float = 1.5
-    posture_stiffness: float = 80.0
-    posture_damping: float = 6.0
+    posture_stiffness: float = 40.0
+    posture_damping: float = 2.0
     joint_damping: float = 0.5
     blend_time: float = 0.1
     swing_height: float = 0.07
@@ -279,19 +279,22 @@ class WholeBodyController:
 
     # ------------------------------------------------------------------ limbs
     def _swing_height_for(self, swing: SwingPlan, p0: np.ndarray, p1: np.ndarray) -> float:
+        """Swing apex: the default, or enough to clear the obstacles the end box passes over.
+
+        An obstacle counts when the horizontal footprint of the path (the segment widened by
+        the end box's half size and 2 cm) meets the obstacle's footprint; obstacles more than
+        0.5 m above the path (walls) are left to the planner.
+        """
         g = self.gains
         height = g.swing_height
-        half = float(np.max(self.humanoid.limbs[swing.limb].end_half_extents[:2]))
+        half = float(np.max(self.humanoid.limbs[swing.limb].end_half_extents[:2])) + 0.02
         base = max(p0[2], p1[2])
+        path = p0[:2] + np.linspace(0.0, 1.0, 41)[:, None] * (p1[:2] - p0[:2])
         for obstacle in self.obstacles:
-            top, centre, radius = _obstacle_extent(obstacle)
-            if top is None:
+            top, distance = _obstacle_clearance(obstacle, path)
+            if top is None or top - base > 0.5 or top <= base:
                 continue
-            seg = p1[:2] - p0[:2]
-            length2 = float(seg @ seg)
-            u = 0.0 if length2 == 0 else float(np.clip((centre - p0[:2]) @ seg / length2, 0, 1))
-            dist = float(np.linalg.norm(p0[:2] + u * seg - centre))
-            if dist < radius + half and 0.0 < u < 1.0:
+            if distance < half:
                 height = max(height, top - base + g.obstacle_clearance)
         return height
 
@@ -387,14 +390,16 @@ class WholeBodyController:
         )
 
 
-def _obstacle_extent(obstacle) -> tuple[float | None, np.ndarray, float]:
-    """Top height (m), horizontal centre (2,) and horizontal radius (m) of an obstacle dict."""
+def _obstacle_clearance(obstacle, path: np.ndarray) -> tuple[float | None, float]:
+    """Top height (m) of an obstacle dict and its horizontal distance to a path (k, 2), m."""
     kind = str(obstacle.get("type", "")).lower()
     centre = np.asarray(obstacle.get("center", (0.0, 0.0, 0.0)), dtype=float)
     if kind in ("hemisphere", "sphere"):
         radius = float(obstacle["radius"])
-        return centre[2] + radius, centre[:2], radius
+        gap = np.linalg.norm(path - centre[:2], axis=1) - radius
+        return centre[2] + radius, float(max(gap.min(), 0.0))
     if kind == "box":
         half = np.asarray(obstacle["half_extents"], dtype=float)
-        return centre[2] + half[2], centre[:2], float(np.linalg.norm(half[:2]))
-    return None, centre[:2], 0.0
+        outside = np.maximum(np.abs(path - centre[:2]) - half[:2], 0.0)
+        return centre[2] + half[2], float(np.linalg.norm(outside, axis=1).min())
+    return None, np.inf

@@ -267,6 +267,11 @@ class HumanoidSpec:
         return "\n".join(parts)
 
 
+#: Rotational inertia (kg m^2) of the small links between the axes of a spherical joint. Large
+#: enough that motion along a gimbal singularity (two axes aligned) stays well damped at 1 kHz.
+_JOINT_LINK_INERTIA = 0.005
+
+
 def _box_inertia(m: float, hx: float, hy: float, hz: float) -> tuple[float, float, float]:
     return (
         m * (hy**2 + hz**2) / 3.0,
@@ -356,8 +361,8 @@ def _limb_xml(limb: LimbSpec) -> list[str]:
     floor = 0.01 if limb.kind == "foot" else 0.005
     box_centre = (0.0, 0.0, -(limb.end_height - hz))
     links = [
-        _link(names[0] + "_link", m[0], (3e-4, 3e-4, 3e-4)),
-        _link(names[1] + "_link", m[1], (3e-4, 3e-4, 3e-4)),
+        _link(names[0] + "_link", m[0], (_JOINT_LINK_INERTIA,) * 3),
+        _link(names[1] + "_link", m[1], (_JOINT_LINK_INERTIA,) * 3),
         _link(
             names[2] + "_link",
             m[2],
@@ -378,7 +383,7 @@ def _limb_xml(limb: LimbSpec) -> list[str]:
                 )
             ],
         ),
-        _link(names[4] + "_link", m[4], (2e-4, 2e-4, 2e-4)),
+        _link(names[4] + "_link", m[4], (_JOINT_LINK_INERTIA,) * 3),
         _link(
             names[5] + "_link",
             m[5],

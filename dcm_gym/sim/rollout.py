@@ -66,6 +66,7 @@ class RolloutRecord:
         min_normal_force: smallest measured normal force of a contact that should carry load
             (outside the force-blend windows), N; the normal-force margin.
         min_normal_force_ratio: ``min_normal_force`` divided by the robot weight.
+        min_normal_force_contact: name of the contact where that minimum occurred.
         max_residual: largest wrench-QP residual norm (35) met by the controller, N.
         max_unplanned_force: largest normal force on a foot or hand that holds no contact
             (touching an obstacle, scuffing the ground), N; touching the target surface near
@@ -96,6 +97,7 @@ class RolloutRecord:
     max_slip: float
     min_normal_force: float
     min_normal_force_ratio: float
+    min_normal_force_contact: str
     max_residual: float
     max_unplanned_force: float
     fell: bool
@@ -126,6 +128,7 @@ class RolloutRecord:
             "max_slip_m": float(self.max_slip),
             "min_normal_force_N": float(self.min_normal_force),
             "min_normal_force_ratio": float(self.min_normal_force_ratio),
+            "min_normal_force_contact": self.min_normal_force_contact,
             "max_qp_residual_N": float(self.max_residual),
             "max_unplanned_contact_force_N": float(self.max_unplanned_force),
             "motion_duration_s": float(self.motion_duration),
@@ -296,6 +299,18 @@ def _initial_pose(humanoid: Humanoid, schedule: LimbSchedule, x_start: np.ndarra
                 f"trajectory: the start CoM {np.round(x_start, 3).tolist()} is out of reach of "
                 f"contact {contact.name!r} for the {limb.replace('_', ' ')}"
             )
+
+
+def _camera_yaw(scenario, trajectory) -> float:
+    """Camera yaw (deg) looking from the side of the path with fewer tall obstacles."""
+    middle = float(np.mean(trajectory.com_waypoints[:, 1]))
+    score = 0.0
+    for obstacle in getattr(scenario, "obstacles", []) or []:
+        centre = np.asarray(obstacle.get("center", (0.0, 0.0, 0.0)), dtype=float)
+        half = np.asarray(obstacle.get("half_extents", (0.0, 0.0, 0.0)), dtype=float)
+        if obstacle.get("type") == "box" and centre[2] + half[2] > 0.3:
+            score += np.sign(centre[1] - middle)
+    return 30.0 if score >= 0 else 150.0
 
 
 def _near_target(schedule: LimbSchedule, limb: str, t: float, position) -> bool:
@@ -484,10 +499,12 @@ def _run(
     rec_fn = {limb: [] for limb in limbs}
     anchors: dict[tuple[str, float], np.ndarray] = {}
     max_slip, min_fn, max_res, max_unplanned = 0.0, np.inf, 0.0, 0.0
+    min_fn_contact = ""
     fell, fall_time = False, None
     frames = []
     next_frame = 0.0
     link_of = {humanoid.end_link[limb]: limb for limb in limbs}
+    camera_yaw = _camera_yaw(scenario, trajectory)
     wall0 = _time.perf_counter()
     for i in range(steps):
         t = times[i]
@@ -524,7 +541,8 @@ def _run(
                 )
                 if not settled:
                     continue
-                min_fn = min(min_fn, forces[limb])
+                if forces[limb] < min_fn:
+                    min_fn, min_fn_contact = forces[limb], contact.name or limb
                 point, _ = humanoid.end_pose(state, limb)
                 key = (limb, run.start)
                 anchor = anchors.setdefault(key, point)
@@ -542,6 +560,7 @@ def _run(
                     frame_size[0],
                     frame_size[1],
                     target=(float(state.com[0]), float(state.com[1]), 0.55),
+                    yaw=camera_yaw,
                 )
             )
             next_frame += 1.0 / frame_fps
@@ -579,6 +598,7 @@ def _run(
         max_slip=float(max_slip),
         min_normal_force=min_fn,
         min_normal_force_ratio=min_fn / robot.weight,
+        min_normal_force_contact=min_fn_contact,
         max_residual=float(max_res),
         max_unplanned_force=float(max_unplanned),
         fell=fell,
