@@ -242,6 +242,22 @@ def test_fused_batch_equals_feasible_batch(name):
         np.testing.assert_array_equal(a.feasible_fractions, b.feasible_fractions)
 
 
+@pytest.mark.filterwarnings("ignore::RuntimeWarning")
+def test_bounded_force_stance_falls_back_to_piqp():
+    # three rectangles with a normal-force cap: no polytope (too many vertices), piqp instead
+    import copy
+
+    data = copy.deepcopy(SMALL)
+    for contact in data["contacts"].values():
+        contact["max_normal_force"] = 500.0
+    s = scenarios.scenario_from_dict(data)
+    V = planning.initial_waypoints(s) + np.array([0.02, 0.01, 0.0])
+    batch = planning.CostModel(s, backend="batch").evaluate(V)
+    piqp = planning.CostModel(s, backend="piqp").evaluate(V)
+    np.testing.assert_allclose(batch.feasible_fractions, piqp.feasible_fractions, atol=0.02)
+    assert batch.cost == pytest.approx(plain_cost(V, s), abs=0.05)
+
+
 def test_cost_zero_when_every_point_feasible(small):
     # all waypoints at the double-support rest point of a scenario whose stances all hold it:
     # every hull point is that point, with the gravity compensation wrench

@@ -161,10 +161,21 @@ class CostModel:
             else {g[0]: d for g, d in zip(self._stance_groups, self._fused, strict=True)}
         )
 
-    def _fused_data(self, s: int) -> dict:
-        """Per-stance constants of the fused batch test (polytope rows, reach limits)."""
+    def _fused_data(self, s: int) -> dict | None:
+        """Per-stance constants of the fused batch test (polytope rows, reach limits).
+
+        ``None`` when the stance's polytope cannot be built (too many bounded-force contacts);
+        that stance then falls back to one piqp QP per point.
+        """
+        from dcm_gym.errors import SolverError
+
         stance = self.scenario.stances[s]
-        polytope = self.feasibility.polytope(stance)
+        try:
+            polytope = self.feasibility.polytope(stance)
+        except SolverError:
+            return None
+        if polytope is None:
+            return None
         reach = self.robot.reach
         contacts = list(stance.contacts)
         A, b = np.asarray(polytope.A, dtype=np.float64), np.asarray(polytope.b, dtype=np.float64)
@@ -237,10 +248,11 @@ class CostModel:
                 stance = self.scenario.stances[s]
                 q = np.vstack([points[i] for i in waypoints])
                 owner = np.repeat(waypoints, [points[i].shape[0] for i in waypoints])
-                if self._fused is not None:
+                if self._fused is not None and self._fused_by_stance[s] is not None:
                     ok = self._fused_check(q, q - V[owner], self._fused_by_stance[s])
                 else:
-                    ok = self._check(q, q - V[owner], stance)
+                    fallback = "qp" if self._fused is not None else None
+                    ok = self._check(q, q - V[owner], stance, fallback)
                 feasible += np.bincount(owner, weights=ok, minlength=self.n)
         fractions = feasible / n_points
         fractions = np.clip(fractions, 0.0, 1.0)
@@ -262,7 +274,10 @@ class CostModel:
             for (_s, _w, stacked, relative, owner), data in zip(
                 self._stance_groups, self._fused, strict=True
             ):
-                ok = self._fused_check(stacked @ P, relative @ P, data)
+                if data is None:
+                    ok = self._check(stacked @ P, relative @ P, self.scenario.stances[_s], "qp")
+                else:
+                    ok = self._fused_check(stacked @ P, relative @ P, data)
                 feasible += np.bincount(owner, weights=ok, minlength=self.n)
             return feasible
         for s, _waypoints, stacked, relative, owner in self._stance_groups:
@@ -313,14 +328,19 @@ class CostModel:
             ok[rows] = dynamic
         return ok.astype(np.float64)
 
-    def _check(self, q: np.ndarray, q_minus_v: np.ndarray, stance) -> np.ndarray:
+    def _check(
+        self, q: np.ndarray, q_minus_v: np.ndarray, stance, backend: str | None = None
+    ) -> np.ndarray:
         """FEASIBLE for CoMs q with wrenches ``[m (q - v)/b^2 - m g; 0]`` (37)."""
         robot = self.robot
         wrenches = np.zeros((q.shape[0], 6))
         wrenches[:, :3] = (robot.mass / robot.b**2) * q_minus_v
         wrenches[:, 2] += robot.mass * robot.gravity
         return self.feasibility.feasible_batch(
-            q, stance, wrenches, backend=_FEASIBILITY_BACKEND[self.backend]
+            q,
+            stance,
+            wrenches,
+            backend=_FEASIBILITY_BACKEND[self.backend] if backend is None else backend,
         ).astype(np.float64)
 
 

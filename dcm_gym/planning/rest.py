@@ -24,11 +24,12 @@ Weights (diagonal, on dimensionless quantities; see :class:`RestWeights`):
   force. ``dz`` is measured from the stance's mean foot height (from all contacts when the
   stance has no foot), which equals the paper's ``x_z - dz`` on flat ground at z = 0 and keeps
   the CoM height meaningful on stairs.
-- One term beyond the paper (``reach = 1e3`` per (1 cm)^2... see :class:`RestWeights`): the
-  paper defines v_i as a *feasible* CoM position, which includes kinematic feasibility; a
-  squared hinge on the CoM-to-contact distances leaving the robot's reach (shrunk by
-  ``reach_margin``) keeps v_i inside the reach. It vanishes for every stance where the three
-  paper terms already place v_i within reach.
+- One term beyond the paper (``reach = 1e3`` on the squared reach violation divided by
+  ``height_length``, as strong as the residual term): the paper defines v_i as a *feasible*
+  CoM position, which includes kinematic feasibility; a squared hinge on the CoM-to-contact
+  distances leaving the robot's reach (shrunk by ``reach_margin`` = 2 cm) keeps v_i inside
+  the reach. It vanishes for every stance where the three paper terms already place v_i
+  within reach (all shipped scenarios), so it changes nothing there.
 
 The problem is solved per stance with ``scipy.optimize.minimize(method="Nelder-Mead")``, the
 counterpart of Matlab's fminsearch that the paper used (0.43 s for its four stances), started at
