@@ -28,6 +28,8 @@ __all__ = [
 _RANK_TOLERANCE = 1e-10
 #: Differences below this fraction of the coordinates' magnitude are rounding noise.
 _NOISE = 1e-12
+#: Entries of the query-by-facet distance array evaluated at once in points_in_hull.
+_CHUNK_ENTRIES = 1 << 22
 
 
 def affine_hull(points, tol: float = _RANK_TOLERANCE) -> tuple[np.ndarray, np.ndarray]:
@@ -117,8 +119,12 @@ def points_in_hull(points, hull_points, tol: float = 1e-9) -> np.ndarray:
         equations = ConvexHull(hull_coords).equations
     except QhullError as exc:  # pragma: no cover - rank test makes the set full-dimensional
         raise InvalidArgumentError(f"hull_points: Qhull failed on the hull ({exc})") from None
-    distances = coords @ equations[:, :rank].T + equations[:, rank]
-    return inside & np.all(distances <= slack, axis=1)
+    chunk = max(1, _CHUNK_ENTRIES // len(equations))  # bound the (k, facets) work array
+    for start in range(0, len(coords), chunk):
+        part = slice(start, start + chunk)
+        distances = coords[part] @ equations[:, :rank].T + equations[:, rank]
+        inside[part] &= np.all(distances <= slack, axis=1)
+    return inside
 
 
 def stacked_boundary_points(V, xi_f, x_s) -> np.ndarray:
