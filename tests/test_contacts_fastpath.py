@@ -133,12 +133,25 @@ def test_fast_path_matches_piqp_random_stances(seed, count):
     _compare(wf, stance, x, w)
 
 
-def test_three_bounded_contacts_fall_back_to_piqp():
-    contacts = [
+def _bounded_contacts(count):
+    return [
         Contact([0, -0.1, 0], I3, FOOT, max_normal_force=800),
         Contact([0, 0.1, 0], I3, FOOT, max_normal_force=800),
         Contact([0.3, 0.3, 0.9], I3, (0.05, 0.05), max_normal_force=300, kind="hand"),
-    ]
+        Contact([0.3, -0.3, 0.9], I3, (0.05, 0.05), max_normal_force=300, kind="hand"),
+    ][:count]
+
+
+@pytest.mark.slow
+def test_three_bounded_contacts_match_piqp():
+    stance = Stance(_bounded_contacts(3))
+    wf = WrenchFeasibility(ROBOT)
+    x, w = _random_queries(stance, 300, np.random.default_rng(8))
+    assert _compare(wf, stance, x, w).any()
+
+
+def test_four_bounded_contacts_fall_back_to_piqp():
+    contacts = _bounded_contacts(4)
     stance = Stance(contacts)
     wf = WrenchFeasibility(ROBOT)
     rng = np.random.default_rng(5)

@@ -2,12 +2,14 @@
 
 For a stance, the total wrenches its contacts can produce about a fixed reference point
 ``p_ref`` form a polyhedron ``H_w = {A w <= b, E w = e}``: a cone when every contact's normal
-force is unbounded, a bounded polytope along the directions limited by finite
-``max_normal_force``. It is computed once per stance by double description (generators ->
-facets): the generators ``[f; tau]`` of all contacts' wrench cones (rays) and the Minkowski sum
-of the finite contacts' polytopes ``conv(0, f_max g_j)`` (points) are homogenized to a cone in
-R^7, whose facets come from the convex hull of ``{0}`` and the normalized generators (facets
-through the origin), computed in the generators' linear span so that lower-dimensional sets
+force is unbounded, a polytope along the directions limited by finite ``max_normal_force``.
+It is computed once per stance by double description (generators -> facets). The generators
+``[f; tau]`` of the contacts' wrench cones (unit normal force each) are lifted to R^(6+B), B the
+number of bounded contacts: a generator of bounded contact k gets a unit entry in coordinate
+``s_k`` (it spends normal-force budget), and ``(0, e_k)`` stands for unused budget. The wrench
+set is the slice ``s = f_max`` of that cone. The cone's facets come from the convex hull of
+``{0}`` and the normalized generators (the facets through the origin), computed in the
+generators' linear span so that lower-dimensional sets
 (a single point contact, two point contacts, coplanar or collinear contacts) are handled exactly:
 directions outside the span become equality rows.
 
@@ -29,19 +31,19 @@ from dcm_gym.contacts.qp import stance_generators
 from dcm_gym.errors import ShapeError, SolverError
 
 __all__ = [
-    "MAX_VERTICES",
+    "MAX_BOUNDED_CONTACTS",
     "PolytopeTooLargeError",
     "WrenchPolytope",
     "cone_halfspaces",
     "extreme_points",
 ]
 
-#: Default bound on the vertices of the Minkowski sum of bounded contacts (see WrenchPolytope).
-MAX_VERTICES = 300
+#: Default bound on the number of contacts with finite normal force (see WrenchPolytope).
+MAX_BOUNDED_CONTACTS = 3
 
 
 class PolytopeTooLargeError(SolverError):
-    """The bounded-normal-force polytope has too many vertices for the double description."""
+    """The stance has too many bounded contacts for the double description."""
 
 
 _RANK_RTOL = 1e-9
@@ -135,6 +137,14 @@ def extreme_points(points) -> np.ndarray:
     return pts[np.sort(_hull(proj).vertices)]
 
 
+def _slice(rows: np.ndarray, budget: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Rows ``[a_w, a_s]`` of the lifted cone at ``s = budget``: unit-norm ``(A, b)``."""
+    a_w, a_s = rows[:, :6], rows[:, 6:]
+    nrm = np.linalg.norm(a_w, axis=1)
+    keep = nrm > 1e-9  # rows on the budget alone (s_k >= 0) hold for every w
+    return a_w[keep] / nrm[keep, None], -(a_s[keep] @ budget) / nrm[keep]
+
+
 class WrenchPolytope:
     """Feasible total wrenches of a stance about a reference point, in halfspace form.
 
@@ -143,13 +153,11 @@ class WrenchPolytope:
         weight: robot weight m g in N (normalization).
         torque_scale: length L in m dividing torques (the same metric as the QP (34)).
         reference: reference point p_ref (3,) in m; default the mean of the contact points.
-        max_vertices: bound on the vertices of the Minkowski sum of the contacts with finite
-            ``max_normal_force`` (each adds up to 17 candidates per vertex). Unbounded contacts
-            cost nothing here; one or two bounded contacts stay well below the default, three
-            or more bounded rectangles exceed it (their facet enumeration takes many seconds).
+        max_bounded_contacts: the most contacts with finite ``max_normal_force`` handled; each
+            adds one dimension to the lifted cone (0.1 s for 2, a few s for 3, minutes for 4).
 
     Raises:
-        PolytopeTooLargeError: the bounded part exceeds ``max_vertices``; use the QP instead.
+        PolytopeTooLargeError: more bounded contacts than ``max_bounded_contacts``; use the QP.
 
     Attributes:
         reference: p_ref (3,).
@@ -164,7 +172,7 @@ class WrenchPolytope:
         weight: float,
         torque_scale: float = 1.0,
         reference=None,
-        max_vertices: int = MAX_VERTICES,
+        max_bounded_contacts: int = MAX_BOUNDED_CONTACTS,
     ) -> None:
         self.stance = stance
         self.weight = float(weight)
@@ -177,42 +185,29 @@ class WrenchPolytope:
         torques = (torques - np.cross(self.reference, forces.T).T) / self.torque_scale
         columns = np.vstack([forces, torques]).T  # (n, 6) normalized wrench per unit lam_n
         fmax = np.array([c.max_normal_force for c in stance]) / self.weight
-        rays = columns[np.isinf(fmax[owner])]
-        vertices = np.zeros((1, 6))
-        for k in np.flatnonzero(np.isfinite(fmax)):
-            local = np.vstack([np.zeros((1, 6)), fmax[k] * columns[owner == k]])
-            if vertices.shape[0] * local.shape[0] > 3 * max_vertices:
-                raise PolytopeTooLargeError(
-                    f"stance {stance}: the bounded-force wrench polytope would need "
-                    f"{vertices.shape[0] * local.shape[0]} candidate vertices "
-                    f"(limit {3 * max_vertices}) at contact {k}"
-                )
-            sums = (vertices[:, None, :] + local[None, :, :]).reshape(-1, 6)
-            vertices = extreme_points(sums)
-            if vertices.shape[0] > max_vertices:
-                raise PolytopeTooLargeError(
-                    f"stance {stance}: the bounded-force wrench polytope has more than "
-                    f"{max_vertices} vertices ({vertices.shape[0]} after contact {k})"
-                )
-        self.vertices = vertices
-        self.rays = rays
+        bounded = np.flatnonzero(np.isfinite(fmax))
+        if bounded.size > max_bounded_contacts:
+            raise PolytopeTooLargeError(
+                f"stance {stance}: {bounded.size} contacts with a finite max_normal_force "
+                f"(the polytope path handles at most {max_bounded_contacts})"
+            )
+        # lifted cone in R^(6+B): generator (g_j, e_k) spends one unit of contact k's normal
+        # force budget s_k, (0, e_k) is unused budget; P = {w : (w, fmax_bounded) in cone}
+        slot = np.full(len(stance), -1)
+        slot[bounded] = np.arange(bounded.size)
+        lift = np.zeros((columns.shape[0], bounded.size))
+        spend = slot[owner] >= 0
+        lift[np.flatnonzero(spend), slot[owner][spend]] = 1.0
         gens = np.vstack(
             [
-                np.hstack([vertices, np.ones((vertices.shape[0], 1))]),
-                np.hstack([rays, np.zeros((rays.shape[0], 1))]),
+                np.hstack([columns, lift]),
+                np.hstack([np.zeros((bounded.size, 6)), np.eye(bounded.size)]),
             ]
         )
-        a7, c7 = cone_halfspaces(gens)
-        a_w, a_t = a7[:, :6], a7[:, 6]
-        nrm = np.linalg.norm(a_w, axis=1)
-        keep = nrm > 1e-9
-        self.A = a_w[keep] / nrm[keep, None]
-        self.b = -a_t[keep] / nrm[keep]
-        e_w, e_t = c7[:, :6], c7[:, 6]
-        nrm = np.linalg.norm(e_w, axis=1)
-        keep = nrm > 1e-9
-        self.E = e_w[keep] / nrm[keep, None]
-        self.e = -e_t[keep] / nrm[keep]
+        budget = fmax[bounded]
+        ineq, eq = cone_halfspaces(gens)
+        self.A, self.b = _slice(ineq, budget)
+        self.E, self.e = _slice(eq, budget)
 
     @property
     def n_facets(self) -> int:
