@@ -199,3 +199,20 @@ def test_flat_ground_line_of_action_through_vrp_projection():
         if margin > 0.005:
             assert ok == (support and friction), (qi, vi)
     assert 0.1 < got.mean() < 0.9
+
+
+def test_dynamic_violation_is_consistent_with_decisions():
+    stance = _stances()["feet_hand"]
+    wf = WrenchFeasibility(ROBOT)
+    x, w = _random_queries(stance, 300, np.random.default_rng(4))
+    margin = wf.dynamic_violation_batch(x, stance, w)
+    assert np.all(np.isfinite(margin))
+    ok = wf.dynamically_feasible_batch(x, stance, w)
+    assert np.array_equal(ok, margin <= wf.absolute_tolerance)
+    # well inside / well outside the polytope: the piqp residual gives the same verdict
+    inside = np.flatnonzero(margin < -5.0)
+    for i in inside[:20]:
+        assert wf.distribute(x[i], stance, w[i]).residual_norm <= wf.absolute_tolerance
+    outside = np.flatnonzero(margin > 5.0)
+    for i in outside[:20]:
+        assert wf.distribute(x[i], stance, w[i]).residual_norm > wf.absolute_tolerance

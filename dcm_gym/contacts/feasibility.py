@@ -252,6 +252,22 @@ class WrenchFeasibility:
             return self.dynamically_feasible_batch(xa, stance, wa, backend="qp")
         return polytope.contains(xa, wa, self.absolute_tolerance)
 
+    def dynamic_violation_batch(self, X, stance: Stance, W) -> np.ndarray:
+        """How far each CoM wrench is from feasibility, in N (a continuous margin), (k,).
+
+        With the polytope: the largest signed facet distance at p_ref (negative inside, the
+        depth below the nearest facet); for stances on the piqp fallback: the residual norm
+        of (35) (0 inside). Feasible iff the value is ``<= absolute_tolerance`` in both cases.
+        """
+        xa, stance, wa = self._batch_inputs(X, stance, W)
+        polytope = self.polytope(stance)
+        if polytope is not None:
+            return polytope.violation(xa, wa)
+        qp = self.qp(stance)
+        return np.array(
+            [self._residual_norm(qp.solve(xa[i], wa[i]).residual) for i in range(xa.shape[0])]
+        )
+
     def feasible_batch(self, X, stance: Stance, W, backend: str | None = None) -> np.ndarray:
         """FEASIBLE for many points: kinematic and dynamic feasibility, bool (k,).
 
