@@ -154,3 +154,11 @@ def test_bad_input():
     with pytest.raises(InvalidArgumentError, match="lower"):
         bounded_simplex_vertices(np.zeros(40), np.ones(40))
     assert issubclass(EmptyBoundedHullError, ValueError)
+
+
+def test_output_size_limit(monkeypatch):
+    from dcm_gym.hulls import algorithm1
+
+    monkeypatch.setattr(algorithm1, "MAX_VERTEX_ENTRIES", 10)
+    with pytest.raises(InvalidArgumentError, match="bounded_hull_vertices"):
+        bounded_simplex_vertices(np.full(6, 0.05), np.full(6, 0.5))

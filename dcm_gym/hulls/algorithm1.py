@@ -30,12 +30,15 @@ __all__ = [
     "bounded_hull_points",
     "validate_coefficient_bounds",
     "MAX_ENUMERATED",
+    "MAX_VERTEX_ENTRIES",
 ]
 
 #: Tolerance on the convexity condition Σ a_i = 1 (coefficients are O(1) numbers).
 SUM_TOLERANCE = 1e-12
 #: Largest number of enumerated (non-degenerate) coordinates; 2^(N-1) subset sums are formed.
 MAX_ENUMERATED = 30
+#: Largest output of Algorithm 1, in float64 entries (M * N; 2^27 entries = 1 GiB).
+MAX_VERTEX_ENTRIES = 1 << 27
 
 
 class EmptyBoundedHullError(InvalidArgumentError):
@@ -118,7 +121,7 @@ def _enumerate_vertices(lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
         row = lo.copy()
         row[free[0]] = np.clip(lo[free[0]] + slack, lo[free[0]], hi[free[0]])
         return row[None, :]
-    rows = []
+    found = []  # (free index, others, kept bit patterns, a_j - lo_j)
     for position, j in enumerate(free):
         others = np.delete(free, position)
         sums = _subset_sums(width[others])  # amount placed on the other free coordinates
@@ -130,18 +133,29 @@ def _enumerate_vertices(lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
         else:  # only vertices whose one off-bound coordinate is a_j: no duplicates
             keep = (extra > SUM_TOLERANCE) & (extra < width[j] - SUM_TOLERANCE)
         keep = np.flatnonzero(keep)
-        if keep.size == 0:
-            continue
-        block = np.empty((keep.size, n))
-        block[:] = lo
+        if keep.size:
+            found.append((j, others, keep, extra[keep]))
+        del sums, extra
+    total = sum(len(item[2]) for item in found)
+    if total == 0:  # pragma: no cover - excluded by the sum checks of the validation
+        raise EmptyBoundedHullError("lower: no vertex found; the bounded hull is empty")
+    if total * n > MAX_VERTEX_ENTRIES:
+        raise InvalidArgumentError(
+            f"lower: the bounded hull has {total:,} coefficient vertices of {n} entries "
+            f"({total * n * 8 / 2**30:.1f} GiB, limit {MAX_VERTEX_ENTRIES * 8 / 2**30:.0f} GiB). "
+            "Use bounded_hull_vertices for the extreme points instead"
+        )
+    out = np.empty((total, n))
+    out[:] = lo
+    row = 0
+    for j, others, keep, extra in found:
+        block = out[row : row + keep.size]
         for bit, i in enumerate(others):
             block[:, i] += ((keep >> bit) & 1) * width[i]
         # Snap to the box within the tolerance (so that a vertex at a corner is exact).
-        block[:, j] = lo[j] + np.clip(extra[keep], 0.0, width[j])
-        rows.append(block)
-    if not rows:  # pragma: no cover - excluded by the sum checks of the validation
-        raise EmptyBoundedHullError("lower: no vertex found; the bounded hull is empty")
-    return np.concatenate(rows)
+        block[:, j] = lo[j] + np.clip(extra, 0.0, width[j])
+        row += keep.size
+    return out
 
 
 def bounded_simplex_vertices(lower, upper) -> np.ndarray:
@@ -164,8 +178,9 @@ def bounded_simplex_vertices(lower, upper) -> np.ndarray:
 
     Raises:
         EmptyBoundedHullError: the box misses the plane (``Σ lower > 1`` or ``Σ upper < 1``).
-        InvalidArgumentError: bad shapes, NaN, negative bounds, ``lower > upper``, or more than
-            :data:`MAX_ENUMERATED` non-degenerate coordinates.
+        InvalidArgumentError: bad shapes, NaN, negative bounds, ``lower > upper``, more than
+            :data:`MAX_ENUMERATED` non-degenerate coordinates, or an output larger than
+            :data:`MAX_VERTEX_ENTRIES` entries (use ``bounded_hull_vertices`` then).
     """
     lo, hi = validate_coefficient_bounds(lower, upper)
     return _enumerate_vertices(lo, hi)
