@@ -1,13 +1,23 @@
 """FEASIBLE(x, sigma, w) of Section V: dynamic (QP (34)-(35)) and kinematic feasibility.
 
-Tolerance semantics: a CoM x is dynamically feasible for stance sigma and desired CoM wrench
-w_d when the residual (35) of the best distribution satisfies
-``||eps||_2 <= tolerance * m g`` with forces in N and torques in N m divided by the torque
-length scale L (default 1 m), i.e. the residual norm in units of the robot's weight is at most
-``tolerance`` (default 1e-3: 0.75 N for a 76 kg robot, or a 1 mm shift of the centre of
-pressure under full weight). The batch path (``backend="polytope"``) tests the same wrench set
-in halfspace form with the same tolerance on each facet's signed distance; both paths agree
-except for wrenches within about ``tolerance`` of the cone's boundary.
+Tolerance semantics (absolute, scaled by the robot weight): a CoM x is dynamically feasible
+for stance sigma and desired CoM wrench w_d when the residual (35) of the QP solution satisfies
+``||eps||_2 <= tolerance * m g``, forces in N and torques in N m divided by the torque length
+scale L (default 1 m). The default ``tolerance = 1e-3`` is 0.75 N for a 76 kg robot, about a
+1 mm shift of the centre of pressure under full weight. piqp solves to about 1e-9 m g; the
+QP's regularization r adds roughly ``0.05 r m g`` to the residual of an interior wrench
+(measured on the TORO stances), so r up to 1e-3 stays far below the default tolerance.
+
+The batch path (``backend="polytope"``, default) tests the same wrench set in halfspace form:
+feasible when every facet's signed distance (and every equality residual) is at most the same
+``tolerance * m g``. A facet distance never exceeds the distance to the set, so the two paths
+can only differ for wrenches within a few tolerances of the boundary (the QP measures the
+distance about the CoM, the polytope about its reference point). Stances with more than
+:data:`~dcm_gym.contacts.polytope.MAX_BOUNDED_CONTACTS` contacts of finite normal force have no
+polytope (``polytope()`` returns None, with a warning) and their batches use piqp.
+
+Kinematic feasibility: every contact point p_k lies at a distance from the CoM within the
+robot's ``reach[kind]`` bounds (inclusive).
 """
 
 from __future__ import annotations
@@ -74,7 +84,8 @@ class WrenchFeasibility:
         tolerance: residual tolerance relative to the robot weight (see module docstring).
         backend: default backend of the ``*_batch`` methods, ``"polytope"`` or ``"qp"``.
         torque_scale: length L in m weighing torques against forces in ``Q_w`` of (34).
-        regularization: Tikhonov weight of QP (34) on normalized coefficients.
+        regularization: Tikhonov weight of QP (34) on normalized coefficients (larger values
+            spread the load more evenly and add a little to residuals, see the module docstring).
     """
 
     def __init__(
