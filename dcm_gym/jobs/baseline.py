@@ -184,7 +184,7 @@ def format_report(summary: dict) -> str:
         "",
         f"{summary['n_stances']} stances, {summary['n_waypoints']} VRP waypoints, "
         f"{summary['n_points']} Algorithm-1 hull points; rest VRPs statically feasible: "
-        f"{all(summary['rest_feasible'])}; stop: {summary['message']}.",
+        f"{all(summary['rest_feasible'])}; stop: {summary['message'].rstrip('.')}.",
         "",
         "| quantity | this run | paper (Matlab fminsearch, Sec. VI) |",
         "|---|---|---|",

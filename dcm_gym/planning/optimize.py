@@ -179,6 +179,9 @@ def nelder_mead(
         )
         stopped = stop_at_zero and counted.best_cost <= 0.0
         message = "g(V) = 0 reached" if stopped else str(result.message)
+        # scipy skips the callback of the iteration that hits maxiter; record it too
+        while not stopped and len(history) - 1 < int(result.nit):
+            history.append(counted.best_cost)
         iterations = len(history) - 1
     seconds = time.perf_counter() - start
     best = V0.ravel() if counted.best_x is None else counted.best_x
