@@ -242,3 +242,14 @@ def test_feasibility_pickles_and_deepcopies():
         assert np.array_equal(clone.feasible_batch(pts, feet, r.weight_wrench), before)
         assert clone.feasible(pts[0], feet, r.weight_wrench)
         assert not clone.feasible(pts[1], feet, r.weight_wrench)
+
+
+def test_value_equality():
+    a = Contact([0, 0.1, 0], I3, (0.11, 0.05), name="c2")
+    b = Contact([0.0, 0.1, 0.0], np.eye(3), [0.11, 0.05], name="c2")
+    assert a == b and hash(a) == hash(b)
+    assert a != Contact([0, 0.1, 0], I3, (0.11, 0.05), name="other")
+    assert a != Contact([0, 0.1, 0], I3, (0.11, 0.06), name="c2")
+    assert Stance([a]) == Stance([b]) and Stance([a]) != Stance([a, a])
+    assert RobotModel() == RobotModel(76.0, 0.9) and RobotModel() != RobotModel(mass=70.0)
+    assert len({RobotModel(), RobotModel()}) == 1

@@ -210,6 +210,14 @@ class Contact:
             ]
         )
 
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, Contact):
+            return NotImplemented
+        return self.key == other.key and self._name == other._name
+
+    def __hash__(self) -> int:
+        return hash(self.key)
+
     def __repr__(self) -> str:
         shape = "point" if self.is_point else f"rect {self._half_extents.tolist()}"
         return (
@@ -273,6 +281,14 @@ class Stance:
 
     def __getitem__(self, index: int) -> Contact:
         return self._contacts[index]
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, Stance):
+            return NotImplemented
+        return self._contacts == other._contacts
+
+    def __hash__(self) -> int:
+        return hash(self._key)
 
     def __repr__(self) -> str:
         names = ", ".join(c.name or c.kind for c in self._contacts)

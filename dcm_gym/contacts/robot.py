@@ -123,6 +123,19 @@ class RobotModel:
         """Contact kind -> ``(min_dist, max_dist)`` CoM-to-contact distance bounds in m."""
         return dict(self._reach)
 
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, RobotModel):
+            return NotImplemented
+        return (self._mass, self._delta_z, self._gravity, self._reach) == (
+            other._mass,
+            other._delta_z,
+            other._gravity,
+            other._reach,
+        )
+
+    def __hash__(self) -> int:
+        return hash((self._mass, self._delta_z, self._gravity, tuple(sorted(self._reach.items()))))
+
     def __repr__(self) -> str:
         return (
             f"RobotModel(mass={self._mass}, delta_z={self._delta_z}, gravity={self._gravity}, "
