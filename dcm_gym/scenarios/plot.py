@@ -106,6 +106,16 @@ def set_equal_aspect(ax, points) -> None:
     ax.set_box_aspect((1, 1, 1))
 
 
+def _obstacle_extent(obstacle: dict) -> np.ndarray:
+    """Two opposite corners of an obstacle's bounding box, (2, 3)."""
+    center = np.asarray(obstacle["center"], dtype=float)
+    if "radius" in obstacle:
+        half = np.full(3, float(obstacle["radius"]))
+    else:
+        half = np.asarray(obstacle["half_extents"], dtype=float)
+    return np.stack([center - half, center + half])
+
+
 def plot_scenario(
     scenario,
     waypoints: dict | None = None,
@@ -114,7 +124,7 @@ def plot_scenario(
     title: str | None = None,
     ax=None,
     elev: float = 20.0,
-    azim: float = -60.0,
+    azim: float | None = None,
 ):
     """A Fig. 9/10-style figure: contacts with normals, obstacles and VRP waypoint sets.
 
@@ -125,7 +135,8 @@ def plot_scenario(
         title: figure title; default the scenario name.
         ax: existing 3-D axes to draw into; default a new figure.
         elev: camera elevation, deg.
-        azim: camera azimuth, deg.
+        azim: camera azimuth, deg; default -60, or 60 when wall contacts face +y (so that the
+            camera looks from the free side, not through the wall).
 
     Returns:
         ``(figure, axes)``.
@@ -141,6 +152,7 @@ def plot_scenario(
     draw_contacts(ax, scenario)
     colors = ["tab:red", "tab:purple", "tab:green", "tab:brown"]
     extent = [np.asarray(c.corners) for c in scenario.contacts.values()]
+    extent += [_obstacle_extent(o) for o in scenario.obstacles]
     for k, (label, V) in enumerate((waypoints or {}).items()):
         draw_waypoints(ax, V, color=colors[k % len(colors)], label=label)
         extent.append(np.asarray(V, dtype=float))
@@ -150,6 +162,9 @@ def plot_scenario(
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
     ax.set_zlabel("z [m]")
+    if azim is None:
+        walls = [c.normal for c in scenario.contacts.values() if abs(c.normal[2]) < 0.5]
+        azim = 60.0 if walls and float(np.sum(walls, axis=0)[1]) > 0 else -60.0
     ax.view_init(elev=elev, azim=azim)
     stances = "  ".join(
         f"σ{k + 1}={{{','.join(names)}}}" for k, names in enumerate(scenario.stance_names)
