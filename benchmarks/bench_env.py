@@ -1,9 +1,10 @@
 """Environment throughput on toro_hemisphere, against the time of one g(V) evaluation.
 
 Run: ``.venv/bin/python benchmarks/bench_env.py [--steps N]``. Prints a markdown table for
-``benchmarks/RESULTS.md`` ("Environment throughput"). Everything runs in one process; the
-reference (one ``CostModel.evaluate`` of g(V), eq. (38)) is timed in the same run on waypoints
-drawn like the environment's, so the ratio shows the overhead of the environment itself.
+``benchmarks/RESULTS.md`` ("Environment throughput"). Everything runs in one process. The
+reference is ``CostModel.evaluate`` (g(V), eq. (38)) timed on exactly the waypoints the
+environment visited, so the ratio isolates the overhead of the environment itself
+(action checks, clipping, observation, info). Each figure is the best of ``--repeats`` runs.
 """
 
 from __future__ import annotations
@@ -14,83 +15,84 @@ import platform
 import time
 
 import gymnasium as gym
-import numpy as np
 
 import dcm_gym
-from dcm_gym import planning, scenarios
 from dcm_gym.envs import VrpPlacementEnv
 
 TARGET_STEPS_PER_SECOND = 1000.0
 
 
-def time_steps(env, steps: int, seed: int = 0) -> float:
-    """Seconds per step of random actions (resets excluded from nothing: they are counted)."""
+def time_steps(env, steps: int, seed: int = 0) -> tuple[float, list]:
+    """Seconds per step of seeded random actions (resets included), and the visited V."""
     env.reset(seed=seed)
     env.action_space.seed(seed)
     actions = [env.action_space.sample() for _ in range(steps)]
+    visited = []
     start = time.perf_counter()
     for action in actions:
-        _, _, terminated, truncated, _ = env.step(action)
+        _, _, terminated, truncated, info = env.step(action)
+        visited.append((env.unwrapped._current.cost_model, info["V"]))
         if terminated or truncated:
             env.reset()
-    return (time.perf_counter() - start) / steps
+    return (time.perf_counter() - start) / steps, visited
 
 
-def time_cost(scenario, evaluations: int, seed: int = 0) -> float:
-    """Seconds per g(V) evaluation at random waypoints in the environment's region."""
-    model = planning.CostModel(scenario)
-    rest = planning.initial_waypoints(scenario)
-    rng = np.random.default_rng(seed)
-    region = np.full(3, 0.3)
-    samples = [rest + rng.uniform(-1.0, 1.0, rest.shape) * region * 0.3 for _ in range(evaluations)]
-    model.evaluate(rest)
+def time_cost(visited: list) -> float:
+    """Seconds per g(V) evaluation on the visited (cost model, V) pairs."""
     start = time.perf_counter()
-    for V in samples:
+    for model, V in visited:
         model.evaluate(V)
-    return (time.perf_counter() - start) / evaluations
+    return (time.perf_counter() - start) / len(visited)
+
+
+def best_of(repeats: int, function, *args):
+    results = [function(*args) for _ in range(repeats)]
+    return min(results, key=lambda r: r[0] if isinstance(r, tuple) else r)
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--steps", type=int, default=2000)
+    parser.add_argument("--repeats", type=int, default=3)
     args = parser.parse_args()
 
-    scenario = scenarios.load("toro_hemisphere")
-    cost_seconds = time_cost(scenario, args.steps)
-    bare = VrpPlacementEnv(scenario="toro_hemisphere")
-    bare_seconds = time_steps(bare, args.steps)
-    made = gym.make("dcm_gym/VrpPlacement-v0", scenario="toro_hemisphere")
-    made_seconds = time_steps(made, args.steps)
-    generated = gym.make("dcm_gym/VrpPlacement-v0", scenario="training", n_scenarios=50)
-    time_steps(generated, 2000)  # warm the per-scenario cache (rest VRPs, cost models)
-    generated_seconds = time_steps(generated, args.steps)
+    rows = []
+    envs = (
+        ("bare VrpPlacementEnv, toro_hemisphere", VrpPlacementEnv(scenario="toro_hemisphere")),
+        (
+            "gymnasium.make (TimeLimit, checkers), toro_hemisphere",
+            gym.make("dcm_gym/VrpPlacement-v0", scenario="toro_hemisphere"),
+        ),
+        (
+            "gymnasium.make, 10 training scenarios (cached)",
+            gym.make("dcm_gym/VrpPlacement-v0", scenario="training", n_scenarios=10),
+        ),
+    )
+    for label, env in envs:
+        time_steps(env, min(args.steps, 300))  # warm the per-scenario cache
+        step_seconds, visited = best_of(args.repeats, time_steps, env, args.steps)
+        cost_seconds = best_of(args.repeats, time_cost, visited)
+        rows.append((label, step_seconds, cost_seconds))
 
     print(
-        f"Machine: {platform.machine()}, {os.cpu_count()} CPUs, Python "
-        f"{platform.python_version()}, dcm_gym {dcm_gym.__version__}; {args.steps} steps each.\n"
+        f"Machine: {platform.machine()}, {os.cpu_count()} CPUs (shared), Python "
+        f"{platform.python_version()}, dcm_gym {dcm_gym.__version__}; {args.steps} steps, "
+        f"best of {args.repeats}.\n"
     )
-    print("| Measure | Time per call | Steps/s | Ratio to one g(V) |")
-    print("|---|---|---|---|")
-    print(
-        f"| g(V) evaluation, toro_hemisphere (reference) | {1e3 * cost_seconds:.3f} ms "
-        f"| {1 / cost_seconds:.0f} | 1.00 |"
-    )
-    rows = (
-        ("env.step, bare VrpPlacementEnv, toro_hemisphere", bare_seconds),
-        ("env.step, gymnasium.make (TimeLimit, checkers), toro_hemisphere", made_seconds),
-        ("env.step, gymnasium.make, 50 training scenarios (cached)", generated_seconds),
-    )
-    for label, seconds in rows:
+    print("| Environment | env.step | Steps/s | g(V) on the same V | Ratio step / g(V) |")
+    print("|---|---|---|---|---|")
+    for label, step_seconds, cost_seconds in rows:
         print(
-            f"| {label} | {1e3 * seconds:.3f} ms | {1 / seconds:.0f} "
-            f"| {seconds / cost_seconds:.2f} |"
+            f"| {label} | {1e3 * step_seconds:.3f} ms | {1 / step_seconds:.0f} "
+            f"| {1e3 * cost_seconds:.3f} ms | {step_seconds / cost_seconds:.2f} |"
         )
-    overhead = bare_seconds - cost_seconds
+    label, step_seconds, cost_seconds = rows[1]
     print(
-        f"\nEnvironment overhead per step (bare step minus g(V)): {1e3 * overhead:.3f} ms; "
-        f"target {TARGET_STEPS_PER_SECOND:.0f} steps/s on toro_hemisphere: "
-        f"{'met' if 1 / made_seconds >= TARGET_STEPS_PER_SECOND else 'not met'} "
-        f"({1 / made_seconds:.0f} steps/s through gymnasium.make)."
+        f"\nEnvironment overhead per step on toro_hemisphere (step minus g(V)): "
+        f"{1e3 * (step_seconds - cost_seconds):.3f} ms. Target {TARGET_STEPS_PER_SECOND:.0f} "
+        f"steps/s: {'met' if 1 / step_seconds >= TARGET_STEPS_PER_SECOND else 'not met'} "
+        f"({1 / step_seconds:.0f} steps/s through gymnasium.make; g(V) alone allows "
+        f"{1 / cost_seconds:.0f}/s)."
     )
 
 
