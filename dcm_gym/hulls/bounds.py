@@ -108,25 +108,29 @@ def _top_peaks(values: np.ndarray, count: int) -> np.ndarray:
     return peaks[order]
 
 
-def _zoom(func, centre: np.ndarray, step: float, lo: float, hi: float) -> float:
-    """Maximize ``func(points (k, d))`` near ``centre`` by successive local grids.
+def _zoom(func, centres: np.ndarray, step: float, lo: float, hi: float) -> float:
+    """Maximize ``func(points (k, d))`` near each of ``centres`` (c, d) by successive grids.
 
-    Each round evaluates a (2m+1)^d grid of spacing ``step`` around the best point so far
-    (clipped to [lo, hi]) and shrinks the spacing by m; 8 rounds reach ~1e-9 of the spacing.
+    Each round evaluates, for every centre at once, a (2m+1)^d grid of spacing ``step`` around
+    the best point so far (clipped to [lo, hi]) and shrinks the spacing by m; 9 rounds go from
+    the coarse grid's cell down to ~1e-8 of it. Returns the best value over all centres.
     """
     m = _ZOOM_HALF_WIDTH
+    dim = centres.shape[1]
     offsets = np.arange(-m, m + 1, dtype=np.float64)
-    mesh = np.stack(np.meshgrid(*([offsets] * centre.size), indexing="ij"), axis=-1)
-    mesh = mesh.reshape(-1, centre.size)
-    best_point, best = centre, -np.inf
+    mesh = np.stack(np.meshgrid(*([offsets] * dim), indexing="ij"), axis=-1).reshape(-1, dim)
+    best_points = centres.astype(np.float64)
+    best = np.full(len(centres), -np.inf)
     for _ in range(_ZOOM_ROUNDS):
-        points = np.clip(best_point + step * mesh, lo, hi)
-        values = func(points)
-        i = int(np.argmax(values))
-        if values[i] > best:
-            best, best_point = float(values[i]), points[i]
+        points = np.clip(best_points[:, None, :] + step * mesh[None], lo, hi)  # (c, g, d)
+        values = func(points.reshape(-1, dim)).reshape(len(centres), -1)
+        i = np.argmax(values, axis=1)
+        top = values[np.arange(len(centres)), i]
+        better = top > best
+        best = np.where(better, top, best)
+        best_points[better] = points[better, i[better]]
         step /= m
-    return best
+    return float(best.max())
 
 
 def _extreme_1d(func, phase: _Phase, sense: float) -> float:
@@ -136,11 +140,11 @@ def _extreme_1d(func, phase: _Phase, sense: float) -> float:
     best = float(values.max())
     if grid.size < 2 or grid[-1] <= grid[0]:
         return sense * best
-    step = grid[1] - grid[0]
-    for (i,) in _top_peaks(values, _REFINE):
-        refined = _zoom(lambda x: sense * func(phase(x[:, 0])), grid[[i]], step, grid[0], grid[-1])
-        best = max(best, refined)
-    return sense * best
+    centres = grid[_top_peaks(values, _REFINE)]  # (c, 1)
+    refined = _zoom(
+        lambda x: sense * func(phase(x[:, 0])), centres, grid[1] - grid[0], grid[0], grid[-1]
+    )
+    return sense * max(best, refined)
 
 
 def _extreme_2d(func, phase: _Phase, sense: float) -> float:
@@ -152,17 +156,15 @@ def _extreme_2d(func, phase: _Phase, sense: float) -> float:
     best = float(values.max())
     if grid.size < 2 or grid[-1] <= grid[0]:
         return sense * best
-    step = grid[1] - grid[0]
-    for i, j in _top_peaks(values, _REFINE):
-        refined = _zoom(
-            lambda x: sense * func(phase(x[:, 0]), phase(x[:, 1])),
-            grid[[i, j]],
-            step,
-            grid[0],
-            grid[-1],
-        )
-        best = max(best, refined)
-    return sense * best
+    centres = grid[_top_peaks(values, _REFINE)]  # (c, 2)
+    refined = _zoom(
+        lambda x: sense * func(phase(x[:, 0]), phase(x[:, 1])),
+        centres,
+        grid[1] - grid[0],
+        grid[0],
+        grid[-1],
+    )
+    return sense * max(best, refined)
 
 
 def _cross_term(w_prev: float):
