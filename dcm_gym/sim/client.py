@@ -32,7 +32,7 @@ class Simulation:
     """
 
     def __init__(
-        self, time_step: float = 1e-3, gravity: float = 9.81, solver_iterations: int = 100
+        self, time_step: float = 1e-3, gravity: float = 9.81, solver_iterations: int = 50
     ) -> None:
         self.time_step = positive_scalar("time_step", time_step)
         self.gravity = positive_scalar("gravity", gravity)

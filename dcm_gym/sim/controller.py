@@ -188,6 +188,10 @@ class WholeBodyController:
         self._swing_height: dict[tuple[str, float], float] = {}
         self.torso_rotation = np.eye(3)
         self._generators: dict[bytes, tuple] = {}
+        # content keys of the schedule's stances and contacts, computed once
+        self._stance_keys = [stance.key for stance in schedule.stances]
+        self._segment_keys = [frozenset(c.key for c in stance) for stance in schedule.stances]
+        self._contact_keys = {id(c): c.key for stance in schedule.stances for c in stance}
 
     # ------------------------------------------------------------------ wrench
     def desired_wrench(
@@ -205,9 +209,12 @@ class WholeBodyController:
             moment *= g.max_torso_moment / size
         return np.concatenate([force, moment]), v_cmd
 
-    def _distribute(self, com, stance: Stance, wrench) -> tuple[dict[bytes, np.ndarray], float]:
+    def _distribute(
+        self, com, stance: Stance, wrench, stance_key: bytes | None = None
+    ) -> tuple[dict[bytes, np.ndarray], float]:
         """Contact key -> world wrench (6,) at the contact point, and the residual norm."""
-        cached = self._generators.get(stance.key)
+        stance_key = stance.key if stance_key is None else stance_key
+        cached = self._generators.get(stance_key)
         if cached is None:
             margin = self._control_stance(stance)
             qp = self.feasibility.qp(margin)
@@ -219,7 +226,7 @@ class WholeBodyController:
                 gens.append((original.key, world, slice(start, start + gen.shape[1])))
                 start += gen.shape[1]
             cached = (qp, gens)
-            self._generators[stance.key] = cached
+            self._generators[stance_key] = cached
         qp, gens = cached
         try:
             solution = qp.solve(np.asarray(com, dtype=float), np.asarray(wrench, dtype=float))
@@ -253,25 +260,24 @@ class WholeBodyController:
         """Distributed contact wrenches at time t, blended across stance changes."""
         sched = self.schedule
         k = sched.segment_index(t)
-        stance = sched.stances[k]
         blend = self.gains.blend_time
-        current, residual = self._distribute(com, stance, wrench)
-        keys = {c.key for c in stance}
+        current, residual = self._distribute(com, sched.stances[k], wrench, self._stance_keys[k])
+        keys = self._segment_keys[k]
         alpha, other = None, None
         if k + 1 < len(sched.stances) and t > sched.ends[k] - blend:
-            nxt = sched.stances[k + 1]
-            if {c.key for c in nxt} < keys:  # contacts about to break: unload them
+            if self._segment_keys[k + 1] < keys:  # contacts about to break: unload them
                 alpha = (t - (sched.ends[k] - blend)) / blend
-                other = nxt
+                other = k + 1
         if other is None and k > 0 and t < sched.starts[k] + blend:
-            prev = sched.stances[k - 1]
-            if {c.key for c in prev} < keys:  # contacts just made: load them gradually
+            if self._segment_keys[k - 1] < keys:  # contacts just made: load them gradually
                 alpha = 1.0 - (t - sched.starts[k]) / blend
-                other = prev
+                other = k - 1
         if other is None:
             return current, residual
         alpha = float(np.clip(alpha, 0.0, 1.0))
-        second, residual2 = self._distribute(com, other, wrench)
+        second, residual2 = self._distribute(
+            com, sched.stances[other], wrench, self._stance_keys[other]
+        )
         mixed = {}
         for key, value in current.items():
             mixed[key] = (1.0 - alpha) * value + alpha * second.get(key, np.zeros(6))
@@ -367,7 +373,8 @@ class WholeBodyController:
             contact: Contact | None = holding.get(limb)
             if contact is not None:
                 self._posture.pop(limb, None)
-                w = by_key.get(contact.key, np.zeros(6))
+                key = self._contact_keys.get(id(contact)) or contact.key
+                w = by_key.get(key, np.zeros(6))
                 point, _ = hum.end_pose(state, limb)
                 moment = w[3:] + cross(np.asarray(contact.position) - point, w[:3])
                 jac = hum.limb_jacobian(state, limb, point)

@@ -63,18 +63,19 @@ def quaternion_to_matrix(quaternion) -> np.ndarray:
     """Rotation matrices (..., 3, 3) of PyBullet quaternions ``(x, y, z, w)`` (..., 4)."""
     q = np.asarray(quaternion, dtype=float)
     x, y, z, w = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
-    rows = [
-        1 - 2 * (y * y + z * z),
-        2 * (x * y - z * w),
-        2 * (x * z + y * w),
-        2 * (x * y + z * w),
-        1 - 2 * (x * x + z * z),
-        2 * (y * z - x * w),
-        2 * (x * z - y * w),
-        2 * (y * z + x * w),
-        1 - 2 * (x * x + y * y),
-    ]
-    return np.stack(rows, axis=-1).reshape(q.shape[:-1] + (3, 3))
+    out = np.empty(q.shape[:-1] + (3, 3))
+    xx, yy, zz = x * x, y * y, z * z
+    xy, xz, yz, xw, yw, zw = x * y, x * z, y * z, x * w, y * w, z * w
+    out[..., 0, 0] = 1 - 2 * (yy + zz)
+    out[..., 0, 1] = 2 * (xy - zw)
+    out[..., 0, 2] = 2 * (xz + yw)
+    out[..., 1, 0] = 2 * (xy + zw)
+    out[..., 1, 1] = 1 - 2 * (xx + zz)
+    out[..., 1, 2] = 2 * (yz - xw)
+    out[..., 2, 0] = 2 * (xz - yw)
+    out[..., 2, 1] = 2 * (yz + xw)
+    out[..., 2, 2] = 1 - 2 * (xx + yy)
+    return out
 
 
 @dataclass(frozen=True)

@@ -78,6 +78,7 @@ class RolloutRecord:
         motion_duration: planned motion duration, s.
         simulated_seconds: simulated time, s.
         wall_seconds: wall-clock time of the simulation loop, s.
+        cpu_seconds: CPU time of this process during the loop, s (steadier on shared machines).
         frames: rendered RGB frames ``(h, w, 3)`` uint8 (empty unless requested).
         frame_fps: frames per simulated second.
     """
@@ -106,6 +107,7 @@ class RolloutRecord:
     motion_duration: float
     simulated_seconds: float
     wall_seconds: float
+    cpu_seconds: float
     frames: list = field(default_factory=list)
     frame_fps: float = 0.0
 
@@ -134,6 +136,7 @@ class RolloutRecord:
             "motion_duration_s": float(self.motion_duration),
             "simulated_seconds": float(self.simulated_seconds),
             "wall_seconds": float(self.wall_seconds),
+            "cpu_seconds": float(self.cpu_seconds),
             "sim_seconds_per_wall_second": float(self.real_time_factor),
             "frames": len(self.frames),
         }
@@ -356,6 +359,7 @@ def simulate(
     frame_fps: float = 0.0,
     frame_size: tuple[int, int] = (320, 240),
     record_every: int = 5,
+    control_every: int = 2,
     check_reach: bool = True,
 ) -> RolloutRecord:
     """Run a planned motion on the humanoid in PyBullet.
@@ -374,7 +378,8 @@ def simulate(
             point, m (0 for none).
         frame_fps: frames rendered per simulated second (0: none).
         frame_size: ``(width, height)`` of rendered frames, pixels.
-        record_every: record every k-th control step.
+        record_every: record every k-th physics step.
+        control_every: run the controller every k-th physics step (torques held in between).
         check_reach: reject trajectories whose CoM leaves the stances' reach.
 
     Returns:
@@ -469,13 +474,24 @@ def simulate(
             frame_fps,
             frame_size,
             record_every,
+            max(int(control_every), 1),
         )
     finally:
         sim.close()
 
 
 def _run(
-    sim, humanoid, controller, scenario, trajectory, schedule, hold, frame_fps, frame_size, every
+    sim,
+    humanoid,
+    controller,
+    scenario,
+    trajectory,
+    schedule,
+    hold,
+    frame_fps,
+    frame_size,
+    every,
+    control_every,
 ):
     dt = sim.time_step
     robot = scenario.robot
@@ -506,11 +522,16 @@ def _run(
     link_of = {humanoid.end_link[limb]: limb for limb in limbs}
     camera_yaw = _camera_yaw(scenario, trajectory)
     wall0 = _time.perf_counter()
+    cpu0 = _time.process_time()
     for i in range(steps):
         t = times[i]
-        state = humanoid.read_state()
-        out = controller.compute(t, state, ref_dcm[i], xi_dot_ref[i])
-        max_res = max(max_res, out.residual_norm)
+        if i % control_every == 0 or i % every == 0 or frame_fps > 0:
+            state = humanoid.read_state()
+        if i % control_every == 0:
+            out = controller.compute(t, state, ref_dcm[i], xi_dot_ref[i])
+            max_res = max(max_res, out.residual_norm)
+        else:  # PyBullet clears TORQUE_CONTROL forces after every step: hold them
+            humanoid.apply_torques(out.torques)
         if i % every == 0:
             forces = dict.fromkeys(limbs, 0.0)
             stray = dict.fromkeys(limbs, 0.0)
@@ -568,6 +589,7 @@ def _run(
             break
         sim.step()
     wall = _time.perf_counter() - wall0
+    cpu = _time.process_time() - cpu0
     com = np.array(rec_com)
     com_ref = np.array(rec_ref)
     dcm = np.array(rec_dcm)
@@ -607,6 +629,7 @@ def _run(
         motion_duration=float(duration),
         simulated_seconds=float(len(rec_t) * every * dt),
         wall_seconds=float(wall),
+        cpu_seconds=float(cpu),
         frames=frames,
         frame_fps=float(frame_fps),
     )
