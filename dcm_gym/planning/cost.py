@@ -155,6 +155,12 @@ class CostModel:
             if backend == "batch"
             else None
         )
+        # all stances stacked: one product for the points and one for (q - v) per g(V)
+        self._all_points = np.vstack([g[2] for g in self._stance_groups])
+        self._all_relative = np.vstack([g[3] for g in self._stance_groups])
+        self._all_owner = np.concatenate([g[4] for g in self._stance_groups])
+        bounds = np.cumsum([0] + [g[2].shape[0] for g in self._stance_groups])
+        self._slices = [slice(a, b) for a, b in zip(bounds[:-1], bounds[1:], strict=True)]
         self._fused_by_stance = (
             {}
             if self._fused is None
@@ -176,21 +182,30 @@ class CostModel:
             return None
         if polytope is None:
             return None
+        if not np.isclose(float(polytope.weight), self.robot.weight, rtol=1e-12, atol=0.0):
+            return None
         reach = self.robot.reach
         contacts = list(stance.contacts)
+        # the rows test the normalized wrench about p_ref, w_ref = T w0, where w0 = [f; q x f]/mg
+        # is the wrench about the world origin: tau_ref = q x f - p_ref x f, torques over L.
+        ref = np.asarray(polytope.reference, dtype=np.float64)
+        scale = float(polytope.torque_scale)
+        T = np.eye(6)
+        T[3:, :3] = -np.array([[0, -ref[2], ref[1]], [ref[2], 0, -ref[0]], [-ref[1], ref[0], 0]])
+        T[3:, :] /= scale
         A, b = np.asarray(polytope.A, dtype=np.float64), np.asarray(polytope.b, dtype=np.float64)
+        E, e = np.asarray(polytope.E, dtype=np.float64), np.asarray(polytope.e, dtype=np.float64)
+        positions = np.array([c.position for c in contacts])
         return {
-            # augmented rows: [w, -1] @ [A^T; b] = A w - b in one product
-            "Ab": np.ascontiguousarray(np.vstack([A.T, b[None, :]])),
+            # augmented rows: [w0, -1] @ [(A T)^T; b] = A w_ref - b in one product
+            "Ab": np.ascontiguousarray(np.vstack([(A @ T).T, b[None, :]])),
             "b": b,
-            "E": np.ascontiguousarray(polytope.E.T),
-            "e": np.asarray(polytope.e, dtype=np.float64),
-            "reference": np.asarray(polytope.reference, dtype=np.float64),
-            "weight": float(polytope.weight),
-            "torque_scale": float(polytope.torque_scale),
-            "positions": np.array([c.position for c in contacts]),
-            "low": np.array([reach[c.kind][0] for c in contacts]),
-            "high": np.array([reach[c.kind][1] for c in contacts]),
+            "E": np.ascontiguousarray((E @ T).T),
+            "e": e,
+            "positions_T": np.ascontiguousarray(positions.T),
+            "positions_sq": np.sum(positions**2, axis=1),
+            "low_sq": np.array([reach[c.kind][0] for c in contacts]) ** 2,
+            "high_sq": np.array([reach[c.kind][1] for c in contacts]) ** 2,
         }
 
     # ------------------------------------------------------------------ helpers
@@ -271,53 +286,60 @@ class CostModel:
     def _feasible_counts_algorithm1(self, P: np.ndarray) -> np.ndarray:
         feasible = np.zeros(self.n)
         if self._fused is not None:
-            for (_s, _w, stacked, relative, owner), data in zip(
-                self._stance_groups, self._fused, strict=True
+            q = self._all_points @ P
+            q_minus_v = self._all_relative @ P
+            w = self._origin_wrenches(q, q_minus_v)
+            q_sq = np.einsum("kd,kd->k", q, q)
+            ok = np.empty(q.shape[0])
+            for group, data, rows in zip(
+                self._stance_groups, self._fused, self._slices, strict=True
             ):
                 if data is None:
-                    ok = self._check(stacked @ P, relative @ P, self.scenario.stances[_s], "qp")
+                    ok[rows] = self._check(
+                        q[rows], q_minus_v[rows], self.scenario.stances[group[0]], "qp"
+                    )
                 else:
-                    ok = self._fused_check(stacked @ P, relative @ P, data)
-                feasible += np.bincount(owner, weights=ok, minlength=self.n)
-            return feasible
+                    ok[rows] = self._fused_rows(q[rows], q_sq[rows], w[rows], data)
+            return np.bincount(self._all_owner, weights=ok, minlength=self.n)
         for s, _waypoints, stacked, relative, owner in self._stance_groups:
             q = stacked @ P
             ok = self._check(q, relative @ P, self.scenario.stances[s])
             feasible += np.bincount(owner, weights=ok, minlength=self.n)
         return feasible
 
-    def _fused_check(self, q: np.ndarray, q_minus_v: np.ndarray, data: dict) -> np.ndarray:
-        """FEASIBLE of (37) for CoMs q (k, 3): reach test, then the polytope rows.
-
-        The wrench ``[m (q - v)/b^2 - m g; 0]`` about q is moved to the polytope's reference,
-        ``tau_ref = (q - p_ref) x f``, normalized by m g (torques also by L) and tested
-        against ``A w <= b`` (and ``|E w - e| = 0``) within ``tolerance * m g``, exactly as
-        ``WrenchFeasibility.feasible_batch(..., backend="polytope")``.
-        """
-        diff = q[:, None, :] - data["positions"][None, :, :]
-        dist = np.sqrt(np.einsum("kcd,kcd->kc", diff, diff))
-        ok = np.all((dist >= data["low"]) & (dist <= data["high"]), axis=1)
-        rows = np.flatnonzero(ok) if ok.sum() < 0.9 * ok.size else None
-        if rows is not None:  # only the kinematically feasible points need the wrench test
-            q, q_minus_v = q[rows], q_minus_v[rows]
+    def _origin_wrenches(self, q: np.ndarray, q_minus_v: np.ndarray) -> np.ndarray:
+        """``[f; q x f; -1]`` / m g for the CoM wrenches of (37) about the world origin, (k, 7)."""
         robot = self.robot
-        weight = data["weight"]
+        weight = robot.weight
         f = q_minus_v * (robot.mass / robot.b**2 / weight)
         f[:, 2] += robot.mass * robot.gravity / weight
-        c = q - data["reference"]
         w = np.empty((q.shape[0], 7))
-        w[:, 6] = -1.0
         w[:, :3] = f
-        w[:, 3] = c[:, 1] * f[:, 2] - c[:, 2] * f[:, 1]
-        w[:, 4] = c[:, 2] * f[:, 0] - c[:, 0] * f[:, 2]
-        w[:, 5] = c[:, 0] * f[:, 1] - c[:, 1] * f[:, 0]
-        w[:, 3:6] /= data["torque_scale"]
-        limit = self.feasibility.absolute_tolerance / weight
-        dynamic = np.ones(q.shape[0], dtype=bool)
+        w[:, 3] = q[:, 1] * f[:, 2] - q[:, 2] * f[:, 1]
+        w[:, 4] = q[:, 2] * f[:, 0] - q[:, 0] * f[:, 2]
+        w[:, 5] = q[:, 0] * f[:, 1] - q[:, 1] * f[:, 0]
+        w[:, 6] = -1.0
+        return w
+
+    def _fused_rows(self, q: np.ndarray, q_sq: np.ndarray, w: np.ndarray, data: dict):
+        """FEASIBLE of (37) for one stance's CoMs q (k, 3): reach test, then polytope rows.
+
+        Same decision as ``WrenchFeasibility.feasible_batch(..., backend="polytope")``: every
+        CoM-to-contact distance within the reach of its kind, and the wrench moved to the
+        polytope's reference within ``tolerance * m g`` of every row (the move is folded into
+        the rows, see :meth:`_fused_data`).
+        """
+        dist_sq = q_sq[:, None] - 2.0 * (q @ data["positions_T"]) + data["positions_sq"]
+        ok = np.all((dist_sq >= data["low_sq"]) & (dist_sq <= data["high_sq"]), axis=1)
+        rows = np.flatnonzero(ok) if ok.sum() < 0.9 * ok.size else None
+        if rows is not None:  # only the kinematically feasible points need the wrench test
+            w = w[rows]
+        limit = self.feasibility.absolute_tolerance / self.robot.weight
+        dynamic = np.ones(w.shape[0], dtype=bool)
         if data["b"].size:
             Ab = data["Ab"]
             step = max(64, _CHUNK_ENTRIES // Ab.shape[1])  # keep each product cache-sized
-            for start in range(0, q.shape[0], step):
+            for start in range(0, w.shape[0], step):
                 block = w[start : start + step]
                 dynamic[start : start + step] = np.max(block @ Ab, axis=1) <= limit
         if data["e"].size:
@@ -327,6 +349,11 @@ class CostModel:
         else:
             ok[rows] = dynamic
         return ok.astype(np.float64)
+
+    def _fused_check(self, q: np.ndarray, q_minus_v: np.ndarray, data: dict) -> np.ndarray:
+        """:meth:`_fused_rows` for points given with their ``q - v`` (other point sets)."""
+        w = self._origin_wrenches(q, q_minus_v)
+        return self._fused_rows(q, np.einsum("kd,kd->k", q, q), w, data)
 
     def _check(
         self, q: np.ndarray, q_minus_v: np.ndarray, stance, backend: str | None = None
