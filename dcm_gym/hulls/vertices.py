@@ -193,9 +193,30 @@ def _facet_vertices(points, lo, width, budget, basis, tol) -> np.ndarray | None:
         found.append(pts.reshape(-1, points.shape[1]))
     for f in np.flatnonzero(~simple):
         members = np.flatnonzero(tie[f])
-        sub = _box_plane_vertices(merged[members], float(remaining[f]))
-        found.append(_extreme_rows(offset[f] + sub @ unique[members]))
+        found.append(offset[f] + _face_vertices(unique[members], merged[members], remaining[f]))
     return np.vstack(found)
+
+
+def _face_vertices(points: np.ndarray, width: np.ndarray, budget: float) -> np.ndarray:
+    """Vertices of ``{Σ f_i p_i : 0 <= f <= width, Σ f = budget}`` for a face's tie group.
+
+    The face lies in a plane or on a line; a planar one is itself a 2-D bounded hull and is
+    solved by the same facet enumeration (its edges), a straight one by two support points.
+    """
+    budget = float(budget)
+    _, basis = affine_hull(points)
+    lo = np.zeros_like(width)
+    if basis.shape[1] == 0:
+        return _greedy_fill(np.zeros((1, len(width))), lo, width, budget) @ points
+    if basis.shape[1] == 1:
+        direction = np.vstack([basis.T, -basis.T]) @ points.T
+        return _greedy_fill(direction, lo, width, budget) @ points
+    if basis.shape[1] == 2:
+        vertices = _facet_vertices(points, lo, width, budget, basis, 1e-10)
+        if vertices is not None:
+            return vertices
+    sub = _box_plane_vertices(width, budget)  # pragma: no cover - numerically unexpected
+    return _extreme_rows(sub @ points)  # pragma: no cover
 
 
 def _spread_directions(dim: int, count: int) -> np.ndarray:
