@@ -90,6 +90,11 @@ def test_load_by_path_and_random_name(tmp_path):
     s = scenarios.load(path)
     assert s.name == "mine" and s.n_waypoints == 3
     assert scenarios.load(str(path)).source == str(path)
+    assert scenarios.load(path) is s  # parsed once while the file is unchanged
+    import os
+
+    os.utime(path, ns=(0, 10**9))
+    assert scenarios.load(path) is not s
     r = scenarios.load("random-7")
     assert r.seed == 7 and r.name == "random-7"
 

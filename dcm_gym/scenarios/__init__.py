@@ -66,7 +66,9 @@ def load(name_or_path: str | Path) -> Scenario:
             to a ``.yaml`` file. ``"random-<seed>"`` returns :func:`generate` of that seed.
 
     Returns:
-        The validated scenario.
+        The validated scenario. Files are parsed once per (path, modification time) and the
+        same :class:`Scenario` object is returned afterwards, so the per-scenario caches of
+        :mod:`dcm_gym.planning` (rest VRPs, cost model) are reused; treat it as read-only.
 
     Raises:
         ScenarioError: unknown name, missing file, or a malformed file (the message names
@@ -81,7 +83,7 @@ def load(name_or_path: str | Path) -> Scenario:
     text = str(name_or_path)
     path = Path(text)
     if path.suffix in (".yaml", ".yml") or path.is_file():
-        return scenario_from_yaml(path)
+        return _load_file(path)
     if text.startswith("random-") and text[len("random-") :].isdigit():
         return generate(int(text[len("random-") :]))
     shipped = data_dir() / f"{text}.yaml"
@@ -90,4 +92,20 @@ def load(name_or_path: str | Path) -> Scenario:
             f"name_or_path: unknown scenario {text!r}; shipped scenarios are {names()} "
             "(or give a path to a .yaml file, or 'random-<seed>')"
         )
-    return scenario_from_yaml(shipped)
+    return _load_file(shipped)
+
+
+_FILE_CACHE: dict[tuple[str, int], Scenario] = {}
+
+
+def _load_file(path: Path) -> Scenario:
+    if not path.is_file():
+        return scenario_from_yaml(path)  # raises the not-found error
+    key = (str(path.resolve()), path.stat().st_mtime_ns)
+    scenario = _FILE_CACHE.get(key)
+    if scenario is None:
+        scenario = scenario_from_yaml(path)
+        if len(_FILE_CACHE) >= 64:
+            _FILE_CACHE.pop(next(iter(_FILE_CACHE)))
+        _FILE_CACHE[key] = scenario
+    return scenario
