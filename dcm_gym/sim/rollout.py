@@ -305,15 +305,18 @@ def _initial_pose(humanoid: Humanoid, schedule: LimbSchedule, x_start: np.ndarra
 
 
 def _camera_yaw(scenario, trajectory) -> float:
-    """Camera yaw (deg) looking from the side of the path with fewer tall obstacles."""
+    """Camera yaw (deg): from the side opposite tall walls, else from the side of the hands."""
     middle = float(np.mean(trajectory.com_waypoints[:, 1]))
-    score = 0.0
+    walls = 0.0
     for obstacle in getattr(scenario, "obstacles", []) or []:
         centre = np.asarray(obstacle.get("center", (0.0, 0.0, 0.0)), dtype=float)
         half = np.asarray(obstacle.get("half_extents", (0.0, 0.0, 0.0)), dtype=float)
-        if obstacle.get("type") == "box" and centre[2] + half[2] > 0.3:
-            score += np.sign(centre[1] - middle)
-    return 30.0 if score >= 0 else 150.0
+        if obstacle.get("type") == "box" and centre[2] + half[2] > 1.2:
+            walls += np.sign(centre[1] - middle)
+    if walls == 0.0:
+        hands = [c.position[1] for st in scenario.stances for c in st if c.kind == "hand"]
+        walls = -np.sign(np.mean(hands) - middle) if hands else 1.0
+    return 30.0 if walls > 0 else 140.0
 
 
 def _near_target(schedule: LimbSchedule, limb: str, t: float, position) -> bool:
@@ -582,6 +585,7 @@ def _run(
                     frame_size[1],
                     target=(float(state.com[0]), float(state.com[1]), 0.55),
                     yaw=camera_yaw,
+                    pitch=-25.0,
                 )
             )
             next_frame += 1.0 / frame_fps
