@@ -5,6 +5,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from dcm_gym import scenarios
 from dcm_gym.errors import ScenarioError
@@ -264,3 +266,26 @@ def test_plot_scenario_smoke(tmp_path):
     wall = scenarios.load("wall_support")
     fig, _ = plot_scenario(wall)
     plt.close(fig)
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    st.lists(st.floats(-1, 1, allow_nan=False), min_size=3, max_size=3).filter(
+        lambda v: np.linalg.norm(v) > 1e-3
+    ),
+    st.floats(-np.pi, np.pi, allow_nan=False),
+)
+def test_contact_frame_is_a_rotation_with_z_along_the_normal(normal, yaw):
+    R = scenarios.contact_frame(normal, yaw)
+    np.testing.assert_allclose(R.T @ R, np.eye(3), atol=1e-12)
+    assert np.linalg.det(R) == pytest.approx(1.0)
+    np.testing.assert_allclose(R[:, 2], np.asarray(normal) / np.linalg.norm(normal), atol=1e-12)
+    heading = np.array([np.cos(yaw), np.sin(yaw), 0.0])
+    tangent = heading - R[:, 2] * (heading @ R[:, 2])
+    if np.linalg.norm(tangent) > 1e-3:  # x follows the heading projected onto the plane
+        np.testing.assert_allclose(R[:, 0], tangent / np.linalg.norm(tangent), atol=1e-9)
+
+
+def test_contact_frame_rejects_zero_normal():
+    with pytest.raises(ScenarioError, match="normal"):
+        scenarios.contact_frame([0, 0, 0])
