@@ -119,3 +119,16 @@ def test_bad_input():
         com_waypoint_hull_points(
             np.zeros((n, 3)), np.zeros(2), np.zeros(3), np.zeros((n, n + 2)), np.ones((n, n + 2))
         )
+
+
+def test_waypoint_hulls_cache_rows():
+    n = 3
+    lower = np.zeros((n, n + 2))
+    upper = np.full((n, n + 2), 0.7)
+    lower[0], upper[0] = 0.0, 0.0
+    lower[0, -1] = upper[0, -1] = 1.0
+    first = WaypointHulls(lower, upper).coefficient_vertices
+    second = WaypointHulls(lower.copy(), upper.copy()).coefficient_vertices
+    for a, b in zip(first, second, strict=True):
+        assert a is b
+        assert not a.flags.writeable

@@ -5,7 +5,9 @@
 - Sound and tight bounds of the XC entries of eq. (28) over a box of phase durations
   (:func:`com_coefficient_bounds`).
 - Hull geometry (:func:`hull_volume`, :func:`points_in_hull`) and the CoM waypoint hulls
-  (:func:`com_waypoint_hull_points`).
+  (:func:`com_waypoint_hull_points`, :class:`WaypointHulls`).
+- Figures of Section IV: :func:`dcm_gym.hulls.figures.write_hull_figures` (imported on demand;
+  needs matplotlib).
 """
 
 from __future__ import annotations

@@ -8,6 +8,8 @@
 
 from __future__ import annotations
 
+from functools import lru_cache
+
 import numpy as np
 from scipy.spatial import ConvexHull, QhullError
 
@@ -146,6 +148,14 @@ def trajectory_hull_points(V, xi_f, x_s) -> np.ndarray:
     return stacked_boundary_points(V, xi_f, x_s)
 
 
+@lru_cache(maxsize=256)
+def _row_vertices(lower: bytes, upper: bytes) -> np.ndarray:
+    """Algorithm 1 vertices of one bound row, cached by the rows' bytes (read-only result)."""
+    vertices = _enumerate_vertices(np.frombuffer(lower), np.frombuffer(upper))
+    vertices.setflags(write=False)
+    return vertices
+
+
 class WaypointHulls:
     """Precomputed Algorithm 1 vertices for every CoM waypoint (rows of the XC bounds).
 
@@ -157,7 +167,8 @@ class WaypointHulls:
         upper: upper bounds of XC, shape (n, n + 2).
 
     Attributes:
-        coefficient_vertices: list of n arrays (M_i, n + 2), the vertices ``O`` of each row.
+        coefficient_vertices: list of n read-only arrays (M_i, n + 2), the vertices ``O`` of
+            each row (cached per bound row, so building it again for the same bounds is free).
     """
 
     def __init__(self, lower, upper) -> None:
@@ -170,7 +181,7 @@ class WaypointHulls:
         vertices = []
         for i in range(lo.shape[0]):
             row_lo, row_hi = validate_coefficient_bounds(lo[i], hi[i])
-            vertices.append(_enumerate_vertices(row_lo, row_hi))
+            vertices.append(_row_vertices(row_lo.tobytes(), row_hi.tobytes()))
         self.coefficient_vertices: list[np.ndarray] = vertices
         self.n_waypoints = lo.shape[0]
 
