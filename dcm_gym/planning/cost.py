@@ -24,11 +24,13 @@ evaluation with a fixed seed, the alternative the paper mentions and rejects for
 
 Backends (``backend=``):
 
-- ``"batch"`` (default): every waypoint's points of a stance are stacked and tested at once
-  against the stance's cached wrench polytope ``{A w <= b, E w = e}`` of
-  ``WrenchFeasibility.polytope`` (the same rows, normalization and tolerance as its
-  ``feasible_batch``), fused with the wrench construction of (37) and the reach test so that
-  one g(V) is a handful of matrix products (the env needs thousands per second);
+- ``"batch"`` (default): all waypoints' points come from one product, their wrenches (37)
+  are formed once about the world origin, and each stance's points are tested at once against
+  its cached wrench polytope ``{A w <= b, E w = e}`` of ``WrenchFeasibility.polytope``, whose
+  rows absorb the move to the polytope's reference point (same rows, normalization and
+  tolerance as ``feasible_batch``), after a squared-distance reach test; one g(V) is a
+  handful of matrix products (the env needs thousands per second). Stances without a
+  polytope (too many bounded-force contacts) fall back to piqp per point;
 - ``"polytope"``: the same decision through ``WrenchFeasibility.feasible_batch(...,
   backend="polytope")``, one call per stance (the reference of the fused path);
 - ``"piqp"``: one piqp QP (34) per point, the paper's way and the reference of both.
