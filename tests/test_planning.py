@@ -380,3 +380,29 @@ def test_nelder_mead_full_paper_setup(toro):
     r = planning.nelder_mead(toro, max_iterations=200)
     assert r.cost < r.initial_cost
     assert r.iterations <= 200
+
+
+class _Quadratic:
+    """A smooth stand-in for g(V) with a known minimum (the optimizers' own correctness)."""
+
+    def __init__(self, target):
+        self.target = target
+
+    def cost(self, V):
+        return float(np.sum((V - self.target) ** 2))
+
+
+def test_cmaes_converges_on_a_quadratic(toro):
+    target = planning.initial_waypoints(toro) + 0.05
+    result = planning.cmaes(toro, max_iterations=250, cost_model=_Quadratic(target), seed=1)
+    assert result.cost < 1e-8
+    np.testing.assert_allclose(result.V, target, atol=1e-4)
+    assert np.all(np.diff(result.history) <= 0)
+
+
+def test_nelder_mead_descends_on_a_quadratic(toro):
+    target = planning.initial_waypoints(toro) + 0.05
+    quadratic = _Quadratic(target)
+    start = quadratic.cost(planning.initial_waypoints(toro))
+    result = planning.nelder_mead(toro, max_iterations=400, cost_model=quadratic)
+    assert result.cost < 0.05 * start

@@ -85,8 +85,11 @@ def _setup(scenario, V0, cost_model, max_iterations):
     if max_iterations < 0:
         raise InvalidArgumentError(f"max_iterations: must be >= 0, got {max_iterations}")
     model = default_model(scenario) if cost_model is None else cost_model
-    if not isinstance(model, CostModel):
-        raise InvalidArgumentError(f"cost_model: expected a CostModel, got {type(model).__name__}")
+    if not isinstance(model, CostModel) and not callable(getattr(model, "cost", None)):
+        raise InvalidArgumentError(
+            f"cost_model: expected a CostModel (or an object with .cost(V)), "
+            f"got {type(model).__name__}"
+        )
     n = scenario.n_waypoints
     V0 = initial_waypoints(scenario) if V0 is None else as_float_array("V0", V0, (n, 3)).copy()
     return model, V0
@@ -129,8 +132,8 @@ def nelder_mead(
         scenario: the scenario.
         V0: initial waypoints (n, 3); default V_ini from the rest VRPs (36).
         max_iterations: Nelder-Mead iterations (paper: 200).
-        cost_model: a :class:`~dcm_gym.planning.cost.CostModel`; default the cached
-            Algorithm-1/batch model of the scenario.
+        cost_model: a :class:`~dcm_gym.planning.cost.CostModel` (or any object with a
+            ``.cost(V) -> float``); default the cached Algorithm-1/batch model of the scenario.
         initial_step: edge of the initial simplex along each coordinate, m (default 5 cm, a
             step large enough to change which hull points are feasible); ``None`` uses
             fminsearch's 5 %-of-coordinate rule (see :func:`fminsearch_simplex`).
@@ -223,7 +226,8 @@ def cmaes(
         scenario: the scenario.
         V0: initial mean (n, 3); default V_ini from the rest VRPs (36).
         max_iterations: generations.
-        cost_model: a :class:`~dcm_gym.planning.cost.CostModel`; default the cached one.
+        cost_model: a :class:`~dcm_gym.planning.cost.CostModel` (or any object with a
+            ``.cost(V) -> float``); default the cached one.
         sigma0: initial step size, m (3 cm).
         population: lambda; default ``4 + floor(3 ln d)`` with d = 3 n.
         seed: seed of the sampling; equal seeds give equal results.
