@@ -174,6 +174,17 @@ def test_dict_round_trip(name):
     assert back.robot.reach == s.robot.reach
 
 
+def test_save_then_load_gives_the_same_problem(tmp_path):
+    from dcm_gym import planning
+
+    original = scenarios.generate(21)
+    path = scenarios.save(original, tmp_path / "out" / "g21.yaml")
+    back = scenarios.load(path)
+    assert back.name == original.name and back.seed == 21
+    V = planning.initial_waypoints(original)
+    assert planning.cost(V + 0.02, back) == planning.cost(V + 0.02, original)
+
+
 # ----------------------------------------------------------------------------- generator
 
 

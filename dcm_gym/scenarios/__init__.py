@@ -40,6 +40,7 @@ __all__ = [
     "held_out_seeds",
     "load",
     "names",
+    "save",
     "scenario_from_dict",
     "scenario_from_yaml",
     "scenario_to_dict",
@@ -93,6 +94,26 @@ def load(name_or_path: str | Path) -> Scenario:
             "(or give a path to a .yaml file, or 'random-<seed>')"
         )
     return _load_file(shipped)
+
+
+def save(scenario: Scenario, path: str | Path) -> Path:
+    """Write a scenario (for example a generated one) as a YAML file that :func:`load` reads.
+
+    Args:
+        scenario: the scenario.
+        path: destination file (``.yaml``); parent folders are created.
+
+    Returns:
+        The path written.
+    """
+    import yaml
+
+    if not isinstance(scenario, Scenario):
+        raise ScenarioError(f"scenario: expected a Scenario, got {type(scenario).__name__}")
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(yaml.safe_dump(scenario_to_dict(scenario), sort_keys=False))
+    return path
 
 
 _FILE_CACHE: dict[tuple[str, int], Scenario] = {}
