@@ -56,6 +56,11 @@ class ControllerGains:
         support_scale: the controller's QP uses contact rectangles shrunk by this factor (the
             commanded centre of pressure keeps away from the edges of the real feet).
         friction_scale: the controller's QP uses the friction coefficients times this factor.
+        hold_stiffness: stiffness keeping a limb in contact at its contact point, N/m (a
+            limb with a small commanded wrench would otherwise drift off, e.g. a hand on a wall).
+        hold_damping: damping of that hold, N s/m.
+        hold_depth: the hold target lies this far inside the surface (a preload of about
+            ``hold_stiffness * hold_depth``), m.
     """
 
     dcm_gain: float = 4.0
@@ -75,6 +80,9 @@ class ControllerGains:
     press_depth: float = 0.004
     support_scale: float = 0.75
     friction_scale: float = 0.8
+    hold_stiffness: float = 800.0
+    hold_damping: float = 25.0
+    hold_depth: float = 0.01
 
 
 @dataclass
@@ -363,10 +371,23 @@ class WholeBodyController:
     def compute(self, t: float, state: HumanoidState, xi_ref, xi_dot_ref) -> ControlOutput:
         """Joint torques for time t (s) given the measured state and the DCM reference."""
         hum = self.humanoid
+        g = self.gains
         wrench, v_cmd = self.desired_wrench(state, xi_ref, xi_dot_ref)
-        by_key, residual = self.contact_wrenches(t, state.com, wrench)
         holding = self.schedule.contacts_at(t)
-        tau = hum.gravity_torques(state) - self.gains.joint_damping * state.qd
+        # contact holds: small springs keeping limbs on their contacts; the environment's
+        # reaction to them is taken out of the wrench the QP distributes
+        holds = {}
+        reaction = np.zeros(6)
+        for limb, contact in holding.items():
+            point, _ = hum.end_pose(state, limb)
+            vel, _ = hum.end_velocity(state, limb)
+            target = np.asarray(contact.position) - g.hold_depth * np.asarray(contact.normal)
+            hold = g.hold_stiffness * (target - point) - g.hold_damping * vel
+            holds[limb] = (point, hold)
+            reaction[:3] -= hold
+            reaction[3:] -= cross(point - state.com, hold)
+        by_key, residual = self.contact_wrenches(t, state.com, wrench - reaction)
+        tau = hum.gravity_torques(state) - g.joint_damping * state.qd
         limb_wrenches = {}
         for limb in hum.limbs:
             idx = hum.limb_joints[limb]
@@ -375,10 +396,10 @@ class WholeBodyController:
                 self._posture.pop(limb, None)
                 key = self._contact_keys.get(id(contact)) or contact.key
                 w = by_key.get(key, np.zeros(6))
-                point, _ = hum.end_pose(state, limb)
+                point, hold = holds[limb]
                 moment = w[3:] + cross(np.asarray(contact.position) - point, w[:3])
                 jac = hum.limb_jacobian(state, limb, point)
-                tau[idx] -= jac.T @ np.concatenate([w[:3], moment])
+                tau[idx] -= jac.T @ np.concatenate([w[:3] - hold, moment])
                 limb_wrenches[limb] = w
                 continue
             swing = self.schedule.swing_at(limb, t)
