@@ -355,7 +355,7 @@ def _limb_xml(limb: LimbSpec) -> list[str]:
     if limb.kind == "foot":
         revolute = [(-0.8, 0.8), (-0.7, 0.7), (-1.6, 1.6), None, (-1.2, 1.2), (-0.8, 0.8)]
     else:
-        revolute = [(-1.5, 1.5), (-1.6, 1.6), (-2.6, 2.6), None, (-1.6, 1.6), (-1.2, 1.2)]
+        revolute = [(-1.5, 1.5), (-1.6, 1.6), (-2.6, 2.6), None, (-2.0, 2.0), (-2.0, 2.0)]
     m = limb.masses
     hx, hy, hz = limb.end_half_extents
     # floor on the end box inertia: keeps the distal joints well conditioned at a 1 kHz step

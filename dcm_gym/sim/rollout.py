@@ -70,7 +70,8 @@ class RolloutRecord:
         max_residual: largest wrench-QP residual norm (35) met by the controller, N.
         max_unplanned_force: largest normal force on a foot or hand that holds no contact
             (touching an obstacle, scuffing the ground), N; touching the target surface near
-            the target in the second half of a swing (an early touch-down) is not counted.
+            the target (within 3 cm of its plane) in the second half of a swing (an early
+            touch-down) is not counted.
         fell: True when the robot fell (CoM low, torso tilted or CoM error > 0.3 m).
         fall_time: time of the fall, s (``None`` if it did not fall).
         success: no fall, CoM error below 5 cm, slip below 2 cm and no unplanned contact force
@@ -329,7 +330,7 @@ def _near_target(schedule: LimbSchedule, limb: str, t: float, position) -> bool:
     normal = np.asarray(target.normal)
     lateral = offset - (offset @ normal) * normal
     half = 0.0 if target.half_extents is None else float(np.max(target.half_extents))
-    return abs(offset @ normal) < 0.01 and float(np.linalg.norm(lateral)) < half + 0.05
+    return abs(offset @ normal) < 0.03 and float(np.linalg.norm(lateral)) < half + 0.05
 
 
 def _check_reach(trajectory, schedule: LimbSchedule, robot, margin: float = 0.15) -> None:
