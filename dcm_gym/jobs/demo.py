@@ -110,11 +110,17 @@ def _rollout(scenario: str, out_dir: Path, gif: bool) -> dict:
 
 
 def _format_step(name: str, result: dict) -> str:
-    lines = []
+    """Scalars and short lists one per line; multi-line reports and tables as they are."""
+    lines, blocks = [], []
     for key, value in result.items():
-        if isinstance(value, list | np.ndarray) and np.size(value) > 8:
+        if isinstance(value, str) and "\n" in value:
+            blocks.append(value.rstrip())
+        elif isinstance(value, dict) or (
+            isinstance(value, list | np.ndarray) and np.size(value) > 8
+        ):
             continue
-        if isinstance(value, float):
-            value = f"{value:.4g}"
-        lines.append(f"    {key}: {value}")
-    return f"  {name}:\n" + "\n".join(lines)
+        else:
+            lines.append(
+                f"    {key}: {value:.4g}" if isinstance(value, float) else f"    {key}: {value}"
+            )
+    return "\n".join([f"  {name}:", *lines, *blocks])
