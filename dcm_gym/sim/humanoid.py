@@ -419,16 +419,16 @@ class HumanoidState:
     """Measured state of the humanoid at one instant (world frame, SI units).
 
     Attributes:
-        q: joint positions (18,), rad or m.
-        qd: joint velocities (18,).
+        q: joint positions (24,), rad or m.
+        qd: joint velocities (24,).
         base_position: torso CoM position (3,).
         base_rotation: torso rotation matrix (3, 3).
         base_angular_velocity: torso angular velocity (3,), rad/s.
-        link_com: link CoM positions (18, 3).
-        link_com_velocity: link CoM velocities (18, 3).
-        frame_position: URDF link (joint) frame origins (18, 3).
-        frame_rotation: URDF link frame rotations (18, 3, 3).
-        link_angular_velocity: link angular velocities (18, 3).
+        link_com: link CoM positions (24, 3).
+        link_com_velocity: link CoM velocities (24, 3).
+        frame_position: URDF link (joint) frame origins (24, 3).
+        frame_rotation: URDF link frame rotations (24, 3, 3).
+        link_angular_velocity: link angular velocities (24, 3).
         com: whole-body CoM (3,).
         com_velocity: whole-body CoM velocity (3,).
         joint_axes: world joint axes (24, 3).
