@@ -11,7 +11,7 @@ import numpy as np
 import pybullet
 from pybullet_utils import bullet_client
 
-from dcm_gym._validation import as_float_array, as_point, positive_scalar
+from dcm_gym._validation import as_float_array, as_point, finite_scalar, positive_scalar
 from dcm_gym.errors import InvalidArgumentError
 
 __all__ = ["Simulation"]
@@ -58,13 +58,15 @@ class Simulation:
         self.bodies[name] = body
         return body
 
-    def add_ground(self, friction: float = 1.0, name: str = "ground") -> int:
-        """Add the static ground plane z = 0 with the given friction coefficient."""
+    def add_ground(self, friction: float = 1.0, name: str = "ground", height: float = 0.0) -> int:
+        """Add the static ground plane ``z = height`` (m) with the given friction coefficient."""
         shape = self.physics.createCollisionShape(pybullet.GEOM_PLANE)
         visual = self.physics.createVisualShape(
             pybullet.GEOM_BOX, halfExtents=[5.0, 5.0, 0.001], rgbaColor=[0.85, 0.85, 0.8, 1.0]
         )
-        body = self.physics.createMultiBody(0.0, shape, visual, [0.0, 0.0, 0.0])
+        body = self.physics.createMultiBody(
+            0.0, shape, visual, [0.0, 0.0, finite_scalar("height", height)]
+        )
         self.physics.changeDynamics(body, -1, lateralFriction=positive_scalar("friction", friction))
         return self._register(name, body)
 

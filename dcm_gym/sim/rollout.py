@@ -32,6 +32,7 @@ __all__ = [
     "rollout_plan",
     "segments_from_plan",
     "build_world",
+    "ground_height",
     "SUCCESS_COM_ERROR",
 ]
 
@@ -199,11 +200,11 @@ def segments_from_plan(plan) -> list:
     return [(s.start, s.end, s.stance) for s in schedule]
 
 
-def _supported(contact, obstacles) -> bool:
+def _supported(contact, obstacles, ground: float = 0.0) -> bool:
     """True when a contact lies on the ground or on the top face of a box obstacle."""
     p = np.asarray(contact.position)
     n = np.asarray(contact.normal)
-    if abs(p[2]) < 1e-6 and n[2] > 0.999:
+    if abs(p[2] - ground) < 1e-6 and n[2] > 0.999:
         return True
     for obstacle in obstacles:
         if str(obstacle.get("type", "")).lower() != "box":
@@ -219,14 +220,27 @@ def _supported(contact, obstacles) -> bool:
     return False
 
 
-def build_world(sim: Simulation, scenario, friction: float = 1.0) -> None:
-    """Add the ground, the scenario's obstacles and a support plate under any other contact.
+def ground_height(scenario) -> float:
+    """Height of the ground plane, m: 0, or the lowest foot contact corner when one is lower."""
+    lowest = 0.0
+    for stance in scenario.stances:
+        for contact in stance:
+            if contact.kind == "foot":
+                lowest = min(lowest, float(np.min(np.asarray(contact.corners)[:, 2])))
+    return lowest
 
-    Hemispheres become static spheres centred on their base (the lower half is underground);
-    boxes become static boxes; a contact that is neither on the ground nor on a box's top face
-    gets a static 4 cm plate under it, oriented with the contact frame.
+
+def build_world(sim: Simulation, scenario, friction: float = 1.0) -> None:
+    """Add the ground, the scenario's obstacles and a support under any other contact.
+
+    The ground plane is at z = 0, or lower when a foot contact lies below 0 (the other contacts
+    then stand on supports, like stepping stones). Hemispheres become static spheres centred on
+    their base (the lower half underground); boxes become static boxes; a contact that is
+    neither on the ground nor on a box's top face gets a static support under it: a column
+    down to the ground for a horizontal contact, else a 4 cm plate oriented with the contact.
     """
-    sim.add_ground(friction=friction)
+    ground = ground_height(scenario)
+    sim.add_ground(friction=friction, height=ground)
     obstacles = list(getattr(scenario, "obstacles", []) or [])
     for k, obstacle in enumerate(obstacles):
         kind = str(obstacle.get("type", "")).lower()
@@ -245,17 +259,20 @@ def build_world(sim: Simulation, scenario, friction: float = 1.0) -> None:
         for contact in stance:
             contacts[contact.key] = contact
     for k, contact in enumerate(contacts.values()):
-        if _supported(contact, obstacles):
+        if _supported(contact, obstacles, ground):
             continue
         rot = np.asarray(contact.rotation)
         half = np.asarray(
             contact.half_extents if contact.half_extents is not None else (0.05, 0.05)
         )
-        center = np.asarray(contact.position) - 0.02 * rot[:, 2]
+        position = np.asarray(contact.position)
+        depth = 0.02
+        if rot[2, 2] > 0.999 and contact.kind == "foot" and position[2] - ground > 0.04:
+            depth = 0.5 * (position[2] - ground)  # a column from the ground up
         sim.add_box(
             f"support{k}",
-            center,
-            [half[0] + 0.05, half[1] + 0.05, 0.02],
+            position - depth * rot[:, 2],
+            [half[0] + 0.05, half[1] + 0.05, depth],
             friction,
             rgba=(0.5, 0.5, 0.55, 1.0),
             quaternion=matrix_to_quaternion(rot),
