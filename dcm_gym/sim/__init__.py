@@ -15,6 +15,7 @@ from dcm_gym.sim.humanoid import Humanoid, HumanoidSpec, HumanoidState, LimbSpec
 from dcm_gym.sim.rollout import (
     RolloutRecord,
     build_world,
+    ground_height,
     rollout_plan,
     segments_from_plan,
     simulate,
@@ -33,6 +34,7 @@ __all__ = [
     "Simulation",
     "WholeBodyController",
     "build_world",
+    "ground_height",
     "rollout_plan",
     "schedule_from_switch_times",
     "segments_from_plan",

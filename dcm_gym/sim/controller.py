@@ -3,17 +3,23 @@
 Each control step:
 
 1. DCM tracking law (Englsberger et al.): with the measured CoM x and DCM ``xi = x + b xdot``
-   and the reference ``xi_ref``, ``xidot_ref``, command the VRP
-   ``v_cmd = xi - b (xidot_ref - k (xi - xi_ref))`` so that ``xidot = xidot_ref - k (xi - xi_ref)``;
-   the desired CoM force is ``f = m (x - v_cmd) / b^2 - m g`` (NOTES.md); the desired moment
-   about the CoM is a torso-orientation PD.
+   (eq. (1)) and the reference ``xi_ref``, ``xidot_ref``, command the VRP
+   ``v_cmd = xi - b (xidot_ref - k (xi - xi_ref))`` (eq. (3)) so that
+   ``xidot = xidot_ref - k (xi - xi_ref)``; the desired CoM force is
+   ``f = m (x - v_cmd) / b^2 - m g`` (eq. (2), NOTES.md); the desired moment about the CoM is a
+   bounded torso-orientation PD.
 2. The wrench QP (34) of :class:`~dcm_gym.contacts.WrenchFeasibility` (piqp) distributes the
-   desired CoM wrench over the active contacts. Around lift-off and touch-down the distributions
-   of the two neighbouring stances are blended so that contact forces change continuously.
+   desired CoM wrench over the active contacts, using contact rectangles shrunk to
+   ``support_scale`` and friction reduced to ``friction_scale`` so that the commanded centre of
+   pressure and forces keep a margin from the real cones. Around lift-off and touch-down the
+   distributions of the two neighbouring stances are blended so that contact forces change
+   continuously.
 3. Joint torques: ``tau = g(q) - sum_c J_c^T w_c`` for limbs in contact (``g`` holds the limbs
-   against gravity relative to the torso, ``J_c`` the limb Jacobian at the contact), task-space
-   PD along a smooth (minimum-jerk, raised) path for swinging limbs, joint-space posture PD for
-   free limbs, and light joint damping. Torques are clipped to the joint limits.
+   against gravity relative to the torso, ``J_c`` the limb Jacobian at the contact), plus a
+   small spring holding each contact limb on its contact (its reaction is removed from the QP's
+   target wrench); task-space PD along a smooth (minimum-jerk, raised) path for swinging limbs;
+   joint-space posture PD for free limbs; light joint damping. Torques are clipped to the
+   joint limits.
 
 No force is applied to the robot except through its joint torques; every contact force comes
 from PyBullet's contact solver.
