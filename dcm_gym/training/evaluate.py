@@ -237,16 +237,18 @@ def markdown_table(summary: dict[str, dict[str, Any]]) -> str:
         toro = stats["toro_g"]
         if speed is None:
             versus = "-"
+        elif stats is summary.get("nelder_mead"):
+            versus = "reference"
         elif speed >= 1.0:
             versus = f"{speed:.3g}x faster"
         else:
             versus = f"{1.0 / speed:.3g}x slower"
         lines.append(
-            f"| {stats['label']} | {stats['mean_g']:.3f} | {stats['median_g']:.3f} "
+            f"| {stats['label']} | {stats['mean_g']:.4f} | {stats['median_g']:.4f} "
             f"| {100 * stats['best_share']:.0f} % | {_seconds(stats['seconds_mean'])} "
             f"| {stats['evaluations_mean']:.0f} "
             f"| {versus} "
-            f"| {'-' if toro is None else f'{toro:.3f}'} |"
+            f"| {'-' if toro is None else f'{toro:.4f}'} |"
         )
     return "\n".join(lines)
 
