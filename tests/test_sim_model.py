@@ -134,3 +134,31 @@ def test_render_and_close_are_safe():
     sim.close()
     sim.close()
     assert not sim.connected
+
+
+def test_world_supports_every_contact():
+    """Each scenario contact gets a surface: ground, a box top, a column or a plate."""
+    import types
+
+    from dcm_gym.contacts import Contact, Stance
+    from dcm_gym.sim import build_world, ground_height
+
+    low = Contact([0.5, -0.1, -0.05], np.eye(3), half_extents=(0.11, 0.05), name="low")
+    high = Contact([0.0, 0.1, 0.2], np.eye(3), half_extents=(0.11, 0.05), name="high")
+    wall = Contact.from_normal(
+        [0.2, 0.4, 1.0], [0.0, -1.0, 0.0], half_extents=(0.05, 0.04), name="w", kind="hand"
+    )
+    scenario = types.SimpleNamespace(stances=[Stance([low, high, wall])], obstacles=[])
+    assert ground_height(scenario) == pytest.approx(-0.05)
+    sim = Simulation()
+    try:
+        build_world(sim, scenario)
+        for contact in (low, high, wall):
+            # a ray from 5 cm off the surface along -normal hits a static body at the surface
+            start = np.asarray(contact.position) + 0.05 * np.asarray(contact.normal)
+            end = np.asarray(contact.position) - 0.05 * np.asarray(contact.normal)
+            hit = sim.physics.rayTest(start.tolist(), end.tolist())[0]
+            assert hit[0] >= 0, contact.name
+            np.testing.assert_allclose(hit[3], contact.position, atol=1e-3)
+    finally:
+        sim.close()

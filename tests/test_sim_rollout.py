@@ -169,3 +169,14 @@ def test_wrong_time_constant_and_types_are_rejected(flat):
         simulate(scenario, "plan", [(0.0, 0.5, scenario.stances[0])])
     with pytest.raises(InvalidArgumentError, match="DurationPlan"):
         rollout_plan(object(), scenario)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("seed", [1, 2, 3, 6, 11])
+def test_generated_scenarios_roll_out(seed):
+    """Seeded random multi-contact scenarios (hands on walls and supports, uneven steps)."""
+    scenario = scenarios.generate(seed)
+    plan = plan_durations(planning.initial_waypoints(scenario), scenario)
+    record = rollout_plan(plan, scenario, hold=0.3)
+    assert not record.fell
+    assert record.success, record.summary()

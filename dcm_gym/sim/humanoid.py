@@ -228,7 +228,7 @@ class HumanoidSpec:
                         attach=(0.0, (torso_half[1] + 0.06) * side, shoulder_offset),
                         upper_length=arm_upper,
                         lower_length=arm_lower,
-                        extension_range=(-0.22, 0.4),
+                        extension_range=(-0.28, 0.4),
                         end_height=wrist,
                         end_half_extents=(float(hand[0]), float(hand[1]), 0.015),
                         masses=arm_masses,

@@ -23,7 +23,7 @@ from dcm_gym.dcm import Trajectory
 from dcm_gym.errors import InvalidArgumentError, NonFiniteError
 from dcm_gym.sim.client import Simulation
 from dcm_gym.sim.controller import ControllerGains, WholeBodyController
-from dcm_gym.sim.humanoid import Humanoid, HumanoidSpec, matrix_to_quaternion
+from dcm_gym.sim.humanoid import Humanoid, HumanoidSpec, matrix_to_quaternion, rotation_error
 from dcm_gym.sim.schedule import LimbSchedule
 
 __all__ = [
@@ -279,6 +279,51 @@ def build_world(sim: Simulation, scenario, friction: float = 1.0) -> None:
         )
 
 
+#: Start guesses (proximal roll, proximal pitch) of the hover IK, rad.
+_IK_STARTS = (
+    (0.0, 0.0),
+    (1.2, 0.0),
+    (-1.2, 0.0),
+    (0.0, 1.0),
+    (0.0, -1.0),
+    (1.2, -1.0),
+    (-1.2, -1.0),
+)
+
+
+def _hover_ik(humanoid: Humanoid, limb: str, base, q, hovers, rot) -> np.ndarray:
+    """Joint vector with ``limb`` at the first reachable hover point, else hanging."""
+    for hover in hovers:
+        out, ok = _hover_ik_point(humanoid, limb, base, q, hover, rot)
+        if ok:
+            return out
+    return out
+
+
+def _hover_ik_point(humanoid: Humanoid, limb: str, base, q, hover, rot):
+    """IK of one hover point from several starts: (joint vector, reached within 5 mm)."""
+    idx = humanoid.limb_joints[limb]
+    best, best_error = None, np.inf
+    for roll, pitch in _IK_STARTS:
+        start = np.array(q, dtype=float)
+        start[idx] = 0.0
+        start[idx[1]], start[idx[2]] = roll, pitch
+        trial = humanoid.solve_limb_ik(limb, base, start, hover, rot)
+        humanoid.reset_configuration(base, trial)
+        point, frame = humanoid.end_pose(humanoid.read_state(), limb)
+        error = float(np.linalg.norm(point - hover)) + 0.1 * float(
+            np.linalg.norm(rotation_error(rot, frame))
+        )
+        if error < best_error:
+            best, best_error = trial, error
+        if error < 1e-4:
+            break
+    out = np.array(q, dtype=float)
+    ok = best_error < 0.005
+    out[idx] = best[idx] if ok else 0.0
+    return out, ok
+
+
 def _initial_pose(humanoid: Humanoid, schedule: LimbSchedule, x_start: np.ndarray) -> None:
     """Put the contact limbs of the first segment on their contacts with the CoM at x_start.
 
@@ -293,19 +338,18 @@ def _initial_pose(humanoid: Humanoid, schedule: LimbSchedule, x_start: np.ndarra
     for limb, runs in schedule.intervals.items():
         if limb not in holding and runs:
             target = runs[0].contact
-            hover = np.asarray(target.position) + HOVER_HEIGHT * np.asarray(target.normal)
-            hovering[limb] = (hover, np.asarray(target.rotation))
+            hovering[limb] = (
+                [
+                    np.asarray(target.position) + height * np.asarray(target.normal)
+                    for height in (HOVER_HEIGHT, 0.5 * HOVER_HEIGHT, 0.25 * HOVER_HEIGHT)
+                ],
+                np.asarray(target.rotation),
+            )
     for _ in range(8):
         for limb, contact in holding.items():
             q = humanoid.solve_limb_ik(limb, base, q, contact.position, contact.rotation)
-        for limb, (hover, rot) in list(hovering.items()):
-            trial = humanoid.solve_limb_ik(limb, base, q, hover, rot)
-            humanoid.reset_configuration(base, trial)
-            point, _ = humanoid.end_pose(humanoid.read_state(), limb)
-            if np.linalg.norm(point - hover) < 0.005:
-                q = trial
-            else:
-                q[humanoid.limb_joints[limb]] = 0.0
+        for limb, (hovers, rot) in hovering.items():
+            q = _hover_ik(humanoid, limb, base, q, hovers, rot)
         humanoid.reset_configuration(base, q)
         shift = x_start - humanoid.read_state().com
         if np.linalg.norm(shift) < 1e-5:
