@@ -64,6 +64,7 @@ def test_flat_walk_plan_completes_without_fall(flat):
     # the robot walked: final CoM near the planned end, over the last stance
     assert record.com[-1, 0] == pytest.approx(plan.trajectory.com_waypoints[-1, 0], abs=0.05)
     assert record.max_unplanned_force < 50.0
+    assert record.user_constraints == 0  # nothing fixes the robot to the world
 
 
 def test_infeasible_plan_falls_or_diverges(flat):

@@ -81,6 +81,8 @@ class RolloutRecord:
         simulated_seconds: simulated time, s.
         wall_seconds: wall-clock time of the simulation loop, s.
         cpu_seconds: CPU time of this process during the loop, s (steadier on shared machines).
+        user_constraints: PyBullet user constraints in the world at the end (always 0: nothing
+            fixes the robot to the world).
         frames: rendered RGB frames ``(h, w, 3)`` uint8 (empty unless requested).
         frame_fps: frames per simulated second.
     """
@@ -110,6 +112,7 @@ class RolloutRecord:
     simulated_seconds: float
     wall_seconds: float
     cpu_seconds: float
+    user_constraints: int = 0
     frames: list = field(default_factory=list)
     frame_fps: float = 0.0
 
@@ -139,6 +142,7 @@ class RolloutRecord:
             "simulated_seconds": float(self.simulated_seconds),
             "wall_seconds": float(self.wall_seconds),
             "cpu_seconds": float(self.cpu_seconds),
+            "user_constraints": int(self.user_constraints),
             "sim_seconds_per_wall_second": float(self.real_time_factor),
             "frames": len(self.frames),
         }
@@ -656,6 +660,7 @@ def _run(
         sim.step()
     wall = _time.perf_counter() - wall0
     cpu = _time.process_time() - cpu0
+    constraints = int(sim.physics.getNumConstraints())
     com = np.array(rec_com)
     com_ref = np.array(rec_ref)
     dcm = np.array(rec_dcm)
@@ -696,6 +701,7 @@ def _run(
         simulated_seconds=float(len(rec_t) * every * dt),
         wall_seconds=float(wall),
         cpu_seconds=float(cpu),
+        user_constraints=constraints,
         frames=frames,
         frame_fps=float(frame_fps),
     )
