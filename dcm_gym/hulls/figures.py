@@ -12,6 +12,7 @@ from scipy.spatial import ConvexHull
 
 from dcm_gym._validation import as_float_array, positive_scalar
 from dcm_gym.dcm import Trajectory, as_interpolation, time_constant, waypoint_matrices
+from dcm_gym.dcm.examples import EXAMPLE_VRPS
 from dcm_gym.errors import InvalidArgumentError
 from dcm_gym.hulls.algorithm1 import bounded_hull_points
 from dcm_gym.hulls.bounds import com_coefficient_bounds
@@ -29,17 +30,9 @@ __all__ = ["DEFAULT_EXAMPLE", "PAPER_VOLUME_RATIO", "FIG6_EXAMPLE", "write_hull_
 #: The paper's reported volume ratio H_{x_2} / H_x for its own (unpublished) example.
 PAPER_VOLUME_RATIO = 0.168
 
-#: A 3-step walk with 7 VRP waypoints (m, world frame), phases of 0.75 s (Fig. 2-style).
+#: The Fig. 2-style 3-step walk of :mod:`dcm_gym.dcm.examples` (7 VRPs in m, 0.75 s phases).
 DEFAULT_EXAMPLE: dict = {
-    "V": [
-        [0.0, 0.0, 0.9],
-        [0.0, -0.1, 0.9],
-        [0.2, -0.1, 0.9],
-        [0.3, 0.1, 0.9],
-        [0.5, 0.1, 0.92],
-        [0.6, -0.1, 0.88],
-        [0.7, 0.0, 0.9],
-    ],
+    "V": EXAMPLE_VRPS.tolist(),
     "durations": 0.75,
     "order": 5,
     "delta_z": 0.9,
