@@ -631,6 +631,15 @@ class Humanoid:
         for j, value in enumerate(np.asarray(q, dtype=float)):
             self.physics.resetJointState(self.body, j, float(value), 0.0)
 
+    def reset_velocity(self, base_linear, joint_velocities) -> None:
+        """Set the torso's linear velocity (no rotation) and the joint velocities (before a
+        rollout only); joint positions are kept.
+        """
+        self.physics.resetBaseVelocity(self.body, list(base_linear), [0.0, 0.0, 0.0])
+        q = [s[0] for s in self.physics.getJointStates(self.body, self.joint_indices)]
+        for j, (position, velocity) in enumerate(zip(q, joint_velocities, strict=True)):
+            self.physics.resetJointState(self.body, j, float(position), float(velocity))
+
     def solve_limb_ik(
         self,
         limb: str,

@@ -398,6 +398,29 @@ def _near_target(schedule: LimbSchedule, limb: str, t: float, position) -> bool:
     return abs(offset @ normal) < 0.03 and float(np.linalg.norm(lateral)) < half + 0.05
 
 
+def _initial_velocity(humanoid: Humanoid, schedule: LimbSchedule, velocity: np.ndarray) -> None:
+    """Start with the plan's CoM velocity: the torso translates, contact limbs stay at rest.
+
+    The leg (and contact arm) joint velocities cancel the torso's motion at the contacts; free
+    limbs move with the torso. Before the first step only.
+    """
+    holding = schedule.assignment[0]
+    base = np.array(velocity, dtype=float)
+    for _ in range(4):
+        state = humanoid.read_state()
+        qd = np.zeros(humanoid.n_joints)
+        for limb in holding:
+            idx = humanoid.limb_joints[limb]
+            point, _ = humanoid.end_pose(state, limb)
+            jac = humanoid.limb_jacobian(state, limb, point)
+            qd[idx] = np.linalg.lstsq(jac, -np.concatenate([base, np.zeros(3)]), rcond=None)[0]
+        humanoid.reset_velocity(base, qd)
+        error = velocity - humanoid.read_state().com_velocity
+        if np.linalg.norm(error) < 1e-6:
+            break
+        base = base + error
+
+
 def _check_reach(trajectory, schedule: LimbSchedule, robot, margin: float = 0.15) -> None:
     """Reject a trajectory whose CoM leaves the reach of the stance active at a sample."""
     times = np.linspace(0.0, trajectory.duration, max(int(trajectory.duration / 0.01) + 1, 2))
@@ -430,6 +453,7 @@ def simulate(
     record_every: int = 5,
     control_every: int = 2,
     check_reach: bool = True,
+    start_moving: bool = True,
 ) -> RolloutRecord:
     """Run a planned motion on the humanoid in PyBullet.
 
@@ -450,6 +474,8 @@ def simulate(
         record_every: record every k-th physics step.
         control_every: run the controller every k-th physics step (torques held in between).
         check_reach: reject trajectories whose CoM leaves the stances' reach.
+        start_moving: start with the plan's initial CoM velocity ``(xi_1 - x_s) / b`` (the
+            torso moving, the contact limbs at rest); else start at rest.
 
     Returns:
         The :class:`RolloutRecord`.
@@ -528,6 +554,9 @@ def simulate(
         build_world(sim, scenario)
         humanoid = Humanoid(sim, spec)
         _initial_pose(humanoid, schedule, x_start + offset)
+        if start_moving:
+            start = trajectory.sample([0.0])
+            _initial_velocity(humanoid, schedule, start.com_velocity[0])
         feasibility = WrenchFeasibility(robot, regularization=1e-4)
         controller = WholeBodyController(
             humanoid, schedule, feasibility, gains, obstacles=getattr(scenario, "obstacles", [])
