@@ -632,8 +632,9 @@ class Humanoid:
             self.physics.resetJointState(self.body, j, float(value), 0.0)
 
     def reset_velocity(self, base_linear, joint_velocities) -> None:
-        """Set the torso's linear velocity (no rotation) and the joint velocities (before a
-        rollout only); joint positions are kept.
+        """Set the torso's linear velocity and the joint velocities, keeping the positions.
+
+        The torso does not rotate. For the initial state, before a rollout only.
         """
         self.physics.resetBaseVelocity(self.body, list(base_linear), [0.0, 0.0, 0.0])
         q = [s[0] for s in self.physics.getJointStates(self.body, self.joint_indices)]
