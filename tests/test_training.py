@@ -228,3 +228,19 @@ def test_shipped_policy_loads():
     obs, _ = policy.make_env("toro_hemisphere").reset(seed=0)
     action = policy.act(obs)
     assert action.shape == (36,) and np.all(np.abs(action) <= 1.0)
+
+
+def test_export_policy_best_final_and_missing_checkpoint(ppo_run, tmp_path):
+    from dcm_gym.training import export_policy
+
+    data = np.load(ppo_run / "eval" / "evaluations.npz")
+    expected = int(data["timesteps"][int(np.argmax(data["results"].mean(axis=1)))])
+    best = export_policy(ppo_run, tmp_path / "best")
+    record = yaml.safe_load((best / "config.yml").read_text())
+    assert record["selected_checkpoint"] == expected and "EvalCallback" in record["selection"]
+    assert (best / "vecnormalize.pkl").is_file() and list((best / "monitor").glob("*.csv"))
+    assert load_policy(best).record["seed"] == 3
+    final = export_policy(ppo_run, tmp_path / "final", checkpoint="final")
+    assert (final / "model.zip").read_bytes() == (ppo_run / "model.zip").read_bytes()
+    with pytest.raises(ConfigError, match="no model"):
+        export_policy(ppo_run, tmp_path / "missing", checkpoint=12345)

@@ -23,6 +23,7 @@ from dcm_gym.training.evaluate import METHODS, run_comparison
 from dcm_gym.training.policy import (
     PlacementResult,
     TrainedPolicy,
+    export_policy,
     load_policy,
     load_shipped_policy,
     shipped_policy_path,
@@ -37,6 +38,7 @@ __all__ = [
     "PlacementResult",
     "TrainedPolicy",
     "TrainingRun",
+    "export_policy",
     "git_commit",
     "load_agent_config",
     "load_experiment_config",

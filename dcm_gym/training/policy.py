@@ -8,6 +8,7 @@ copy under ``dcm_gym/policies``: ``model.zip``, optional ``vecnormalize.pkl`` an
 from __future__ import annotations
 
 import pickle
+import shutil
 import time
 from dataclasses import dataclass, field
 from importlib import resources
@@ -20,6 +21,7 @@ import yaml
 from dcm_gym.errors import ConfigError, InvalidArgumentError
 
 __all__ = [
+    "export_policy",
     "PlacementResult",
     "TrainedPolicy",
     "load_policy",
@@ -193,3 +195,71 @@ def shipped_policy_path() -> Path:
 def load_shipped_policy(device: str = "cpu") -> TrainedPolicy:
     """Load the small policy shipped with dcm_gym (see ``dcm_gym/policies/README.md``)."""
     return load_policy(shipped_policy_path(), device=device)
+
+
+def export_policy(run_dir: str | Path, dest: str | Path, checkpoint: str | int = "best") -> Path:
+    """Copy a training run's policy into a self-contained folder (as shipped in the package).
+
+    Args:
+        run_dir: a :func:`dcm_gym.training.train` run folder.
+        dest: the policy folder to write (created; existing files are replaced).
+        checkpoint: ``"final"`` (``model.zip``), ``"best"`` (the checkpoint at the
+            EvalCallback evaluation with the best mean reward; needs ``checkpoint_freq`` to
+            divide ``eval_freq``), or a step count of a saved checkpoint.
+
+    Returns:
+        ``dest``, holding ``model.zip``, ``vecnormalize.pkl`` (if any), ``config.yml`` (the
+        run's record plus ``selected_checkpoint`` and ``selection``), ``monitor/`` and
+        ``evaluations.npz``.
+
+    Raises:
+        ConfigError: missing run files, or no checkpoint at the selected step.
+    """
+    run = Path(run_dir)
+    out = Path(dest)
+    record_path = run / "config.yml"
+    if not record_path.is_file():
+        raise ConfigError(f"{run}: no config.yml (not a finished training run)")
+    record = yaml.safe_load(record_path.read_text()) or {}
+    evaluations = run / "eval" / "evaluations.npz"
+    selection = "final model of the run"
+    if checkpoint == "final":
+        model, stats = run / "model.zip", run / "vecnormalize.pkl"
+    else:
+        if checkpoint == "best":
+            if not evaluations.is_file():
+                raise ConfigError(f"{run}: no eval/evaluations.npz to pick the best checkpoint")
+            data = np.load(evaluations)
+            means = data["results"].mean(axis=1)
+            best = int(np.argmax(means))  # first best, as EvalCallback keeps it
+            step = int(data["timesteps"][best])
+            listing = ", ".join(
+                f"{int(t)}: {-float(m):.3f}" for t, m in zip(data["timesteps"], means, strict=True)
+            )
+            selection = (
+                "EvalCallback best mean reward (deterministic) on the eval env "
+                f"{record.get('experiment', {}).get('eval_env_kwargs')}; mean g by step: "
+                f"{listing}"
+            )
+        else:
+            step = int(checkpoint)
+            selection = f"checkpoint at {step} steps (chosen by the user)"
+        model = run / "checkpoints" / f"model_{step}_steps.zip"
+        stats = run / "checkpoints" / f"model_vecnormalize_{step}_steps.pkl"
+        record["selected_checkpoint"] = step
+    if not model.is_file():
+        raise ConfigError(f"{run}: no model at {model.name} (checkpoint_freq must divide it)")
+    out.mkdir(parents=True, exist_ok=True)
+    shutil.copyfile(model, out / "model.zip")
+    if stats.is_file():
+        shutil.copyfile(stats, out / "vecnormalize.pkl")
+    elif (out / "vecnormalize.pkl").exists():
+        (out / "vecnormalize.pkl").unlink()
+    record["selection"] = selection
+    record["run_folder"] = str(run)
+    (out / "config.yml").write_text(yaml.safe_dump(record, sort_keys=False))
+    if (run / "monitor").is_dir():
+        shutil.copytree(run / "monitor", out / "monitor", dirs_exist_ok=True)
+    if evaluations.is_file():
+        shutil.copyfile(evaluations, out / "evaluations.npz")
+    return out
