@@ -39,7 +39,7 @@ def test_shipped_configs_follow_rl_zoo3_format(algo):
     assert callable(kwargs["learning_rate"]) or isinstance(kwargs["learning_rate"], float)
 
 
-@pytest.mark.parametrize("name", ["default", "smoke", "shipped"])
+@pytest.mark.parametrize("name", ["default", "smoke", "shipped", "shipped_long"])
 def test_experiment_files_load(name):
     settings = load_experiment_config(ROOT / "configs" / "experiments" / f"{name}.yml")
     assert settings.vec_env in ("dummy", "subproc")

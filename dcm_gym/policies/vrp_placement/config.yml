@@ -56,8 +56,8 @@ versions:
   stable_baselines3: 2.9.2
   torch: 2.13.0+cpu
 selected_checkpoint: 4000
-selection: 'EvalCallback best mean reward (deterministic, 10 episodes) on the validation
-  split: held-out seeds 1001000-1001009, disjoint from the 50 scenarios of dcm-gym
-  evaluate; evaluations at 2000/4000/6000/8000/10000 steps gave mean g 0.305/0.028/0.029/0.028/0.152;
-  model.zip and vecnormalize.pkl are the 4000-step checkpoint of the run'
-run_folder: runs/shipped-sac-s0 (checkpoints/model_4000_steps.zip, model_vecnormalize_4000_steps.pkl)
+selection: 'EvalCallback best mean reward (deterministic) on the eval env {''scenario'':
+  ''held_out'', ''n_scenarios'': 10, ''split_seed'': 1000, ''max_episode_steps'':
+  1, ''max_step'': 0.3}; mean g by step: 2000: 0.305, 4000: 0.028, 6000: 0.029, 8000:
+  0.028, 10000: 0.152'
+run_folder: runs/shipped-sac-s0
