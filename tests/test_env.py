@@ -178,6 +178,7 @@ def test_observation_encodes_geometry_relative_to_waypoints(toro):
             contact = stance_contacts[j]
             assert slot[0] == 1.0
             assert slot[1] == (1.0 if contact.kind == "hand" else 0.0)
+            assert slot[2] == (0.0 if contact.half_extents is None else 1.0)
             np.testing.assert_allclose(slot[3:6], np.asarray(contact.position) - V[i], atol=1e-6)
             np.testing.assert_allclose(slot[6:9], contact.normal, atol=1e-6)
 
