@@ -406,3 +406,10 @@ def test_nelder_mead_descends_on_a_quadratic(toro):
     start = quadratic.cost(planning.initial_waypoints(toro))
     result = planning.nelder_mead(toro, max_iterations=400, cost_model=quadratic)
     assert result.cost < 0.05 * start
+
+
+@pytest.mark.parametrize("call", ["rest_vrps", "initial_waypoints", "cost", "nelder_mead"])
+def test_planning_rejects_a_name_instead_of_a_scenario(call):
+    args = {"cost": (np.zeros((7, 3)), "toro_hemisphere")}.get(call, ("toro_hemisphere",))
+    with pytest.raises(ValueError, match="scenario"):
+        getattr(planning, call)(*args)

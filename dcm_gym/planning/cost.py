@@ -45,6 +45,7 @@ import numpy as np
 
 from dcm_gym._validation import as_float_array
 from dcm_gym.errors import InvalidArgumentError
+from dcm_gym.planning._checks import validate_scenario
 
 __all__ = ["CostModel", "CostBreakdown", "cost", "cost_model", "POINT_SETS", "COST_BACKENDS"]
 
@@ -123,6 +124,7 @@ class CostModel:
             raise InvalidArgumentError(f"backend: must be one of {COST_BACKENDS}, got {backend!r}")
         if isinstance(n_samples, bool) or int(n_samples) < 1:
             raise InvalidArgumentError(f"n_samples: must be >= 1, got {n_samples}")
+        validate_scenario(scenario)
         self.scenario = scenario
         self.points = points
         self.backend = backend
@@ -406,6 +408,7 @@ _MODELS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
 def cost_model(scenario) -> CostModel:
     """The cached default :class:`CostModel` (Algorithm 1 points, batch backend) of a scenario."""
+    validate_scenario(scenario)
     model = _MODELS.get(scenario)
     if model is None:
         model = CostModel(scenario)

@@ -38,9 +38,9 @@ from dcm_gym.errors import (
     InfeasibleError,
     InvalidArgumentError,
     OutOfRangeError,
-    ScenarioError,
     ShapeError,
 )
+from dcm_gym.planning._checks import validate_scenario
 from dcm_gym.planning.durations_plan import (
     DurationPlan,
     PhaseSwitch,
@@ -207,28 +207,6 @@ def _build_phases(scenario) -> tuple[list[Contact], list[_PhaseSpec], list[_Swin
     return contacts, phases, swings
 
 
-def _validate_scenario(scenario) -> None:
-    for attr in ("stances", "waypoint_stances", "robot", "interpolation", "t_min", "t_max"):
-        if not hasattr(scenario, attr):
-            raise InvalidArgumentError(
-                f"scenario: expected a dcm_gym.scenarios.Scenario, missing attribute {attr!r}"
-            )
-    stances = list(scenario.stances)
-    if not stances or not all(isinstance(s, Stance) for s in stances):
-        raise ScenarioError("scenario.stances: expected a non-empty list of Stance")
-    ws = np.asarray(scenario.waypoint_stances)
-    if ws.ndim != 1 or ws.size < 2 or not np.issubdtype(ws.dtype, np.integer):
-        raise ScenarioError(
-            "scenario.waypoint_stances: expected an integer array of at least 2 stance indices, "
-            f"got {ws!r}"
-        )
-    if np.any(ws < 0) or np.any(ws >= len(stances)):
-        raise ScenarioError(
-            f"scenario.waypoint_stances: indices must lie in [0, {len(stances) - 1}] "
-            f"(the scenario has {len(stances)} stances), got {ws.tolist()}"
-        )
-
-
 def _make_problem(
     V,
     scenario,
@@ -240,7 +218,7 @@ def _make_problem(
     switch_margin,
     feasibility,
 ) -> _Problem:
-    _validate_scenario(scenario)
+    validate_scenario(scenario)
     n = int(np.asarray(scenario.waypoint_stances).size)
     V = as_points("V", V)
     if V.shape[0] != n:

@@ -46,6 +46,7 @@ import numpy as np
 from scipy.optimize import minimize
 
 from dcm_gym.errors import InvalidArgumentError
+from dcm_gym.planning._checks import validate_scenario
 
 __all__ = [
     "RestWeights",
@@ -181,6 +182,7 @@ def scenario_feasibility(scenario):
     """The cached ``WrenchFeasibility`` of a scenario's robot (piqp default backend)."""
     from dcm_gym.contacts import WrenchFeasibility
 
+    validate_scenario(scenario)
     checker = _FEASIBILITY.get(scenario)
     if checker is None:
         checker = WrenchFeasibility(scenario.robot)
@@ -254,6 +256,7 @@ def rest_vrps(scenario, weights: RestWeights | None = None) -> np.ndarray:
     Returns:
         A fresh copy of the rest VRPs.
     """
+    validate_scenario(scenario)
     if weights is None:
         cached = _REST.get(scenario)
         if cached is None:
