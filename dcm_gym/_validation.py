@@ -11,7 +11,14 @@ import numpy as np
 
 from dcm_gym.errors import InvalidArgumentError, NonFiniteError, OutOfRangeError, ShapeError
 
-__all__ = ["as_float_array", "as_points", "as_point", "positive_scalar", "finite_scalar"]
+__all__ = [
+    "as_float_array",
+    "as_points",
+    "as_point",
+    "as_times",
+    "positive_scalar",
+    "finite_scalar",
+]
 
 
 def as_float_array(
@@ -81,6 +88,25 @@ def positive_scalar(name: str, value) -> float:
     if number <= 0.0:
         raise OutOfRangeError(f"{name}: must be > 0, got {number}")
     return number
+
+
+def as_times(name: str, value, end: float) -> np.ndarray:
+    """Validate times of a motion: a scalar or 1-D array, finite, each in ``[0, end]`` (s).
+
+    A relative slack of 1e-12 above ``end`` absorbs rounding of summed durations; the result
+    is clipped to ``[0, end]``.
+
+    Raises:
+        ShapeError: more than one dimension.
+        NonFiniteError: NaN or inf.
+        OutOfRangeError: a time outside ``[0, end]``.
+    """
+    times = np.atleast_1d(as_float_array(name, value))
+    if times.ndim != 1:
+        raise ShapeError(f"{name}: expected a scalar or 1-D array, got shape {times.shape}")
+    if np.any(times < 0.0) or np.any(times > end * (1.0 + 1e-12)):
+        raise OutOfRangeError(f"{name}: every time must lie in [0, duration] = [0, {end:g}] s")
+    return np.clip(times, 0.0, end)
 
 
 def _fmt(shape: Sequence[int | None]) -> str:

@@ -18,6 +18,8 @@ from dcm_gym.hulls import (
     coefficient_vertices,
 )
 
+from ._hull_cases import random_bounds
+
 
 def brute_force_vertices(lo, hi):
     """Every candidate of the paper's enumeration, kept when feasible, deduplicated."""
@@ -38,17 +40,6 @@ def brute_force_vertices(lo, hi):
 
 def as_set(rows):
     return {tuple(round(float(x), 10) for x in row) for row in rows}
-
-
-def random_bounds(rng, n, degenerate=0.0):
-    """Random nonempty bounds (redrawn until the box meets the plane)."""
-    while True:
-        lo = rng.uniform(0.0, 1.0 / n, n) * rng.uniform(0.2, 1.0)
-        hi = lo + rng.uniform(0.0, 2.5 / n, n)
-        mask = rng.random(n) < degenerate
-        hi[mask] = lo[mask]
-        if lo.sum() <= 1.0 <= hi.sum():
-            return lo, hi
 
 
 @pytest.mark.parametrize("seed", range(40))

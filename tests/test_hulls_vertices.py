@@ -19,15 +19,7 @@ from dcm_gym.hulls import (
     support_points,
 )
 
-
-def random_bounds(rng, n, degenerate=0.0):
-    while True:
-        lo = rng.uniform(0.0, 1.0 / n, n) * rng.uniform(0.2, 1.0)
-        hi = lo + rng.uniform(0.0, 2.5 / n, n)
-        mask = rng.random(n) < degenerate
-        hi[mask] = lo[mask]
-        if lo.sum() <= 1.0 <= hi.sum():
-            return lo, hi
+from ._hull_cases import random_bounds
 
 
 def lp_support(P, lo, hi, c):

@@ -6,11 +6,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from dcm_gym._validation import as_float_array, as_point, as_points, positive_scalar
+from dcm_gym._validation import as_point, as_points, as_times, positive_scalar
 from dcm_gym.dcm.interpolation import PolynomialInterpolation, as_interpolation
 from dcm_gym.dcm.phase import coefficient_arrays
 from dcm_gym.dcm.waypoints import validate_durations, waypoint_matrices
-from dcm_gym.errors import OutOfRangeError, ShapeError
+from dcm_gym.errors import ShapeError
 
 __all__ = ["Trajectory", "TrajectorySample"]
 
@@ -91,13 +91,7 @@ class Trajectory:
         return np.searchsorted(inner, times, side="right")
 
     def _check_times(self, times) -> np.ndarray:
-        times = np.atleast_1d(as_float_array("times", times))
-        if times.ndim != 1:
-            raise ShapeError(f"times: expected a scalar or 1-D array, got shape {times.shape}")
-        end = self.duration
-        if np.any(times < 0.0) or np.any(times > end * (1.0 + 1e-12)):
-            raise OutOfRangeError(f"times: every time must lie in [0, duration] = [0, {end:g}] s")
-        return np.clip(times, 0.0, end)
+        return as_times("times", times, self.duration)
 
     def sample(self, times) -> TrajectorySample:
         """Evaluate VRP, DCM, CoM, CoM velocity and acceleration at the given times.

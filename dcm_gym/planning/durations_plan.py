@@ -12,10 +12,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from dcm_gym._validation import as_float_array, finite_scalar
+from dcm_gym._validation import as_times, finite_scalar
 from dcm_gym.contacts import Contact, Stance
 from dcm_gym.dcm import Trajectory, TrajectorySample
-from dcm_gym.errors import InvalidArgumentError, OutOfRangeError, ShapeError
+from dcm_gym.errors import InvalidArgumentError
 
 __all__ = [
     "DurationPlan",
@@ -188,12 +188,7 @@ class DurationPlan:
         Raises:
             OutOfRangeError: a time outside ``[0, duration]``.
         """
-        t = np.atleast_1d(as_float_array("times", times))
-        if t.ndim != 1:
-            raise ShapeError(f"times: expected a scalar or 1-D array, got shape {t.shape}")
-        end = self.duration
-        if np.any(t < 0.0) or np.any(t > end * (1.0 + 1e-12)):
-            raise OutOfRangeError(f"times: every time must lie in [0, duration] = [0, {end:g}] s")
+        t = as_times("times", times, self.duration)
         idx = np.searchsorted(self._segment_starts, t, side="right") - 1
         return np.clip(idx, 0, len(self.contact_schedule) - 1)
 
