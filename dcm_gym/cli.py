@@ -1,10 +1,10 @@
-"""The ``dcm-gym`` console script: demo, train, evaluate, baseline, rollout, bench."""
+"""The ``dcm-gym`` console script: the demo, training, evaluation and the other jobs."""
 
 from __future__ import annotations
 
 import typer
 
-from dcm_gym.jobs import baseline, bench, demo, evaluate, rollout, train
+from dcm_gym.jobs import baseline, bench, demo, demonstrations, evaluate, rollout, train
 
 app = typer.Typer(
     help="DCM/CoM planning, bounded CoM hulls and learned VRP placement (Mesesan et al. 2018).",
@@ -13,6 +13,7 @@ app = typer.Typer(
     pretty_exceptions_show_locals=False,
 )
 app.command("demo")(demo.command)
+app.command("demonstrations")(demonstrations.command)
 app.command("train")(train.command)
 app.command("evaluate")(evaluate.command)
 app.command("baseline")(baseline.command)

@@ -39,7 +39,7 @@ def test_shipped_configs_follow_rl_zoo3_format(algo):
     assert callable(kwargs["learning_rate"]) or isinstance(kwargs["learning_rate"], float)
 
 
-@pytest.mark.parametrize("name", ["default", "smoke", "shipped", "shipped_long"])
+@pytest.mark.parametrize("name", ["default", "smoke", "shipped", "shipped_long", "rl_only"])
 def test_experiment_files_load(name):
     settings = load_experiment_config(ROOT / "configs" / "experiments" / f"{name}.yml")
     assert settings.vec_env in ("dummy", "subproc")
@@ -244,3 +244,79 @@ def test_export_policy_best_final_and_missing_checkpoint(ppo_run, tmp_path):
     assert (final / "model.zip").read_bytes() == (ppo_run / "model.zip").read_bytes()
     with pytest.raises(ConfigError, match="no model"):
         export_policy(ppo_run, tmp_path / "missing", checkpoint=12345)
+
+
+# ----------------------------------------------------------------------------- pretraining
+def test_pretrain_settings_are_checked(tmp_path):
+    path = tmp_path / "exp.yml"
+    cases = {
+        "pretrain: {demos: x.npz}\n": "unknown keys",
+        "pretrain: {epochs: 3}\n": "demonstrations",
+        "pretrain: {demonstrations: x.npz, epochs: 0}\n": "epochs",
+        "pretrain: {demonstrations: x.npz, learning_rate: -1}\n": "learning_rate",
+        "pretrain: {demonstrations: x.npz, mirror: 1}\n": "mirror",
+    }
+    for text, match in cases.items():
+        path.write_text(text)
+        with pytest.raises(ConfigError, match=match):
+            load_experiment_config(path)
+    shipped = load_experiment_config(ROOT / "configs" / "experiments" / "shipped.yml")
+    assert shipped.pretrain["mirror"] is True and shipped.env_kwargs["max_episode_steps"] == 1
+
+
+@pytest.fixture(scope="module")
+def pretrained_run(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("pretrained")
+    demos = folder / "demos.npz"
+    result = runner.invoke(
+        app,
+        ["demonstrations", "--count", "1", "--seed", "8", "--max-evaluations", "60"]
+        + ["--workers", "1", "--out", str(demos), "--no-progress"],
+    )
+    assert result.exit_code == 0, result.output
+    experiment = folder / "exp.yml"
+    one_step = "{scenario: training, n_scenarios: 1, max_episode_steps: 1, max_step: 0.3}"
+    experiment.write_text(
+        f"env_kwargs: {one_step}\neval_env_kwargs: {one_step}\n"
+        "hyperparams: {gamma: 0.0, learning_starts: 0}\n"
+        f"pretrain: {{demonstrations: '{demos}', epochs: 20, mirror: true, replay: true}}\n"
+        "eval_freq: 10\nn_eval_episodes: 1\ncheckpoint_freq: 10\n"
+    )
+    from dcm_gym.training import train
+
+    run = train(
+        "sac",
+        ROOT / "configs" / "sac.yml",
+        timesteps=20,
+        seed=0,
+        out=folder / "run",
+        experiment=experiment,
+        progress_bar=False,
+    )
+    return run.run_dir
+
+
+def test_pretraining_run_records_and_evaluates_step_zero(pretrained_run):
+    record = yaml.safe_load((pretrained_run / "config.yml").read_text())
+    assert record["pretrain"]["n_demonstrations"] == 2  # one scenario and its mirror image
+    assert record["pretrain"]["replayed"] == 2 and record["pretrain"]["epochs"] == 20
+    assert (pretrained_run / "checkpoints" / "model_0_steps.zip").is_file()
+    data = np.load(pretrained_run / "eval" / "evaluations.npz")
+    assert list(data["timesteps"]) == [0, 10, 20]
+
+
+def test_one_step_placement_with_and_without_the_check(pretrained_run):
+    from dcm_gym.training import export_policy
+
+    policy = load_policy(export_policy(pretrained_run, pretrained_run / "exported", checkpoint=0))
+    assert policy.max_episode_steps == 1
+    for scenario in [scenarios.load("toro_hemisphere"), scenarios.generate(8)]:
+        checked = policy.place(scenario)
+        raw = policy.place(scenario, check=False)
+        np.testing.assert_array_equal(raw.V, checked.final_V)  # the same proposal
+        assert raw.cost == pytest.approx(planning.cost(raw.V, scenario), abs=1e-12)
+        assert checked.cost == pytest.approx(planning.cost(checked.V, scenario), abs=1e-12)
+        assert checked.cost <= checked.initial_cost
+        assert checked.cost == min(raw.cost, checked.initial_cost)
+        assert checked.evaluations == (0 if checked.certified else 1)
+        assert checked.certified == (raw.cost == 0.0)

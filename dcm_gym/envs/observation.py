@@ -142,6 +142,26 @@ class ObservationLayout:
         np.clip(obs, low, high, out=obs)
         return obs
 
+    def mirror_y(self, observations: np.ndarray) -> np.ndarray:
+        """Observations of the scenes mirrored in the x-z plane (``y -> -y``), (..., size).
+
+        The problem is symmetric under that reflection (gravity along z, reach by distance,
+        symmetric friction cones and support rectangles), so a mirrored observation is the
+        observation of the mirrored scene: the y entries of the displacements, relative contact
+        positions and normals change sign; masks, flags, fractions and g do not.
+        """
+        mirrored = np.array(observations, dtype=np.float32, copy=True)
+        blocks = mirrored[..., GLOBAL_SIZE:].reshape(
+            mirrored.shape[:-1] + (self.max_waypoints, self.waypoint_size)
+        )
+        blocks[..., 2] *= -1.0  # displacement y
+        contacts = blocks[..., WAYPOINT_HEAD:].reshape(
+            blocks.shape[:-1] + (self.max_contacts, CONTACT_SIZE)
+        )
+        contacts[..., 4] *= -1.0  # relative position y
+        contacts[..., 7] *= -1.0  # normal y
+        return mirrored
+
     def _cached_bounds(self) -> tuple[np.ndarray, np.ndarray]:
         cached = self.__dict__.get("_bounds")
         if cached is None:

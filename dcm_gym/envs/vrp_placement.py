@@ -220,10 +220,7 @@ class VrpPlacementEnv(gym.Env):
         """Move the waypoints by ``action * max_step``; reward ``-g(V)`` (see class docstring)."""
         if self._current is None:
             raise gym.error.ResetNeeded("VrpPlacementEnv.step: call reset() before step()")
-        step = as_float_array("action", action, self.action_space.shape)
-        n = self._V.shape[0]
-        delta = np.clip(step.reshape(self.max_waypoints, 3)[:n], -1.0, 1.0) * self.max_step
-        self._set_waypoints(np.clip(self._V + delta, self._lower, self._upper))
+        self._set_waypoints(self.waypoints_after(action))
         reward = -float(self._cost)
         success = self._cost <= self.success_threshold
         terminated = bool(success and self.terminate_on_success)
@@ -264,6 +261,19 @@ class VrpPlacementEnv(gym.Env):
         if self._V is None:
             raise gym.error.ResetNeeded("VrpPlacementEnv.waypoints: call reset() first")
         return self._V.copy()
+
+    def waypoints_after(self, action) -> np.ndarray:
+        """The waypoints (n, 3) a step with ``action`` would give; g(V) is not evaluated.
+
+        Raises:
+            ResetNeeded: before reset. ShapeError, NonFiniteError: bad action.
+        """
+        if self._current is None:
+            raise gym.error.ResetNeeded("VrpPlacementEnv.waypoints_after: call reset() first")
+        step = as_float_array("action", action, self.action_space.shape)
+        n = self._V.shape[0]
+        delta = np.clip(step.reshape(self.max_waypoints, 3)[:n], -1.0, 1.0) * self.max_step
+        return np.clip(self._V + delta, self._lower, self._upper)
 
     @property
     def cost(self) -> float:

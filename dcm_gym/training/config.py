@@ -110,6 +110,11 @@ class ExperimentConfig:
         vec_env: ``"dummy"`` or ``"subproc"``.
         hyperparams: overrides of the agent file's hyperparameters (rl-zoo3's
             ``--hyperparams key:value`` on the command line), e.g. ``{gamma: 0.0}``.
+        pretrain: behaviour cloning before RL (:mod:`dcm_gym.training.imitation`), a mapping
+            with ``demonstrations`` (``.npz`` paths or glob patterns, relative to the working
+            directory) and optional ``epochs``, ``batch_size``, ``learning_rate`` and
+            ``replay`` (SAC: also put the demonstrations in the replay buffer) and ``mirror``
+            (add the demonstrations' mirror images, see ``mirror_demonstrations``); empty: none.
         raw: the settings exactly as read.
     """
 
@@ -120,7 +125,11 @@ class ExperimentConfig:
     checkpoint_freq: int = 0
     vec_env: str = "dummy"
     hyperparams: dict[str, Any] = field(default_factory=dict)
+    pretrain: dict[str, Any] = field(default_factory=dict)
     raw: dict[str, Any] = field(default_factory=dict)
+
+
+_PRETRAIN_KEYS = {"demonstrations", "epochs", "batch_size", "learning_rate", "replay", "mirror"}
 
 
 def load_agent_config(
@@ -203,9 +212,31 @@ def load_experiment_config(path: str | Path | None) -> ExperimentConfig:
     unknown = set(document) - known
     if unknown:
         raise ConfigError(f"{where}: unknown keys {sorted(unknown)}; expected {sorted(known)}")
-    for key in ("env_kwargs", "eval_env_kwargs", "hyperparams"):
+    for key in ("env_kwargs", "eval_env_kwargs", "hyperparams", "pretrain"):
         if key in document and not isinstance(document[key], dict):
             raise ConfigError(f"{where}: {key}: expected a mapping")
+    pretrain = document.get("pretrain") or {}
+    if pretrain:
+        unknown = set(pretrain) - _PRETRAIN_KEYS
+        if unknown:
+            raise ConfigError(
+                f"{where}: pretrain: unknown keys {sorted(unknown)}; expected "
+                f"{sorted(_PRETRAIN_KEYS)}"
+            )
+        files = pretrain.get("demonstrations")
+        if isinstance(files, str):
+            files = [files]
+        if not files or not all(isinstance(f, str) for f in files):
+            raise ConfigError(f"{where}: pretrain: demonstrations: expected file paths")
+        for key in ("epochs", "batch_size"):
+            if key in pretrain:
+                _integer(where, "pretrain", key, pretrain[key], 1)
+        rate = pretrain.get("learning_rate", 1e-3)
+        if isinstance(rate, bool) or not isinstance(rate, int | float) or not rate > 0:
+            raise ConfigError(f"{where}: pretrain: learning_rate: expected a number > 0")
+        for key in ("replay", "mirror"):
+            if not isinstance(pretrain.get(key, False), bool):
+                raise ConfigError(f"{where}: pretrain: {key}: expected true or false")
     for key in ("eval_freq", "n_eval_episodes", "checkpoint_freq"):
         if key in document:
             _integer(where, "experiment", key, document[key], 0)

@@ -81,6 +81,7 @@ def run_comparison(
     from dcm_gym import planning, scenarios
     from dcm_gym.envs.sources import prepared, scenario_key
     from dcm_gym.jobs._runs import make_run_dir
+    from dcm_gym.planning.certificate import certificate_for
 
     unknown = set(methods) - set(METHODS)
     if unknown:
@@ -113,6 +114,7 @@ def run_comparison(
         bar.set_postfix_str(scenario.name)
         start = time.perf_counter()
         entry = prepared(scenario_key(scenario), lambda s=scenario: s)
+        certificate_for(entry.cost_model)  # shared preparation of the policy's check
         prep_seconds = time.perf_counter() - start
         rest = entry.rest.copy()
         model = entry.cost_model

@@ -45,9 +45,11 @@ class PlacementResult:
         final_V: (n, 3) waypoints after the last step.
         final_cost: g(final_V).
         steps: policy steps taken.
-        evaluations: g(V) evaluations made (one per step; the start's is cached).
-        seconds: wall time of the episode, s.
+        evaluations: g(V) evaluations the placement made (one per step in multi-step
+            episodes; for one-step proposals 0 when certified, else 1; the start's is cached).
+        seconds: wall time of the placement, s.
         history: g after each step.
+        certified: the one-step proposal was certified (g = 0 exactly) without evaluating g.
     """
 
     V: np.ndarray
@@ -59,6 +61,7 @@ class PlacementResult:
     evaluations: int
     seconds: float
     history: list[float] = field(default_factory=list)
+    certified: bool = False
 
 
 class TrainedPolicy:
@@ -104,13 +107,27 @@ class TrainedPolicy:
 
         return VrpPlacementEnv(scenario=scenario, **self.env_kwargs)
 
-    def place(self, scenario, *, steps: int | None = None, env=None) -> PlacementResult:
+    def place(
+        self, scenario, *, steps: int | None = None, env=None, check: bool = True
+    ) -> PlacementResult:
         """Run one deterministic episode on ``scenario`` and return the best waypoints seen.
+
+        One-step policies (``max_episode_steps: 1``, the shipped kind) propose every waypoint
+        at once and never evaluate g(V) to do it. With ``check`` the proposal then goes through
+        the exact certificate of :mod:`dcm_gym.planning.certificate` (every hull point
+        feasible, i.e. g = 0, without testing the points one by one); only a proposal it
+        rejects costs one g(V) evaluation, to return the better of it and ``V_ini``. Without
+        ``check`` the proposal is returned as it is. Longer episodes step the environment,
+        one g(V) per step, and return the best waypoints of the episode.
+
+        ``seconds`` and ``evaluations`` cover the placement only; the g(V) of the returned
+        waypoints is computed afterwards for the record when the placement did not need it.
 
         Args:
             scenario: a Scenario or a scenario name.
             steps: episode length; default the ``max_episode_steps`` trained with.
             env: an environment from :meth:`make_env` to reuse (faster for many scenarios).
+            check: certify one-step proposals (see above).
 
         Returns:
             The :class:`PlacementResult`.
@@ -119,6 +136,8 @@ class TrainedPolicy:
         if count < 0:
             raise InvalidArgumentError(f"steps: must be >= 0, got {steps}")
         env = self.make_env(scenario) if env is None else env
+        if count == 1:
+            return self._propose(env, scenario, check)
         start = time.perf_counter()
         observation, info = env.reset(options={"scenario": scenario})
         best_V, best_cost = info["V"], info["g"]
@@ -144,6 +163,40 @@ class TrainedPolicy:
             evaluations=taken,
             seconds=seconds,
             history=history,
+        )
+
+    def _propose(self, env, scenario, check: bool) -> PlacementResult:
+        from dcm_gym.planning.certificate import certificate_for
+
+        start = time.perf_counter()
+        observation, info = env.reset(options={"scenario": scenario})
+        initial_cost = float(info["g"])
+        model = env.unwrapped._current.cost_model
+        proposal = env.unwrapped.waypoints_after(self.act(observation))
+        evaluations = 0
+        certified = bool(check) and certificate_for(model).certify(proposal)
+        proposal_cost = 0.0 if certified else None
+        V = proposal
+        if check and not certified:
+            proposal_cost = model.cost(proposal)
+            evaluations = 1
+            if proposal_cost >= initial_cost:
+                V = info["V"]
+        seconds = time.perf_counter() - start
+        if proposal_cost is None:  # unchecked: g of the proposal for the record only
+            proposal_cost = model.cost(proposal)
+        cost = min(proposal_cost, initial_cost) if check else proposal_cost
+        return PlacementResult(
+            V=V,
+            cost=float(cost),
+            initial_cost=initial_cost,
+            final_V=proposal,
+            final_cost=float(proposal_cost),
+            steps=1,
+            evaluations=evaluations,
+            seconds=seconds,
+            history=[float(proposal_cost)],
+            certified=certified,
         )
 
 

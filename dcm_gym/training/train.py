@@ -171,8 +171,9 @@ def train(
             eval_env = VecNormalize(
                 eval_env, **{**agent.normalize_kwargs, "training": False, "norm_reward": False}
             )
+        evaluator = _make_pretrained_eval_callback() if settings.pretrain else EvalCallback
         callbacks.append(
-            EvalCallback(
+            evaluator(
                 eval_env,
                 n_eval_episodes=settings.n_eval_episodes,
                 eval_freq=max(settings.eval_freq // count, 1),
@@ -199,6 +200,9 @@ def train(
         raise ConfigError(
             f"{config}: {agent.env_id}: invalid {algo} hyperparameter ({exc})"
         ) from None
+    pretrained = None
+    if settings.pretrain:
+        pretrained = _pretrain(model, env if agent.normalize else None, settings, run_dir, seed)
     start = time.perf_counter()
     model.learn(
         total_timesteps=budget, callback=callbacks, progress_bar=progress_bar, tb_log_name=algo
@@ -215,6 +219,10 @@ def train(
     _write_record(
         config_path, algo, agent, settings, config, experiment, seed, budget, count, seconds
     )
+    if pretrained is not None:
+        record = yaml.safe_load(config_path.read_text())
+        record["pretrain"] = pretrained
+        config_path.write_text(yaml.safe_dump(record, sort_keys=False))
     env.close()
     for callback in callbacks:
         if isinstance(callback, EvalCallback):
@@ -227,6 +235,92 @@ def train(
         timesteps=budget,
         seconds=seconds,
     )
+
+
+def _evaluate_at_start(callback) -> None:
+    """Evaluate once before the first step (timestep 0: the pretrained policy)."""
+    callback._on_step()  # n_calls is 0 here, so EvalCallback evaluates and logs timestep 0
+
+
+def _make_pretrained_eval_callback():
+    from stable_baselines3.common.callbacks import EvalCallback
+
+    class PretrainedEvalCallback(EvalCallback):
+        """``EvalCallback`` that also evaluates at timestep 0, the pretrained policy."""
+
+        def _on_training_start(self) -> None:
+            super()._on_training_start()
+            _evaluate_at_start(self)
+
+    return PretrainedEvalCallback
+
+
+def _pretrain(model, normalizer, settings: ExperimentConfig, run_dir: Path, seed: int) -> dict:
+    """Behaviour cloning on the experiment's demonstrations before ``learn``.
+
+    Saves the pretrained policy as the 0-step checkpoint (``checkpoints/model_0_steps.zip``
+    and its VecNormalize statistics), so it can be compared with and exported like any other.
+    With ``replay: true`` (SAC), the demonstrations also enter the replay buffer as one-step
+    transitions with their reward ``-g`` of the target.
+    """
+    import glob
+
+    import numpy as np
+
+    from dcm_gym.training.imitation import (
+        load_demonstrations,
+        mirror_demonstrations,
+        pretrain_policy,
+    )
+
+    options = dict(settings.pretrain)
+    patterns = options["demonstrations"]
+    patterns = [patterns] if isinstance(patterns, str) else list(patterns)
+    files = sorted({f for p in patterns for f in (glob.glob(p) or [p])})
+    demonstrations = load_demonstrations(files)
+    if options.get("mirror", False):
+        layout = model.get_env().get_attr("layout", indices=[0])[0]
+        demonstrations = mirror_demonstrations(demonstrations, layout)
+    start = time.perf_counter()
+    losses = pretrain_policy(
+        model,
+        demonstrations,
+        normalizer=normalizer,
+        epochs=int(options.get("epochs", 300)),
+        batch_size=int(options.get("batch_size", 64)),
+        learning_rate=float(options.get("learning_rate", 1e-3)),
+        seed=seed,
+    )
+    seconds = time.perf_counter() - start
+    replayed = 0
+    if options.get("replay", False) and hasattr(model, "replay_buffer"):
+        observations = demonstrations["observations"]
+        for obs, action, cost in zip(
+            observations, demonstrations["actions"], demonstrations["costs"], strict=True
+        ):
+            model.replay_buffer.add(
+                obs[None],
+                obs[None],
+                action[None],
+                np.array([-float(cost)], dtype=np.float32),
+                np.array([True]),
+                [{}],
+            )
+            replayed += 1
+    checkpoints = run_dir / "checkpoints"
+    checkpoints.mkdir(parents=True, exist_ok=True)
+    model.save(checkpoints / "model_0_steps.zip")
+    if normalizer is not None:
+        normalizer.save(str(checkpoints / "model_vecnormalize_0_steps.pkl"))
+    return {
+        "files": [str(f) for f in files],
+        "n_demonstrations": int(len(demonstrations["seeds"])),
+        "seeds": [int(demonstrations["seeds"].min()), int(demonstrations["seeds"].max())],
+        "epochs": len(losses),
+        "final_loss": float(losses[-1]),
+        "seconds": round(seconds, 2),
+        "replayed": replayed,
+    }
 
 
 def git_commit(cwd: str | Path | None = None) -> str:

@@ -1,0 +1,46 @@
+"""``dcm-gym demonstrations``: margin-optimal placements of training scenarios, for pretraining."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+
+def command(
+    count: Annotated[int, typer.Option(min=1, help="Training scenarios (generator seeds).")] = 600,
+    seed: Annotated[int, typer.Option(min=0, help="First training seed.")] = 0,
+    experiment: Annotated[
+        Path | None,
+        typer.Option(help="Experiment YAML whose env_kwargs the policy trains with."),
+    ] = Path("configs/experiments/shipped.yml"),
+    out: Annotated[Path, typer.Option(help="Output .npz file.")] = Path(
+        "runs/demonstrations/demonstrations.npz"
+    ),
+    max_evaluations: Annotated[
+        int, typer.Option(min=1, help="Margin evaluations per scenario (Nelder-Mead).")
+    ] = 1000,
+    workers: Annotated[int, typer.Option(min=1, help="Worker processes.")] = 2,
+    progress: Annotated[bool, typer.Option(help="Show a progress bar.")] = True,
+) -> None:
+    """Collect (observation, margin-optimal action) pairs; see dcm_gym.training.imitation."""
+    from dcm_gym.errors import DcmGymError
+    from dcm_gym.training.config import load_experiment_config
+    from dcm_gym.training.imitation import collect_demonstrations_parallel
+
+    try:
+        settings = load_experiment_config(experiment)
+        data = collect_demonstrations_parallel(
+            range(seed, seed + count),
+            settings.env_kwargs,
+            max_evaluations=max_evaluations,
+            workers=workers,
+            out=out,
+            progress=progress,
+        )
+    except DcmGymError as exc:
+        typer.echo(f"error: {exc}", err=True)
+        raise typer.Exit(2) from None
+    feasible = float((data["margins"] <= 0.0).mean())
+    typer.echo(f"{len(data['seeds'])} demonstrations ({100 * feasible:.0f} % certified) in {out}")

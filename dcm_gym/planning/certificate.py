@@ -1,0 +1,232 @@
+"""Exact test of ``g(V) = 0`` (38) without checking the hull points one by one.
+
+For waypoint i with stance s, a CoM point q is feasible when it is within reach of every
+contact of s and its wrench ``w = [m (q - v_i) / b^2 - m g; 0]`` of (37), moved about q, lies in
+the stance's wrench polytope ``{A w <= b, E w = e}``. For a fixed v_i that wrench is *affine* in
+q: the torque ``q x f = q x (m (q - v_i)/b^2 + m g e_z) = (m/b^2) v_i x q + m g q x e_z`` has no
+quadratic term. Every polytope row is therefore an affine function of q, and with
+``q = lambda @ P`` (``P = [V; xi_f; x_s]``, Algorithm 1) an affine function of the coefficients
+``lambda``, which range over the bounded simplex
+
+    ``Lambda_i = {lambda : lower_i <= lambda <= upper_i, sum(lambda) = 1}``
+
+whose vertices are exactly the points ``O_i`` of Algorithm 1. The largest value of a row over
+all of ``Q_i`` is thus a linear program over ``Lambda_i``, solved exactly by the greedy fill
+(start at ``lower_i``, give the remaining mass to the largest coefficients first, up to
+``upper_i``). One sort per row replaces the test of every point: ``rows x (n + 2)`` numbers
+instead of ``#Q_i x rows``.
+
+Reach limits are not convex in q (the lower limit keeps q outside a ball), so they are still
+checked on the points themselves, which costs one distance per point and contact.
+
+``waypoint_margins`` returns, per waypoint, the worst normalized violation: ``<= 0`` exactly
+when every point of ``Q_i`` passes (up to ``safety``), so ``certify(V)`` is ``g(V) == 0``. The
+margins are continuous in V, unlike the feasible fractions of (38), which makes them a useful
+signal for an optimizer or a policy.
+"""
+
+from __future__ import annotations
+
+import weakref
+
+import numpy as np
+
+from dcm_gym.errors import InvalidArgumentError
+
+__all__ = ["FeasibilityCertificate", "bounded_simplex_support", "certificate_for"]
+
+#: Margin below the tolerance a row's support must keep to count as certified: covers the
+#: rounding difference between ``lambda @ (P @ G)`` here and ``(lambda @ P) @ G`` in the cost.
+SAFETY = 1e-9
+
+
+def bounded_simplex_support(c: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> np.ndarray:
+    """``max c @ lambda`` over ``{lower <= lambda <= upper, sum(lambda) = 1}`` for many c.
+
+    Greedy fill: start from ``lower`` and hand the remaining mass ``1 - sum(lower)`` to the
+    entries of largest ``c`` first, each up to ``upper - lower``. This is optimal because the
+    set is a box cut by one hyperplane with all-ones normal (an exchange argument).
+
+    Args:
+        c: cost vectors, (..., k).
+        lower: lower bounds, broadcastable to ``c``, with ``sum(lower) <= 1``.
+        upper: upper bounds, broadcastable to ``c``, ``upper >= lower``, ``sum(upper) >= 1``.
+
+    Returns:
+        The maxima, shape ``c.shape[:-1]``.
+
+    Raises:
+        InvalidArgumentError: bounds that do not broadcast to c, or an empty set.
+    """
+    c = np.asarray(c, dtype=np.float64)
+    try:
+        lower = np.broadcast_to(np.asarray(lower, dtype=np.float64), c.shape)
+        upper = np.broadcast_to(np.asarray(upper, dtype=np.float64), c.shape)
+    except ValueError as error:
+        raise InvalidArgumentError(
+            f"lower, upper: must broadcast to c's shape {c.shape} ({error})"
+        ) from None
+    slack = 1.0 - lower.sum(axis=-1, keepdims=True)
+    if c.size and (
+        np.any(slack < -1e-12)
+        or np.any(upper.sum(axis=-1) < 1.0 - 1e-12)
+        or np.any(upper < lower - 1e-15)
+    ):
+        raise InvalidArgumentError("lower, upper: a bounded simplex is empty")
+    return _support(c, lower, np.maximum(upper - lower, 0.0), np.maximum(slack, 0.0))
+
+
+def _support(c: np.ndarray, lower: np.ndarray, capacity: np.ndarray, slack: np.ndarray):
+    """Greedy fill of :func:`bounded_simplex_support` for (m, k) arrays, unchecked."""
+    order = np.argsort(-c, axis=-1)
+    ranked = np.take_along_axis(c, order, axis=-1)
+    caps = np.take_along_axis(capacity, order, axis=-1)
+    before = np.cumsum(caps, axis=-1) - caps
+    fill = np.clip(slack - before, 0.0, caps)
+    return np.einsum("mk,mk->m", c, lower) + np.einsum("mk,mk->m", ranked, fill)
+
+
+class FeasibilityCertificate:
+    """Exact ``g(V) == 0`` test and continuous per-waypoint margins for one cost model.
+
+    Args:
+        model: a :class:`dcm_gym.planning.CostModel` with ``points="algorithm1"`` and
+            ``backend="batch"`` (the default model of a scenario).
+
+    Stances without a wrench polytope (more than three bounded-force contacts) are tested
+    point by point through the model's own check, so the answer stays exact.
+
+    Raises:
+        InvalidArgumentError: the model uses another point set or backend.
+    """
+
+    def __init__(self, model) -> None:
+        if model.points != "algorithm1" or model.backend != "batch":
+            raise InvalidArgumentError(
+                "model: the certificate needs a CostModel(points='algorithm1', backend='batch'), "
+                f"got points={model.points!r}, backend={model.backend!r}"
+            )
+        self.model = model
+        self.n = model.n
+        self.limit = model.feasibility.absolute_tolerance / model.robot.weight
+        # points in the model's stance-grouped order; within a stance, one waypoint after another
+        self._groups = []
+        row_owner = []
+        for (s, waypoints, *_), rows in zip(model._stance_groups, model._slices, strict=True):
+            data = model._fused_by_stance.get(s)
+            if data is None:  # no polytope: reach rows only here, wrench point by point
+                table = None
+            else:
+                parts = [data["Ab"]] if data["b"].size else []
+                table = (parts, data["E"], data["e"])
+            if table is not None:
+                width = sum(Ab.shape[1] for Ab in table[0]) + 2 * table[2].size
+                row_owner += [np.repeat(waypoints, width)]
+            contacts = list(model.scenario.stances[s].contacts)
+            reach = model.robot.reach
+            self._groups.append(
+                {
+                    "stance": s,
+                    "waypoints": waypoints,
+                    "rows": rows,
+                    "starts": np.searchsorted(model._all_owner[rows], waypoints),
+                    "table": table,
+                    "positions_T": np.array([c.position for c in contacts], dtype=float).T,
+                    "positions_sq": np.sum(np.array([c.position for c in contacts]) ** 2, 1),
+                    "low": np.array([reach[c.kind][0] for c in contacts]),
+                    "high": np.array([reach[c.kind][1] for c in contacts]),
+                }
+            )
+
+        # every wrench row of every waypoint, in group order: its bounded simplex Lambda_i
+        owner = np.concatenate(row_owner) if row_owner else np.zeros(0, dtype=np.int64)
+        self._row_lower = model.lower[owner]
+        self._row_capacity = np.maximum(model.upper[owner] - model.lower[owner], 0.0)
+        self._row_slack = np.maximum(1.0 - self._row_lower.sum(axis=1), 0.0)[:, None]
+        change = np.flatnonzero(np.r_[True, owner[1:] != owner[:-1]]) if owner.size else owner
+        self._row_starts = change
+        self._row_waypoints = owner[change]
+
+    def waypoint_margins(self, V) -> np.ndarray:
+        """Worst normalized violation per waypoint, (n,): ``<= 0`` iff all of ``Q_i`` passes.
+
+        The wrench part is the largest polytope row over ``Q_i`` minus the tolerance, in units
+        of the robot's weight (the rows' scale); the reach part is the largest distance outside
+        ``[low, high]`` over points and contacts, in m. The larger of the two, plus
+        :data:`SAFETY`, is returned. A stance without a polytope adds ``0`` when every point
+        passes the model's own check and ``1.0`` otherwise.
+
+        Args:
+            V: VRP waypoints (n, 3), m.
+
+        Raises:
+            ShapeError, NonFiniteError: bad V.
+        """
+        model = self.model
+        P = model.stacked_points(V)
+        q = model._all_points @ P
+        q_sq = np.einsum("kd,kd->k", q, q)
+        reach = np.full(self.n, -np.inf)
+        wrench = np.full(self.n, -np.inf)
+        basis = np.vstack([np.zeros(3), np.eye(3)])  # q = 0, e_x, e_y, e_z
+        coefficients: list[np.ndarray] = []
+        offsets: list[np.ndarray] = []
+        for group in self._groups:
+            rows = group["rows"]
+            dist_sq = (
+                q_sq[rows, None] - 2.0 * (q[rows] @ group["positions_T"]) + group["positions_sq"]
+            )
+            # nearest and farthest point of each waypoint's Q_i, per contact
+            starts = group["starts"]
+            near = np.sqrt(np.maximum(np.minimum.reduceat(dist_sq, starts, axis=0), 0.0))
+            far = np.sqrt(np.maximum(np.maximum.reduceat(dist_sq, starts, axis=0), 0.0))
+            worst = np.maximum(group["low"] - near, far - group["high"])
+            reach[group["waypoints"]] = np.max(worst, axis=1)
+            waypoints = group["waypoints"]
+            if group["table"] is None:
+                stance = model.scenario.stances[group["stance"]]
+                relative = model._all_relative[rows] @ P
+                ok = model._check(q[rows], relative, stance, "qp")
+                owner = model._all_owner[rows]
+                failed = np.bincount(owner, weights=1.0 - ok, minlength=self.n)[waypoints]
+                wrench[waypoints] = np.where(failed > 0, 1.0, -np.inf)
+                continue
+            parts, E, e = group["table"]
+            # wrench of (37) at q = 0, e_x, e_y, e_z for each v_i: affine in q, (w, 4, 7)
+            q_basis = np.tile(basis, (waypoints.size, 1))
+            w = model._origin_wrenches(q_basis, q_basis - np.repeat(P[waypoints], 4, axis=0))
+            w = w.reshape(waypoints.size, 4, 7)
+            values = [w @ Ab for Ab in parts]
+            if e.size:
+                equality = w[:, :, :6] @ E - e
+                values += [equality, -equality]
+            if not values:
+                continue
+            table = np.concatenate(values, axis=2)  # (w, 4, r)
+            G = table[:, 1:] - table[:, :1]  # row value q @ G + h with h = table[:, 0]
+            # row value lambda @ C + h, lambda in Lambda_i: (w * r, n + 2) coefficients
+            coefficients.append(np.einsum("kd,wdr->wrk", P, G).reshape(-1, P.shape[0]))
+            offsets.append(table[:, 0].reshape(-1))
+        if coefficients:
+            C = np.vstack(coefficients)
+            support = _support(C, self._row_lower, self._row_capacity, self._row_slack)
+            support += np.concatenate(offsets)
+            worst = np.maximum.reduceat(support, self._row_starts)
+            wrench[self._row_waypoints] = worst - self.limit
+        return np.maximum(reach, wrench) + SAFETY
+
+    def certify(self, V) -> bool:
+        """True only if g(V) of (38) is exactly 0 (every hull point of every waypoint passes)."""
+        return bool(np.all(self.waypoint_margins(V) <= 0.0))
+
+
+_CERTIFICATES: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
+def certificate_for(model) -> FeasibilityCertificate:
+    """The cached :class:`FeasibilityCertificate` of a cost model (built on first use)."""
+    certificate = _CERTIFICATES.get(model)
+    if certificate is None:
+        certificate = FeasibilityCertificate(model)
+        _CERTIFICATES[model] = certificate
+    return certificate

@@ -1,0 +1,310 @@
+"""Demonstrations for the VRP placement policy: margin-optimal placements as target actions.
+
+RL on ``-g(V)`` alone sees a count that is flat almost everywhere; the shipped policy is
+therefore first fitted to *demonstrations* and then fine-tuned with SAC on the usual reward
+(:func:`dcm_gym.training.train` with ``demonstrations=``). A demonstration is one training
+scenario's first observation in the one-step environment (the policy's input) paired with the
+action that moves ``V_ini`` to the margin-optimal placement of
+:func:`dcm_gym.planning.robust.robust_placement`, whose hulls are feasible with room to spare,
+so that a close enough prediction is still feasible.
+
+Demonstrations are stored as ``.npz`` (``observations``, ``actions``, ``margins``, ``costs``,
+``seeds``) and collected only from training-split seeds.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from dcm_gym.errors import ConfigError, InvalidArgumentError
+
+__all__ = [
+    "collect_demonstrations",
+    "collect_demonstrations_parallel",
+    "load_demonstrations",
+    "mirror_demonstrations",
+    "pretrain_policy",
+]
+
+_KEYS = ("observations", "actions", "margins", "costs", "seeds")
+
+
+def collect_demonstrations(
+    seeds: Sequence[int],
+    env_kwargs: dict[str, Any] | None = None,
+    *,
+    max_evaluations: int = 1000,
+    out: str | Path | None = None,
+    progress: bool = True,
+) -> dict[str, np.ndarray]:
+    """Margin-optimal target actions for generated training scenarios.
+
+    Args:
+        seeds: generator seeds, all in the training split.
+        env_kwargs: :class:`VrpPlacementEnv` arguments of the policy (``max_step`` must be at
+            least ``region_half_extents`` so that one step reaches the whole box).
+        max_evaluations: margin evaluations of each :func:`robust_placement`.
+        out: optional ``.npz`` path to write.
+        progress: show a tqdm bar.
+
+    Returns:
+        ``observations`` (k, obs), ``actions`` (k, act) in [-1, 1], ``margins`` (k,) the worst
+        margin reached, ``costs`` (k,) g of the target, ``seeds`` (k,).
+
+    Raises:
+        InvalidArgumentError: no seeds, a held-out seed, or a step too short for the box.
+    """
+    from tqdm.auto import tqdm
+
+    from dcm_gym import scenarios
+    from dcm_gym.envs.vrp_placement import VrpPlacementEnv
+    from dcm_gym.planning.robust import robust_placement
+
+    seeds = [int(s) for s in seeds]
+    if not seeds:
+        raise InvalidArgumentError("seeds: at least one training seed is needed")
+    if max(seeds) >= scenarios.HELD_OUT_SEED_START or min(seeds) < 0:
+        raise InvalidArgumentError(
+            f"seeds: must lie in the training split [0, {scenarios.HELD_OUT_SEED_START})"
+        )
+    kwargs = dict(env_kwargs or {})
+    kwargs.pop("max_episode_steps", None)
+    for key in ("scenario", "n_scenarios", "split_seed"):
+        kwargs.pop(key, None)
+    env = VrpPlacementEnv(scenario="toro_hemisphere", **kwargs)
+    if np.any(env.max_step < env.region_half_extents):
+        raise InvalidArgumentError(
+            "env_kwargs: max_step must be >= region_half_extents for one-step demonstrations, "
+            f"got {env.max_step.tolist()} < {env.region_half_extents.tolist()}"
+        )
+    generator_kwargs = kwargs.get("generator_kwargs") or {}
+    rows: dict[str, list] = {key: [] for key in _KEYS}
+    for seed in tqdm(seeds, desc="demonstrations", disable=not progress):
+        scenario = scenarios.generate(seed, **generator_kwargs)
+        observation, _ = env.reset(options={"scenario": scenario})
+        entry = env._current
+        placement = robust_placement(
+            scenario,
+            entry.rest,
+            region=float(np.min(env.region_half_extents)),
+            max_evaluations=max_evaluations,
+            cost_model=entry.cost_model,
+        )
+        action = np.zeros(env.action_space.shape, dtype=np.float32)
+        n = entry.rest.shape[0]
+        action[: 3 * n] = ((placement.V - entry.rest) / env.max_step).ravel()
+        rows["observations"].append(observation)
+        rows["actions"].append(np.clip(action, -1.0, 1.0))
+        rows["margins"].append(float(np.max(placement.margins)))
+        rows["costs"].append(placement.cost)
+        rows["seeds"].append(seed)
+    env.close()
+    data = {
+        "observations": np.asarray(rows["observations"], dtype=np.float32),
+        "actions": np.asarray(rows["actions"], dtype=np.float32),
+        "margins": np.asarray(rows["margins"], dtype=np.float64),
+        "costs": np.asarray(rows["costs"], dtype=np.float64),
+        "seeds": np.asarray(rows["seeds"], dtype=np.int64),
+    }
+    if out is not None:
+        Path(out).parent.mkdir(parents=True, exist_ok=True)
+        np.savez_compressed(out, **data)
+    return data
+
+
+def collect_demonstrations_parallel(
+    seeds: Sequence[int],
+    env_kwargs: dict[str, Any] | None = None,
+    *,
+    max_evaluations: int = 1000,
+    workers: int = 2,
+    out: str | Path | None = None,
+    progress: bool = True,
+) -> dict[str, np.ndarray]:
+    """:func:`collect_demonstrations` split over ``workers`` processes (same result, in order).
+
+    Raises:
+        InvalidArgumentError: as :func:`collect_demonstrations`, or ``workers < 1``.
+    """
+    from concurrent.futures import ProcessPoolExecutor
+
+    from tqdm.auto import tqdm
+
+    seeds = [int(s) for s in seeds]
+    if int(workers) < 1:
+        raise InvalidArgumentError(f"workers: must be >= 1, got {workers}")
+    if int(workers) == 1 or len(seeds) < 2:
+        return collect_demonstrations(
+            seeds, env_kwargs, max_evaluations=max_evaluations, out=out, progress=progress
+        )
+    chunks = [seeds[k : k + 10] for k in range(0, len(seeds), 10)]
+    parts = []
+    with ProcessPoolExecutor(max_workers=int(workers)) as pool:
+        futures = [
+            pool.submit(
+                collect_demonstrations,
+                chunk,
+                env_kwargs,
+                max_evaluations=max_evaluations,
+                progress=False,
+            )
+            for chunk in chunks
+        ]
+        bar = tqdm(total=len(seeds), desc="demonstrations", disable=not progress)
+        for future, chunk in zip(futures, chunks, strict=True):
+            parts.append(future.result())
+            bar.update(len(chunk))
+        bar.close()
+    data = {key: np.concatenate([p[key] for p in parts]) for key in _KEYS}
+    if out is not None:
+        Path(out).parent.mkdir(parents=True, exist_ok=True)
+        np.savez_compressed(out, **data)
+    return data
+
+
+def load_demonstrations(paths: str | Path | Sequence[str | Path]) -> dict[str, np.ndarray]:
+    """Read and concatenate demonstration files written by :func:`collect_demonstrations`.
+
+    Raises:
+        ConfigError: a missing file, a file without the expected arrays, or mismatched shapes.
+    """
+    if isinstance(paths, str | Path):
+        paths = [paths]
+    parts: dict[str, list[np.ndarray]] = {key: [] for key in _KEYS}
+    for path in paths:
+        path = Path(path)
+        if not path.is_file():
+            raise ConfigError(f"demonstrations: no file {path}")
+        with np.load(path) as data:
+            missing = [key for key in _KEYS if key not in data]
+            if missing:
+                raise ConfigError(f"demonstrations: {path} lacks {missing}")
+            for key in _KEYS:
+                parts[key].append(np.asarray(data[key]))
+    if not parts["seeds"]:
+        raise ConfigError("demonstrations: no file given")
+    try:
+        merged = {key: np.concatenate(values) for key, values in parts.items()}
+    except ValueError as error:
+        raise ConfigError(f"demonstrations: files of different shapes ({error})") from None
+    if len({merged[key].shape[0] for key in _KEYS}) != 1:
+        raise ConfigError("demonstrations: arrays of different lengths")
+    return merged
+
+
+def mirror_demonstrations(demonstrations: dict[str, np.ndarray], layout) -> dict[str, np.ndarray]:
+    """The demonstrations plus their mirror images in the x-z plane (twice as many).
+
+    Mirrors observations with :meth:`ObservationLayout.mirror_y` and negates the y entries of
+    the actions (the problem is symmetric under ``y -> -y``; see that method).
+    """
+    actions = np.array(demonstrations["actions"], dtype=np.float32, copy=True)
+    actions[:, 1::3] *= -1.0
+    mirrored = {
+        "observations": layout.mirror_y(demonstrations["observations"]),
+        "actions": actions,
+    }
+    return {
+        key: np.concatenate([demonstrations[key], mirrored.get(key, demonstrations[key])])
+        for key in _KEYS
+    }
+
+
+def pretrain_policy(
+    model,
+    demonstrations: dict[str, np.ndarray],
+    *,
+    normalizer=None,
+    epochs: int = 300,
+    batch_size: int = 64,
+    learning_rate: float = 1e-3,
+    seed: int = 0,
+    progress: bool = False,
+) -> list[float]:
+    """Fit an SB3 policy's deterministic action to the demonstrations (behaviour cloning).
+
+    The network trained is the one SB3 acts with: SAC's actor (``tanh`` of its mean) or PPO's
+    action mean, by mean squared error on the target actions with Adam. When ``normalizer`` (a
+    ``VecNormalize``) is given, its observation statistics are first updated with the
+    demonstrations' observations, and the network sees normalized observations, as in
+    training.
+
+    Args:
+        model: an SB3 ``SAC`` or ``PPO`` model.
+        demonstrations: arrays of :func:`collect_demonstrations`.
+        normalizer: the run's ``VecNormalize`` or None.
+        epochs: passes over the demonstrations (>= 1).
+        batch_size: minibatch size (>= 1).
+        learning_rate: Adam step size (> 0).
+        seed: seed of the minibatch order.
+        progress: show a tqdm bar over epochs.
+
+    Returns:
+        The mean training loss of every epoch.
+
+    Raises:
+        InvalidArgumentError: bad schedule, an algorithm other than SAC/PPO, or demonstrations
+            whose shapes do not match the model's spaces.
+    """
+    import torch
+    from tqdm.auto import tqdm
+
+    if int(epochs) < 1 or int(batch_size) < 1 or not learning_rate > 0.0:
+        raise InvalidArgumentError(
+            f"epochs, batch_size, learning_rate: must be >= 1, >= 1, > 0, got {epochs}, "
+            f"{batch_size}, {learning_rate}"
+        )
+    observations = np.asarray(demonstrations["observations"], dtype=np.float32)
+    actions = np.asarray(demonstrations["actions"], dtype=np.float32)
+    if observations.shape[1:] != model.observation_space.shape:
+        raise InvalidArgumentError(
+            f"demonstrations: observations of shape {observations.shape[1:]}, the model expects "
+            f"{model.observation_space.shape} (other env settings?)"
+        )
+    if actions.shape[1:] != model.action_space.shape or actions.shape[0] != len(observations):
+        raise InvalidArgumentError(
+            f"demonstrations: actions of shape {actions.shape}, the model expects "
+            f"(k, {model.action_space.shape[0]})"
+        )
+    if normalizer is not None and getattr(normalizer, "norm_obs", False):
+        normalizer.obs_rms.update(observations)
+        observations = normalizer.normalize_obs(observations).astype(np.float32)
+    name = type(model).__name__
+    if name == "SAC":
+        network = model.actor
+
+        def predict(obs):
+            return network(obs, deterministic=True)
+
+    elif name == "PPO":
+        network = model.policy
+
+        def predict(obs):
+            return network.get_distribution(obs).distribution.mean
+
+    else:
+        raise InvalidArgumentError(f"model: expected an SB3 SAC or PPO model, got {name}")
+    device = model.device
+    obs_t = torch.as_tensor(observations, device=device)
+    act_t = torch.as_tensor(actions, device=device)
+    optimizer = torch.optim.Adam(network.parameters(), lr=float(learning_rate))
+    generator = torch.Generator().manual_seed(int(seed))
+    network.train(True)
+    losses: list[float] = []
+    for _ in tqdm(range(int(epochs)), desc="pretrain", disable=not progress):
+        order = torch.randperm(len(obs_t), generator=generator)
+        total = 0.0
+        for start in range(0, len(order), int(batch_size)):
+            rows = order[start : start + int(batch_size)]
+            loss = torch.mean((predict(obs_t[rows]) - act_t[rows]) ** 2)
+            optimizer.zero_grad()
+            loss.backward()
+            optimizer.step()
+            total += float(loss.detach()) * len(rows)
+        losses.append(total / len(order))
+    network.train(False)
+    return losses
