@@ -255,6 +255,7 @@ def test_pretrain_settings_are_checked(tmp_path):
         "pretrain: {demonstrations: x.npz, epochs: 0}\n": "epochs",
         "pretrain: {demonstrations: x.npz, learning_rate: -1}\n": "learning_rate",
         "pretrain: {demonstrations: x.npz, mirror: 1}\n": "mirror",
+        "pretrain: {demonstrations: x.npz, weight_decay: -1}\n": "weight_decay",
     }
     for text, match in cases.items():
         path.write_text(text)

@@ -1,13 +1,15 @@
 # Settings of the policy shipped in dcm_gym/policies/vrp_placement (see docs/results_rl.md):
 #   dcm-gym demonstrations --count 600 --out runs/demonstrations/demonstrations.npz
-#   dcm-gym train --algo sac --config configs/sac.yml --experiment configs/experiments/shipped.yml \
-#       --timesteps 3000 --seed 0 --out runs/shipped
+#   dcm-gym train --algo ppo --config configs/ppo.yml --experiment configs/experiments/shipped.yml \
+#       --timesteps 4096 --seed 0 --out runs/shipped
 #
 # One-step episodes (a contextual bandit): from the rest VRPs and the scene geometry the policy
 # proposes all waypoints at once, anywhere in the +-0.3 m box around each rest VRP, without
 # evaluating g(V). The actor is first fitted to 600 margin-optimal placements of training
 # scenarios and their mirror images (behaviour cloning, dcm_gym.training.imitation), then
-# fine-tuned with SAC on the reward -g(V).
+# fine-tuned with PPO on the reward -g(V): small steps (clip 0.1, constant learning rate 3e-5,
+# exploration std 0.08 of the action range). SAC fine-tuning from the same start wrecked the
+# pretrained actor within 500 steps (its critic starts untrained), see docs/results_rl.md.
 env_kwargs:
   scenario: training        # generator training split, seeds 0 .. 149 for the RL part
   n_scenarios: 150
@@ -21,15 +23,17 @@ eval_env_kwargs:
   max_step: 0.3
 hyperparams:                # rl-zoo3 --hyperparams overrides of configs/<algo>.yml
   gamma: 0.0                # one-step episodes: no bootstrapping through the time limit
-  learning_starts: 0        # act with the pretrained actor from the first step
-  learning_rate: !!float 1e-4
-  ent_coef: !!float 1e-3    # keep the pretrained mean: little entropy pressure
+  n_steps: 128              # x 4 envs: 512 steps per update
+  n_epochs: 5
+  learning_rate: !!float 3e-5
+  clip_range: 0.1
+  policy_kwargs: "dict(log_std_init=-2.5, ortho_init=True, activation_fn=nn.Tanh, net_arch=dict(pi=[256, 256], vf=[128, 128]))"
 pretrain:
   demonstrations: runs/demonstrations/demonstrations.npz
   epochs: 300
+  weight_decay: !!float 1e-4  # L2 on the weights: no held-out failures on validation, vs some
   mirror: true              # add the x-z mirror images of the demonstrations
-  replay: true              # and put them in SAC's replay buffer
-eval_freq: 500
+eval_freq: 512
 n_eval_episodes: 20
-checkpoint_freq: 500
+checkpoint_freq: 512
 vec_env: dummy

@@ -112,9 +112,10 @@ class ExperimentConfig:
             ``--hyperparams key:value`` on the command line), e.g. ``{gamma: 0.0}``.
         pretrain: behaviour cloning before RL (:mod:`dcm_gym.training.imitation`), a mapping
             with ``demonstrations`` (``.npz`` paths or glob patterns, relative to the working
-            directory) and optional ``epochs``, ``batch_size``, ``learning_rate`` and
-            ``replay`` (SAC: also put the demonstrations in the replay buffer) and ``mirror``
-            (add the demonstrations' mirror images, see ``mirror_demonstrations``); empty: none.
+            directory) and optional ``epochs``, ``batch_size``, ``learning_rate``,
+            ``weight_decay``, ``replay`` (SAC: also put the demonstrations in the replay
+            buffer) and ``mirror`` (add the demonstrations' mirror images, see
+            ``mirror_demonstrations``); empty: none.
         raw: the settings exactly as read.
     """
 
@@ -129,7 +130,15 @@ class ExperimentConfig:
     raw: dict[str, Any] = field(default_factory=dict)
 
 
-_PRETRAIN_KEYS = {"demonstrations", "epochs", "batch_size", "learning_rate", "replay", "mirror"}
+_PRETRAIN_KEYS = {
+    "demonstrations",
+    "epochs",
+    "batch_size",
+    "learning_rate",
+    "weight_decay",
+    "replay",
+    "mirror",
+}
 
 
 def load_agent_config(
@@ -231,9 +240,12 @@ def load_experiment_config(path: str | Path | None) -> ExperimentConfig:
         for key in ("epochs", "batch_size"):
             if key in pretrain:
                 _integer(where, "pretrain", key, pretrain[key], 1)
-        rate = pretrain.get("learning_rate", 1e-3)
-        if isinstance(rate, bool) or not isinstance(rate, int | float) or not rate > 0:
-            raise ConfigError(f"{where}: pretrain: learning_rate: expected a number > 0")
+        for key, low in (("learning_rate", 0.0), ("weight_decay", None)):
+            value = pretrain.get(key, 1.0)
+            if isinstance(value, bool) or not isinstance(value, int | float) or value < 0:
+                raise ConfigError(f"{where}: pretrain: {key}: expected a number >= 0")
+            if low is not None and value <= low:
+                raise ConfigError(f"{where}: pretrain: {key}: expected a number > {low}")
         for key in ("replay", "mirror"):
             if not isinstance(pretrain.get(key, False), bool):
                 raise ConfigError(f"{where}: pretrain: {key}: expected true or false")

@@ -5,12 +5,17 @@ Methods, each started from the rest VRPs ``V_ini`` of (36):
 * ``rest``: ``V_ini`` itself (the paper's starting point);
 * ``nelder_mead``: Nelder-Mead on g(V), ``nm_iterations`` iterations (200 as in the paper);
 * ``cmaes``: CMA-ES on g(V), the stronger black-box baseline;
-* ``policy``: one deterministic episode of the trained policy (best waypoints of the episode);
+* ``policy``: the trained policy (:meth:`TrainedPolicy.place`). A one-step policy proposes all
+  waypoints at once without evaluating g and checks the proposal with the exact certificate
+  of :mod:`dcm_gym.planning.certificate`; only a rejected proposal costs one g(V), to return
+  the better of it and ``V_ini``. Multi-step policies run one deterministic episode (one g per
+  step) and return its best waypoints;
 * ``policy+nm``: the policy's waypoints refined by a short Nelder-Mead run.
 
 Scenarios: ``toro_hemisphere`` (Section VI) and ``n_scenarios`` held-out generated scenarios.
-Wall times exclude the per-scenario preparation every method shares (rest VRPs (36) and the
-cost model), which is reported separately as the time of ``rest``.
+Wall times exclude the per-scenario preparation every method shares (rest VRPs (36), the
+cost model and its certificate), which is reported separately as the time of ``rest``. The
+g of a method's result is computed outside its timing when the method did not need it.
 """
 
 from __future__ import annotations
@@ -248,7 +253,7 @@ def markdown_table(summary: dict[str, dict[str, Any]]) -> str:
         lines.append(
             f"| {stats['label']} | {stats['mean_g']:.4f} | {stats['median_g']:.4f} "
             f"| {100 * stats['best_share']:.0f} % | {_seconds(stats['seconds_mean'])} "
-            f"| {stats['evaluations_mean']:.0f} "
+            f"| {stats['evaluations_mean']:.3g} "
             f"| {versus} "
             f"| {'-' if toro is None else f'{toro:.4f}'} |"
         )

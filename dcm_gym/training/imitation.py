@@ -222,6 +222,7 @@ def pretrain_policy(
     epochs: int = 300,
     batch_size: int = 64,
     learning_rate: float = 1e-3,
+    weight_decay: float = 0.0,
     seed: int = 0,
     progress: bool = False,
 ) -> list[float]:
@@ -240,6 +241,8 @@ def pretrain_policy(
         epochs: passes over the demonstrations (>= 1).
         batch_size: minibatch size (>= 1).
         learning_rate: Adam step size (> 0).
+        weight_decay: Adam's L2 penalty on the weights (>= 0); 1e-4 generalizes far better
+            to held-out scenes than none (docs/results_rl.md).
         seed: seed of the minibatch order.
         progress: show a tqdm bar over epochs.
 
@@ -258,6 +261,8 @@ def pretrain_policy(
             f"epochs, batch_size, learning_rate: must be >= 1, >= 1, > 0, got {epochs}, "
             f"{batch_size}, {learning_rate}"
         )
+    if not weight_decay >= 0.0:
+        raise InvalidArgumentError(f"weight_decay: must be >= 0, got {weight_decay}")
     observations = np.asarray(demonstrations["observations"], dtype=np.float32)
     actions = np.asarray(demonstrations["actions"], dtype=np.float32)
     if observations.shape[1:] != model.observation_space.shape:
@@ -291,7 +296,9 @@ def pretrain_policy(
     device = model.device
     obs_t = torch.as_tensor(observations, device=device)
     act_t = torch.as_tensor(actions, device=device)
-    optimizer = torch.optim.Adam(network.parameters(), lr=float(learning_rate))
+    optimizer = torch.optim.Adam(
+        network.parameters(), lr=float(learning_rate), weight_decay=float(weight_decay)
+    )
     generator = torch.Generator().manual_seed(int(seed))
     network.train(True)
     losses: list[float] = []

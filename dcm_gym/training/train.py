@@ -289,6 +289,7 @@ def _pretrain(model, normalizer, settings: ExperimentConfig, run_dir: Path, seed
         epochs=int(options.get("epochs", 300)),
         batch_size=int(options.get("batch_size", 64)),
         learning_rate=float(options.get("learning_rate", 1e-3)),
+        weight_decay=float(options.get("weight_decay", 0.0)),
         seed=seed,
     )
     seconds = time.perf_counter() - start
