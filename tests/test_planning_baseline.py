@@ -2,6 +2,7 @@
 
 import json
 
+import numpy as np
 import pytest
 from typer.testing import CliRunner
 
@@ -56,3 +57,19 @@ def test_cli_baseline_unknown_scenario(tmp_path):
     result = runner.invoke(app, ["baseline", "--scenario", "nope", "--out", str(tmp_path)])
     assert result.exit_code == 2
     assert "unknown scenario" in result.output
+
+
+def test_optimizers_stop_at_once_when_the_start_is_feasible():
+    from dcm_gym import planning, scenarios
+
+    scenario = scenarios.generate(17)  # every hull point of V_ini is feasible
+    V0 = planning.initial_waypoints(scenario)
+    assert planning.cost(V0, scenario) == 0.0
+    for result in (
+        planning.nelder_mead(scenario, V0, 50),
+        planning.cmaes(scenario, V0, 50, seed=0),
+    ):
+        assert result.evaluations == 1 and result.iterations == 0 and result.cost == 0.0
+        np.testing.assert_array_equal(result.V, V0)
+    forced = planning.nelder_mead(scenario, V0, 2, stop_at_zero=False)
+    assert forced.evaluations > 1 and forced.iterations == 2

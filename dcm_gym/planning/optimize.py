@@ -139,8 +139,9 @@ def nelder_mead(
             fminsearch's 5 %-of-coordinate rule (see :func:`fminsearch_simplex`).
         xatol: simplex-size stop tolerance, m (fminsearch's TolX default 1e-4).
         fatol: cost-spread stop tolerance (fminsearch's TolFun default 1e-4).
-        stop_at_zero: stop as soon as g(V) = 0 (nothing left to improve); benchmarks that
-            time the full iteration count pass False (with ``xatol = fatol = 0``).
+        stop_at_zero: stop as soon as g(V) = 0 (nothing left to improve), without building
+            the simplex when g(V0) = 0 already; benchmarks that time the full iteration count
+            pass False (with ``xatol = fatol = 0``).
         callback: called as ``callback(iteration, best_cost)`` after every iteration.
 
     Returns:
@@ -165,7 +166,9 @@ def nelder_mead(
 
     message = "max_iterations = 0"
     iterations = 0
-    if max_iterations > 0:
+    if stop_at_zero and initial_cost <= 0.0:
+        message = "g(V0) = 0"  # the start cannot be improved: no simplex is built
+    elif max_iterations > 0:
         result = minimize(
             counted,
             V0.ravel(),
@@ -273,6 +276,8 @@ def cmaes(
     eigen_age = 0
     message = "max_iterations reached"
     generation = 0
+    if initial_cost <= 0.0:
+        message, max_iterations = "g(V0) = 0", 0  # the start cannot be improved
     for generation in range(1, max_iterations + 1):
         if counted.evaluations + lam > budget:
             message = "max_evaluations reached"

@@ -10,7 +10,7 @@ Methods, each started from the rest VRPs ``V_ini`` of (36):
   of :mod:`dcm_gym.planning.certificate`; only a rejected proposal costs one g(V), to return
   the better of it and ``V_ini``. Multi-step policies run one deterministic episode (one g per
   step) and return its best waypoints;
-* ``policy+nm``: the policy's waypoints refined by a short Nelder-Mead run.
+* ``policy+nm``: the policy's waypoints refined by a short Nelder-Mead run (skipped at g = 0).
 
 Scenarios: ``toro_hemisphere`` (Section VI) and ``n_scenarios`` held-out generated scenarios.
 Wall times exclude the per-scenario preparation every method shares (rest VRPs (36), the
@@ -148,7 +148,7 @@ def run_comparison(
             if "policy+nm" in chosen:
                 start = time.perf_counter()
                 refined_cost, evaluations = placed.cost, 0
-                if int(refine_iterations) > 0:
+                if int(refine_iterations) > 0 and placed.cost > 0.0:  # g = 0 is optimal
                     refined = planning.nelder_mead(
                         scenario,
                         V0=placed.V,

@@ -136,6 +136,7 @@ def train(
 
         torch.set_num_threads(int(torch_threads))
     run_dir = make_run_dir("train", out)
+    commit = git_commit()  # the code the run starts with (the tree may change while it runs)
     set_random_seed(seed)
     env = make_vec_env(
         make_env,
@@ -217,7 +218,17 @@ def train(
         env.save(str(vecnormalize_path))
     config_path = run_dir / "config.yml"
     _write_record(
-        config_path, algo, agent, settings, config, experiment, seed, budget, count, seconds
+        config_path,
+        algo,
+        agent,
+        settings,
+        config,
+        experiment,
+        seed,
+        budget,
+        count,
+        seconds,
+        commit,
     )
     if pretrained is not None:
         record = yaml.safe_load(config_path.read_text())
@@ -354,6 +365,7 @@ def _write_record(
     budget: int,
     n_envs: int,
     seconds: float,
+    commit: str,
 ) -> None:
     import gymnasium
     import stable_baselines3
@@ -368,7 +380,7 @@ def _write_record(
         "timesteps": int(budget),
         "n_envs": int(n_envs),
         "train_seconds": round(float(seconds), 2),
-        "commit": git_commit(),
+        "commit": commit,
         "created": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
         "command": (
             f"dcm-gym train --algo {algo} --config {config} --timesteps {budget} --seed {seed}"

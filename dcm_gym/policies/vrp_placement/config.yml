@@ -1,53 +1,66 @@
-algo: sac
+algo: ppo
 env_id: dcm_gym/VrpPlacement-v0
 seed: 0
-timesteps: 10000
-n_envs: 1
-train_seconds: 786.49
-commit: f90f89a8ff8977e3ffafe7919efaf4165accf53d-dirty
-created: '2026-12-13T12:15:34+00:00'
-command: dcm-gym train --algo sac --config configs/sac.yml --timesteps 10000 --seed
+timesteps: 4096
+n_envs: 4
+train_seconds: 122.48
+commit: 1fa0ffacf33162b247af8f101e86bb2b660430e4
+created: '2026-12-13T13:57:08+00:00'
+command: dcm-gym train --algo ppo --config configs/ppo.yml --timesteps 4096 --seed
   0 --experiment configs/experiments/shipped.yml
-agent_config_file: configs/sac.yml
+agent_config_file: configs/ppo.yml
 experiment_file: configs/experiments/shipped.yml
 hyperparams:
   dcm_gym/VrpPlacement-v0:
-    n_envs: 1
-    n_timesteps: 50000.0
+    n_envs: 4
+    n_timesteps: 100000.0
     policy: MlpPolicy
     normalize: dict(norm_obs=True, norm_reward=False)
-    learning_rate: 0.00073
-    buffer_size: 100000
-    batch_size: 256
-    learning_starts: 500
-    train_freq: 1
-    gradient_steps: 1
+    n_steps: 128
+    batch_size: 64
+    n_epochs: 5
     gamma: 0.0
-    tau: 0.02
-    ent_coef: auto
-    policy_kwargs: dict(log_std_init=-2.0, net_arch=[128, 128])
+    gae_lambda: 0.9
+    learning_rate: 3.0e-05
+    clip_range: 0.1
+    ent_coef: 0.0
+    vf_coef: 0.5
+    max_grad_norm: 0.5
+    policy_kwargs: dict(log_std_init=-2.5, ortho_init=True, activation_fn=nn.Tanh,
+      net_arch=dict(pi=[256, 256], vf=[128, 128]))
     monitor_kwargs: dict(info_keywords=('is_success', 'g', 'g_start'))
 experiment:
   env_kwargs:
     scenario: training
-    n_scenarios: 100
+    n_scenarios: 150
     max_episode_steps: 1
     max_step: 0.3
   eval_env_kwargs:
     scenario: held_out
-    n_scenarios: 10
+    n_scenarios: 20
     split_seed: 1000
     max_episode_steps: 1
     max_step: 0.3
   hyperparams:
     gamma: 0.0
-  eval_freq: 2000
-  n_eval_episodes: 10
-  checkpoint_freq: 2000
+    n_steps: 128
+    n_epochs: 5
+    learning_rate: 3.0e-05
+    clip_range: 0.1
+    policy_kwargs: dict(log_std_init=-2.5, ortho_init=True, activation_fn=nn.Tanh,
+      net_arch=dict(pi=[256, 256], vf=[128, 128]))
+  pretrain:
+    demonstrations: runs/demonstrations/demonstrations.npz
+    epochs: 300
+    weight_decay: 0.0001
+    mirror: true
+  eval_freq: 512
+  n_eval_episodes: 20
+  checkpoint_freq: 512
   vec_env: dummy
 env_kwargs:
   scenario: training
-  n_scenarios: 100
+  n_scenarios: 150
   max_episode_steps: 1
   max_step: 0.3
 versions:
@@ -55,9 +68,20 @@ versions:
   gymnasium: 1.4.0
   stable_baselines3: 2.9.2
   torch: 2.13.0+cpu
-selected_checkpoint: 4000
+pretrain:
+  files:
+  - runs/demonstrations/demonstrations.npz
+  n_demonstrations: 1200
+  seeds:
+  - 0
+  - 599
+  epochs: 300
+  final_loss: 0.001963284953186909
+  seconds: 23.96
+  replayed: 0
+selected_checkpoint: 0
 selection: 'EvalCallback best mean reward (deterministic) on the eval env {''scenario'':
-  ''held_out'', ''n_scenarios'': 10, ''split_seed'': 1000, ''max_episode_steps'':
-  1, ''max_step'': 0.3}; mean g by step: 2000: 0.305, 4000: 0.028, 6000: 0.029, 8000:
-  0.028, 10000: 0.152'
-run_folder: runs/shipped-sac-s0
+  ''held_out'', ''n_scenarios'': 20, ''split_seed'': 1000, ''max_episode_steps'':
+  1, ''max_step'': 0.3}; mean g by step: 0: -0.000, 512: -0.000, 1024: -0.000, 1536:
+  0.001, 2048: -0.000, 2560: 0.001, 3072: 0.001, 3584: -0.000, 4096: -0.000'
+run_folder: runs/shipped
