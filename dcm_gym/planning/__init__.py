@@ -3,12 +3,15 @@
 - :func:`rest_vrps` / :func:`solve_rest_vrps`: one rest CoM per stance, eq. (36).
 - :func:`initial_waypoints`: V_ini, the rest VRPs repeated by the waypoint-to-stance map.
 - :class:`CostModel` / :func:`cost`: g(V) of eq. (38) on the Algorithm-1 hull points.
+- :class:`FeasibilityCertificate`: exact ``g(V) == 0`` test and continuous margins.
 - :func:`nelder_mead` (the paper's baseline) and :func:`cmaes`: ``argmin_V g(V)``, eq. (39).
+- :func:`robust_placement`: waypoints with all hulls feasible with room to spare.
 - :func:`plan_durations` (in :mod:`dcm_gym.planning.durations`): phase durations for a V.
 """
 
 from __future__ import annotations
 
+from dcm_gym.planning.certificate import FeasibilityCertificate, certificate_for
 from dcm_gym.planning.cost import (
     COST_BACKENDS,
     POINT_SETS,
@@ -27,16 +30,20 @@ from dcm_gym.planning.rest import (
     scenario_feasibility,
     solve_rest_vrps,
 )
+from dcm_gym.planning.robust import RobustPlacement, robust_placement
 
 __all__ = [
     "COST_BACKENDS",
     "POINT_SETS",
     "CostBreakdown",
     "CostModel",
+    "FeasibilityCertificate",
     "OptimizationResult",
     "RestVrps",
     "RestWeights",
+    "RobustPlacement",
     "boundary_points",
+    "certificate_for",
     "cmaes",
     "cost",
     "cost_model",
@@ -46,6 +53,7 @@ __all__ = [
     "plan_durations",
     "rest_objective",
     "rest_vrps",
+    "robust_placement",
     "scenario_feasibility",
     "solve_rest_vrps",
 ]
