@@ -143,3 +143,16 @@ def test_pretraining_fits_the_demonstrations(demonstrations, algo):
     bad = dict(data, observations=data["observations"][:, :10])
     with pytest.raises(InvalidArgumentError, match="observations"):
         pretrain_policy(model, bad)
+
+
+def test_parallel_collection_equals_the_serial_one():
+    from dcm_gym.training.imitation import collect_demonstrations_parallel
+
+    serial = collect_demonstrations([8, 17], ENV, max_evaluations=30, progress=False)
+    parallel = collect_demonstrations_parallel(
+        [8, 17], ENV, max_evaluations=30, workers=2, chunk_size=1, progress=False
+    )
+    for key in serial:
+        np.testing.assert_array_equal(parallel[key], serial[key])
+    with pytest.raises(InvalidArgumentError, match="workers"):
+        collect_demonstrations_parallel([8, 17], ENV, workers=0)

@@ -122,13 +122,17 @@ def collect_demonstrations_parallel(
     *,
     max_evaluations: int = 1000,
     workers: int = 2,
+    chunk_size: int = 10,
     out: str | Path | None = None,
     progress: bool = True,
 ) -> dict[str, np.ndarray]:
     """:func:`collect_demonstrations` split over ``workers`` processes (same result, in order).
 
+    The seeds are handed out in chunks of ``chunk_size``; the result keeps the seeds' order.
+
     Raises:
-        InvalidArgumentError: as :func:`collect_demonstrations`, or ``workers < 1``.
+        InvalidArgumentError: as :func:`collect_demonstrations`, ``workers < 1`` or
+            ``chunk_size < 1``.
     """
     from concurrent.futures import ProcessPoolExecutor
 
@@ -137,11 +141,14 @@ def collect_demonstrations_parallel(
     seeds = [int(s) for s in seeds]
     if int(workers) < 1:
         raise InvalidArgumentError(f"workers: must be >= 1, got {workers}")
+    if int(chunk_size) < 1:
+        raise InvalidArgumentError(f"chunk_size: must be >= 1, got {chunk_size}")
     if int(workers) == 1 or len(seeds) < 2:
         return collect_demonstrations(
             seeds, env_kwargs, max_evaluations=max_evaluations, out=out, progress=progress
         )
-    chunks = [seeds[k : k + 10] for k in range(0, len(seeds), 10)]
+    step = int(chunk_size)
+    chunks = [seeds[k : k + step] for k in range(0, len(seeds), step)]
     parts = []
     with ProcessPoolExecutor(max_workers=int(workers)) as pool:
         futures = [
