@@ -156,3 +156,15 @@ def test_parallel_collection_equals_the_serial_one():
         np.testing.assert_array_equal(parallel[key], serial[key])
     with pytest.raises(InvalidArgumentError, match="workers"):
         collect_demonstrations_parallel([8, 17], ENV, workers=0)
+
+
+def test_demonstrations_from_scenario_variants():
+    from dcm_gym.scenarios.variants import VARIANT_HELD_OUT_START, variant
+
+    training_variant = variant("toro_hemisphere", 3)
+    data = collect_demonstrations([training_variant], ENV, max_evaluations=40, progress=False)
+    assert list(data["names"]) == ["toro_hemisphere~3"] and list(data["seeds"]) == [-1]
+    with pytest.raises(InvalidArgumentError, match="training"):
+        collect_demonstrations(
+            [variant("toro_hemisphere", VARIANT_HELD_OUT_START)], ENV, progress=False
+        )

@@ -9,8 +9,14 @@ import typer
 
 
 def command(
-    count: Annotated[int, typer.Option(min=1, help="Training scenarios (generator seeds).")] = 600,
+    count: Annotated[int, typer.Option(min=0, help="Training scenarios (generator seeds).")] = 600,
     seed: Annotated[int, typer.Option(min=0, help="First training seed.")] = 0,
+    variants: Annotated[
+        list[str] | None,
+        typer.Option(help="Also random variants of this shipped scenario (repeatable)."),
+    ] = None,
+    n_variants: Annotated[int, typer.Option(min=1, help="Variants per --variants name.")] = 100,
+    variant_seed: Annotated[int, typer.Option(min=0, help="First variant seed.")] = 0,
     experiment: Annotated[
         Path | None,
         typer.Option(help="Experiment YAML whose env_kwargs the policy trains with."),
@@ -26,13 +32,17 @@ def command(
 ) -> None:
     """Collect (observation, margin-optimal action) pairs; see dcm_gym.training.imitation."""
     from dcm_gym.errors import DcmGymError
+    from dcm_gym.scenarios.variants import variants as make_variants
     from dcm_gym.training.config import load_experiment_config
     from dcm_gym.training.imitation import collect_demonstrations_parallel
 
     try:
         settings = load_experiment_config(experiment)
+        items: list = list(range(seed, seed + count))
+        for name in variants or []:
+            items += make_variants(name, n_variants, seed=variant_seed)
         data = collect_demonstrations_parallel(
-            range(seed, seed + count),
+            items,
             settings.env_kwargs,
             max_evaluations=max_evaluations,
             workers=workers,

@@ -9,7 +9,8 @@ action that moves ``V_ini`` to the margin-optimal placement of
 so that a close enough prediction is still feasible.
 
 Demonstrations are stored as ``.npz`` (``observations``, ``actions``, ``margins``, ``costs``,
-``seeds``) and collected only from training-split seeds.
+``seeds``, ``names``) and collected only from training splits: generator seeds below
+``HELD_OUT_SEED_START`` and scenario variants with seeds below ``VARIANT_HELD_OUT_START``.
 """
 
 from __future__ import annotations
@@ -34,17 +35,18 @@ _KEYS = ("observations", "actions", "margins", "costs", "seeds")
 
 
 def collect_demonstrations(
-    seeds: Sequence[int],
+    seeds: Sequence,
     env_kwargs: dict[str, Any] | None = None,
     *,
     max_evaluations: int = 1000,
     out: str | Path | None = None,
     progress: bool = True,
 ) -> dict[str, np.ndarray]:
-    """Margin-optimal target actions for generated training scenarios.
+    """Margin-optimal target actions for training scenarios.
 
     Args:
-        seeds: generator seeds, all in the training split.
+        seeds: generator seeds of the training split, and/or Scenario objects (for example
+            training variants of :func:`dcm_gym.scenarios.variants.variants`).
         env_kwargs: :class:`VrpPlacementEnv` arguments of the policy (``max_step`` must be at
             least ``region_half_extents`` so that one step reaches the whole box).
         max_evaluations: margin evaluations of each :func:`robust_placement`.
@@ -53,24 +55,35 @@ def collect_demonstrations(
 
     Returns:
         ``observations`` (k, obs), ``actions`` (k, act) in [-1, 1], ``margins`` (k,) the worst
-        margin reached, ``costs`` (k,) g of the target, ``seeds`` (k,).
+        margin reached, ``costs`` (k,) g of the target, ``seeds`` (k,) (-1 for a Scenario
+        given as such) and ``names`` (k,) the scenario names.
 
     Raises:
-        InvalidArgumentError: no seeds, a held-out seed, or a step too short for the box.
+        InvalidArgumentError: nothing to collect, a held-out seed or scenario, or a step too
+            short for the box.
     """
     from tqdm.auto import tqdm
 
     from dcm_gym import scenarios
     from dcm_gym.envs.vrp_placement import VrpPlacementEnv
     from dcm_gym.planning.robust import robust_placement
+    from dcm_gym.scenarios.variants import VARIANT_HELD_OUT_START
 
-    seeds = [int(s) for s in seeds]
-    if not seeds:
-        raise InvalidArgumentError("seeds: at least one training seed is needed")
-    if max(seeds) >= scenarios.HELD_OUT_SEED_START or min(seeds) < 0:
-        raise InvalidArgumentError(
-            f"seeds: must lie in the training split [0, {scenarios.HELD_OUT_SEED_START})"
-        )
+    items = [s if isinstance(s, scenarios.Scenario) else int(s) for s in seeds]
+    if not items:
+        raise InvalidArgumentError("seeds: at least one training seed or scenario is needed")
+    for item in items:
+        if isinstance(item, int):
+            held_out = item >= scenarios.HELD_OUT_SEED_START or item < 0
+        else:
+            limit = VARIANT_HELD_OUT_START if "~" in item.name else scenarios.HELD_OUT_SEED_START
+            held_out = item.seed is not None and item.seed >= limit
+        if held_out:
+            raise InvalidArgumentError(
+                f"seeds: {item if isinstance(item, int) else item.name!r} is not in a training "
+                f"split (generator seeds [0, {scenarios.HELD_OUT_SEED_START}), variant seeds "
+                f"[0, {VARIANT_HELD_OUT_START}))"
+            )
     kwargs = dict(env_kwargs or {})
     kwargs.pop("max_episode_steps", None)
     for key in ("scenario", "n_scenarios", "split_seed"):
@@ -82,9 +95,12 @@ def collect_demonstrations(
             f"got {env.max_step.tolist()} < {env.region_half_extents.tolist()}"
         )
     generator_kwargs = kwargs.get("generator_kwargs") or {}
-    rows: dict[str, list] = {key: [] for key in _KEYS}
-    for seed in tqdm(seeds, desc="demonstrations", disable=not progress):
-        scenario = scenarios.generate(seed, **generator_kwargs)
+    rows: dict[str, list] = {key: [] for key in _KEYS + ("names",)}
+    for item in tqdm(items, desc="demonstrations", disable=not progress):
+        if isinstance(item, int):
+            scenario = scenarios.generate(item, **generator_kwargs)
+        else:
+            scenario = item
         observation, _ = env.reset(options={"scenario": scenario})
         entry = env._current
         placement = robust_placement(
@@ -101,7 +117,8 @@ def collect_demonstrations(
         rows["actions"].append(np.clip(action, -1.0, 1.0))
         rows["margins"].append(float(np.max(placement.margins)))
         rows["costs"].append(placement.cost)
-        rows["seeds"].append(seed)
+        rows["seeds"].append(item if isinstance(item, int) else -1)
+        rows["names"].append(str(scenario.name))
     env.close()
     data = {
         "observations": np.asarray(rows["observations"], dtype=np.float32),
@@ -109,6 +126,7 @@ def collect_demonstrations(
         "margins": np.asarray(rows["margins"], dtype=np.float64),
         "costs": np.asarray(rows["costs"], dtype=np.float64),
         "seeds": np.asarray(rows["seeds"], dtype=np.int64),
+        "names": np.asarray(rows["names"], dtype=str),
     }
     if out is not None:
         Path(out).parent.mkdir(parents=True, exist_ok=True)
@@ -138,7 +156,9 @@ def collect_demonstrations_parallel(
 
     from tqdm.auto import tqdm
 
-    seeds = [int(s) for s in seeds]
+    from dcm_gym.scenarios import Scenario
+
+    seeds = [s if isinstance(s, Scenario) else int(s) for s in seeds]
     if int(workers) < 1:
         raise InvalidArgumentError(f"workers: must be >= 1, got {workers}")
     if int(chunk_size) < 1:
@@ -166,7 +186,7 @@ def collect_demonstrations_parallel(
             parts.append(future.result())
             bar.update(len(chunk))
         bar.close()
-    data = {key: np.concatenate([p[key] for p in parts]) for key in _KEYS}
+    data = {key: np.concatenate([p[key] for p in parts]) for key in _KEYS + ("names",)}
     if out is not None:
         Path(out).parent.mkdir(parents=True, exist_ok=True)
         np.savez_compressed(out, **data)
@@ -181,7 +201,7 @@ def load_demonstrations(paths: str | Path | Sequence[str | Path]) -> dict[str, n
     """
     if isinstance(paths, str | Path):
         paths = [paths]
-    parts: dict[str, list[np.ndarray]] = {key: [] for key in _KEYS}
+    parts: dict[str, list[np.ndarray]] = {key: [] for key in _KEYS + ("names",)}
     for path in paths:
         path = Path(path)
         if not path.is_file():
@@ -192,13 +212,15 @@ def load_demonstrations(paths: str | Path | Sequence[str | Path]) -> dict[str, n
                 raise ConfigError(f"demonstrations: {path} lacks {missing}")
             for key in _KEYS:
                 parts[key].append(np.asarray(data[key]))
+            names = data["names"] if "names" in data else [f"random-{s}" for s in data["seeds"]]
+            parts["names"].append(np.asarray(names, dtype=str))
     if not parts["seeds"]:
         raise ConfigError("demonstrations: no file given")
     try:
         merged = {key: np.concatenate(values) for key, values in parts.items()}
     except ValueError as error:
         raise ConfigError(f"demonstrations: files of different shapes ({error})") from None
-    if len({merged[key].shape[0] for key in _KEYS}) != 1:
+    if len({merged[key].shape[0] for key in merged}) != 1:
         raise ConfigError("demonstrations: arrays of different lengths")
     return merged
 
@@ -217,7 +239,7 @@ def mirror_demonstrations(demonstrations: dict[str, np.ndarray], layout) -> dict
     }
     return {
         key: np.concatenate([demonstrations[key], mirrored.get(key, demonstrations[key])])
-        for key in _KEYS
+        for key in demonstrations
     }
 
 
