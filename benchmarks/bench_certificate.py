@@ -19,7 +19,6 @@ from __future__ import annotations
 import argparse
 import os
 import platform
-import time
 
 import numpy as np
 
@@ -29,14 +28,10 @@ from dcm_gym.planning.certificate import certificate_for
 from dcm_gym.planning.robust import robust_placement
 from dcm_gym.training import load_shipped_policy
 
-
-def median_time(fn, repeat: int) -> float:
-    times = []
-    for _ in range(repeat):
-        start = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - start)
-    return float(np.median(times))
+try:  # run as a script (benchmarks/ on sys.path) or imported as benchmarks.bench_certificate
+    from bench_planning import median_time
+except ImportError:  # pragma: no cover
+    from benchmarks.bench_planning import median_time
 
 
 def main() -> None:

@@ -1,12 +1,16 @@
 # Settings of the policy shipped in dcm_gym/policies/vrp_placement (see docs/results_rl.md):
 #   dcm-gym demonstrations --count 600 --out runs/demonstrations/demonstrations.npz
+#   dcm-gym demonstrations --count 0 --variants toro_hemisphere --variants wall_support \
+#       --variants flat_walk --n-variants 100 --out runs/demonstrations/variants.npz
 #   dcm-gym train --algo ppo --config configs/ppo.yml --experiment configs/experiments/shipped.yml \
 #       --timesteps 4096 --seed 0 --out runs/shipped
 #
 # One-step episodes (a contextual bandit): from the rest VRPs and the scene geometry the policy
 # proposes all waypoints at once, anywhere in the +-0.3 m box around each rest VRP, without
-# evaluating g(V). The actor is first fitted to 600 margin-optimal placements of training
-# scenarios and their mirror images (behaviour cloning, dcm_gym.training.imitation), then
+# evaluating g(V). The actor is first fitted to the margin-optimal placements of 600 generated
+# training scenarios and of 300 random variants of three shipped scenarios (the shipped scenes
+# themselves are never used), with their mirror images (behaviour cloning,
+# dcm_gym.training.imitation), then
 # fine-tuned with PPO on the reward -g(V): small steps (clip 0.1, constant learning rate 3e-5,
 # exploration std 0.08 of the action range). SAC fine-tuning from the same start wrecked the
 # pretrained actor within 500 steps (its critic starts untrained), see docs/results_rl.md.
@@ -29,9 +33,11 @@ hyperparams:                # rl-zoo3 --hyperparams overrides of configs/<algo>.
   clip_range: 0.1
   policy_kwargs: "dict(log_std_init=-2.5, ortho_init=True, activation_fn=nn.Tanh, net_arch=dict(pi=[256, 256], vf=[128, 128]))"
 pretrain:
-  demonstrations: runs/demonstrations/demonstrations.npz
+  demonstrations:
+    - runs/demonstrations/demonstrations.npz
+    - runs/demonstrations/variants.npz
   epochs: 300
-  weight_decay: !!float 1e-4  # L2 on the weights: no held-out failures on validation, vs some
+  weight_decay: !!float 1e-4  # L2 on the weights: fewer validation failures than without
   mirror: true              # add the x-z mirror images of the demonstrations
 eval_freq: 512
 n_eval_episodes: 20
