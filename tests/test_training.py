@@ -300,6 +300,7 @@ def pretrained_run(tmp_path_factory):
 def test_pretraining_run_records_and_evaluates_step_zero(pretrained_run):
     record = yaml.safe_load((pretrained_run / "config.yml").read_text())
     assert record["pretrain"]["n_demonstrations"] == 2  # one scenario and its mirror image
+    assert record["pretrain"]["collected"] == 1
     assert record["pretrain"]["replayed"] == 2 and record["pretrain"]["epochs"] == 20
     assert (pretrained_run / "checkpoints" / "model_0_steps.zip").is_file()
     data = np.load(pretrained_run / "eval" / "evaluations.npz")

@@ -38,6 +38,7 @@ pretrain:
     - runs/demonstrations/variants.npz
   epochs: 300
   weight_decay: !!float 1e-4  # L2 on the weights: fewer validation failures than without
+  certified_only: true      # drop the targets whose hulls are not all feasible (28 of 900)
   mirror: true              # add the x-z mirror images of the demonstrations
 eval_freq: 512
 n_eval_episodes: 20

@@ -114,8 +114,9 @@ class ExperimentConfig:
             with ``demonstrations`` (``.npz`` paths or glob patterns, relative to the working
             directory) and optional ``epochs``, ``batch_size``, ``learning_rate``,
             ``weight_decay``, ``replay`` (SAC: also put the demonstrations in the replay
-            buffer) and ``mirror`` (add the demonstrations' mirror images, see
-            ``mirror_demonstrations``); empty: none.
+            buffer), ``mirror`` (add the demonstrations' mirror images, see
+            ``mirror_demonstrations``) and ``certified_only`` (drop targets the certificate
+            rejects); empty: none.
         raw: the settings exactly as read.
     """
 
@@ -138,6 +139,7 @@ _PRETRAIN_KEYS = {
     "weight_decay",
     "replay",
     "mirror",
+    "certified_only",
 }
 
 
@@ -246,7 +248,7 @@ def load_experiment_config(path: str | Path | None) -> ExperimentConfig:
                 raise ConfigError(f"{where}: pretrain: {key}: expected a number >= 0")
             if low is not None and value <= low:
                 raise ConfigError(f"{where}: pretrain: {key}: expected a number > {low}")
-        for key in ("replay", "mirror"):
+        for key in ("replay", "mirror", "certified_only"):
             if not isinstance(pretrain.get(key, False), bool):
                 raise ConfigError(f"{where}: pretrain: {key}: expected true or false")
     for key in ("eval_freq", "n_eval_episodes", "checkpoint_freq"):

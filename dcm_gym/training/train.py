@@ -271,8 +271,10 @@ def _pretrain(model, normalizer, settings: ExperimentConfig, run_dir: Path, seed
 
     Saves the pretrained policy as the 0-step checkpoint (``checkpoints/model_0_steps.zip``
     and its VecNormalize statistics), so it can be compared with and exported like any other.
-    With ``replay: true`` (SAC), the demonstrations also enter the replay buffer as one-step
-    transitions with their reward ``-g`` of the target.
+    With ``certified_only: true`` only demonstrations whose target passed the certificate
+    (worst margin <= 0, so g = 0) are kept. With ``replay: true`` (SAC), the demonstrations
+    also enter the replay buffer as one-step transitions with their reward ``-g`` of the
+    target.
     """
     import glob
 
@@ -289,6 +291,10 @@ def _pretrain(model, normalizer, settings: ExperimentConfig, run_dir: Path, seed
     patterns = [patterns] if isinstance(patterns, str) else list(patterns)
     files = sorted({f for p in patterns for f in (glob.glob(p) or [p])})
     demonstrations = load_demonstrations(files)
+    collected = int(len(demonstrations["seeds"]))
+    if options.get("certified_only", False):  # targets whose hulls are all feasible
+        keep = demonstrations["margins"] <= 0.0
+        demonstrations = {key: value[keep] for key, value in demonstrations.items()}
     if options.get("mirror", False):
         layout = model.get_env().get_attr("layout", indices=[0])[0]
         demonstrations = mirror_demonstrations(demonstrations, layout)
@@ -326,6 +332,7 @@ def _pretrain(model, normalizer, settings: ExperimentConfig, run_dir: Path, seed
         normalizer.save(str(checkpoints / "model_vecnormalize_0_steps.pkl"))
     return {
         "files": [str(f) for f in files],
+        "collected": collected,
         "n_demonstrations": int(len(demonstrations["seeds"])),
         "seeds": [int(demonstrations["seeds"].min()), int(demonstrations["seeds"].max())],
         "epochs": len(losses),
