@@ -5,6 +5,8 @@
   Section VI case), ``flat_walk``, ``stairs_up`` and ``wall_support``.
 - :func:`generate`, :func:`training`, :func:`held_out`: random hand-supported multi-contact
   sequences over uneven terrain, with disjoint training and held-out seed ranges.
+- :func:`variants` (in :mod:`dcm_gym.scenarios.variants`): seeded random variants of a
+  scenario, its contacts moved and tilted a little.
 - :class:`Scenario` and the YAML schema (:mod:`dcm_gym.scenarios.scenario`).
 """
 
@@ -29,6 +31,7 @@ from dcm_gym.scenarios.scenario import (
     scenario_from_yaml,
     scenario_to_dict,
 )
+from dcm_gym.scenarios.variants import VARIANT_HELD_OUT_START, variant, variants
 
 __all__ = [
     "HELD_OUT_SEED_START",
@@ -46,6 +49,9 @@ __all__ = [
     "scenario_to_dict",
     "training",
     "training_seeds",
+    "VARIANT_HELD_OUT_START",
+    "variant",
+    "variants",
 ]
 
 

@@ -164,6 +164,8 @@ def contact_frame(normal, yaw: float = 0.0) -> np.ndarray:
         up = np.array([0.0, 0.0, 1.0])
         x = up - z * (up @ z)
     x /= np.linalg.norm(x)
+    x -= z * (x @ z)  # second Gram-Schmidt pass: the first loses digits when x is short
+    x /= np.linalg.norm(x)
     y = np.cross(z, x)
     return np.column_stack([x, y, z])
 

@@ -3,9 +3,9 @@ env_id: dcm_gym/VrpPlacement-v0
 seed: 0
 timesteps: 4096
 n_envs: 4
-train_seconds: 122.48
-commit: 1fa0ffacf33162b247af8f101e86bb2b660430e4
-created: '2026-12-13T13:57:08+00:00'
+train_seconds: 121.45
+commit: 5d63cc856ffef692a49d0f67862232c29238c566-dirty
+created: '2026-12-13T14:31:39+00:00'
 command: dcm-gym train --algo ppo --config configs/ppo.yml --timesteps 4096 --seed
   0 --experiment configs/experiments/shipped.yml
 agent_config_file: configs/ppo.yml
@@ -50,9 +50,12 @@ experiment:
     policy_kwargs: dict(log_std_init=-2.5, ortho_init=True, activation_fn=nn.Tanh,
       net_arch=dict(pi=[256, 256], vf=[128, 128]))
   pretrain:
-    demonstrations: runs/demonstrations/demonstrations.npz
+    demonstrations:
+    - runs/demonstrations/demonstrations.npz
+    - runs/demonstrations/variants.npz
     epochs: 300
     weight_decay: 0.0001
+    certified_only: true
     mirror: true
   eval_freq: 512
   n_eval_episodes: 20
@@ -71,17 +74,19 @@ versions:
 pretrain:
   files:
   - runs/demonstrations/demonstrations.npz
-  n_demonstrations: 1200
+  - runs/demonstrations/variants.npz
+  collected: 900
+  n_demonstrations: 1744
   seeds:
-  - 0
+  - -1
   - 599
   epochs: 300
-  final_loss: 0.001963284953186909
-  seconds: 23.96
+  final_loss: 0.00266524477767835
+  seconds: 35.66
   replayed: 0
 selected_checkpoint: 0
 selection: 'EvalCallback best mean reward (deterministic) on the eval env {''scenario'':
   ''held_out'', ''n_scenarios'': 20, ''split_seed'': 1000, ''max_episode_steps'':
   1, ''max_step'': 0.3}; mean g by step: 0: -0.000, 512: -0.000, 1024: -0.000, 1536:
-  0.001, 2048: -0.000, 2560: 0.001, 3072: 0.001, 3584: -0.000, 4096: -0.000'
+  0.001, 2048: -0.000, 2560: 0.002, 3072: 0.001, 3584: -0.000, 4096: -0.000'
 run_folder: runs/shipped
