@@ -143,3 +143,13 @@ def test_robust_placement_gets_a_margin_inside_the_box():
         robust_placement(scenario, rest, region=0.0)
     with pytest.raises(InvalidArgumentError, match="max_evaluations"):
         robust_placement(scenario, rest, max_evaluations=0)
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.integers(0, 2**31 - 1), st.floats(0.0, 0.12))
+def test_certificate_matches_g_at_random_waypoints(seed, scale):
+    """Property: margins <= 0 exactly where every hull point is feasible (toro_hemisphere)."""
+    scenario, model, certificate, rest = _prepared("toro_hemisphere")
+    V = rest + np.random.default_rng(seed).normal(0.0, scale, rest.shape)
+    fractions = model.evaluate(V).feasible_fractions
+    np.testing.assert_array_equal(certificate.waypoint_margins(V) <= 0.0, fractions == 1.0)
