@@ -3,9 +3,9 @@ env_id: dcm_gym/VrpPlacement-v0
 seed: 0
 timesteps: 4096
 n_envs: 4
-train_seconds: 121.45
-commit: 5d63cc856ffef692a49d0f67862232c29238c566-dirty
-created: '2026-12-13T14:31:39+00:00'
+train_seconds: 124.83
+commit: 71c3e6a3eb46ecf16907bdb11b23a544282867dc
+created: '2026-12-13T14:45:03+00:00'
 command: dcm-gym train --algo ppo --config configs/ppo.yml --timesteps 4096 --seed
   0 --experiment configs/experiments/shipped.yml
 agent_config_file: configs/ppo.yml
@@ -82,7 +82,7 @@ pretrain:
   - 599
   epochs: 300
   final_loss: 0.00266524477767835
-  seconds: 35.66
+  seconds: 36.08
   replayed: 0
 selected_checkpoint: 0
 selection: 'EvalCallback best mean reward (deterministic) on the eval env {''scenario'':
