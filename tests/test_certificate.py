@@ -153,3 +153,21 @@ def test_certificate_matches_g_at_random_waypoints(seed, scale):
     V = rest + np.random.default_rng(seed).normal(0.0, scale, rest.shape)
     fractions = model.evaluate(V).feasible_fractions
     np.testing.assert_array_equal(certificate.waypoint_margins(V) <= 0.0, fractions == 1.0)
+
+
+def test_stances_without_a_polytope_are_checked_point_by_point():
+    scenario = scenarios.load("toro_hemisphere")
+    model = planning.CostModel(scenario)
+    group = len(model._stance_groups) - 1  # the last stance's hulls are partly infeasible
+    stance = model._stance_groups[group][0]  # as if its polytope could not be built
+    model._fused_by_stance[stance] = None
+    model._fused[group] = None
+    certificate = FeasibilityCertificate(model)
+    rest = planning.initial_waypoints(scenario)
+    rng = np.random.default_rng(4)
+    answers = set()
+    for V in [rest] + [rest + rng.normal(0.0, 0.04, rest.shape) for _ in range(8)]:
+        fractions = model.evaluate(V).feasible_fractions
+        np.testing.assert_array_equal(certificate.waypoint_margins(V) <= 0.0, fractions == 1.0)
+        answers.update(bool(f == 1.0) for f in fractions[model._stance_groups[group][1]])
+    assert answers == {True, False}

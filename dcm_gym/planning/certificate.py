@@ -20,7 +20,7 @@ Reach limits are not convex in q (the lower limit keeps q outside a ball), so th
 checked on the points themselves, which costs one distance per point and contact.
 
 ``waypoint_margins`` returns, per waypoint, the worst normalized violation: ``<= 0`` exactly
-when every point of ``Q_i`` passes (up to ``safety``), so ``certify(V)`` is ``g(V) == 0``. The
+when every point of ``Q_i`` passes (up to :data:`SAFETY`), so ``certify(V)`` is ``g(V) == 0``. The
 margins are continuous in V, unlike the feasible fractions of (38), which makes them a useful
 signal for an optimizer or a policy.
 """
@@ -153,8 +153,9 @@ class FeasibilityCertificate:
         The wrench part is the largest polytope row over ``Q_i`` minus the tolerance, in units
         of the robot's weight (the rows' scale); the reach part is the largest distance outside
         ``[low, high]`` over points and contacts, in m. The larger of the two, plus
-        :data:`SAFETY`, is returned. A stance without a polytope adds ``0`` when every point
-        passes the model's own check and ``1.0`` otherwise.
+        :data:`SAFETY`, is returned. For a stance without a polytope the wrench part is tested
+        point by point with the model's own check: no term when every point passes, ``1.0``
+        otherwise.
 
         Args:
             V: VRP waypoints (n, 3), m.
