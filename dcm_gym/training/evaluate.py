@@ -371,9 +371,19 @@ def _figures(out: Path, rows, summary, policy) -> list[str]:
 
     if policy is not None:
         logs = read_monitor_logs(policy.path)
-        if logs:
-            figure = Figure(figsize=(6, 3.5), dpi=110)
-            axes = figure.subplots()
+        found = [
+            f
+            for f in (
+                Path(policy.path) / "evaluations.npz",
+                Path(policy.path) / "eval" / "evaluations.npz",
+            )
+            if f.is_file()
+        ]  # an exported policy folder, or a training run folder
+        validation = np.load(found[0]) if found else None
+        if logs or validation is not None:
+            figure = Figure(figsize=(10 if validation is not None else 6, 3.5), dpi=110)
+            panels = figure.subplots(1, 2 if validation is not None else 1, squeeze=False)[0]
+            axes = panels[0]
             for index, log in enumerate(logs):
                 steps = np.cumsum(log["l"])
                 window = max(1, min(50, len(log["r"]) // 10))
@@ -382,6 +392,18 @@ def _figures(out: Path, rows, summary, policy) -> list[str]:
             axes.set_xlabel("environment steps (per training env)")
             axes.set_ylabel("episode return (sum of -g)")
             axes.set_title(f"training curves ({len(logs)} Monitor logs)", fontsize=9)
+            if validation is not None:
+                axes = panels[1]
+                mean_g = -validation["results"].mean(axis=1)
+                axes.plot(validation["timesteps"], mean_g, "o-", color="C3", markersize=3)
+                selected = policy.record.get("selected_checkpoint")
+                if selected is not None and selected in set(validation["timesteps"].tolist()):
+                    at = int(np.flatnonzero(validation["timesteps"] == selected)[0])
+                    axes.plot([selected], [mean_g[at]], "k*", markersize=10, label="shipped")
+                    axes.legend(fontsize=7)
+                axes.set_xlabel("environment steps (0: after pretraining)")
+                axes.set_ylabel("mean g, deterministic")
+                axes.set_title("EvalCallback on validation scenarios", fontsize=9)
             figure.tight_layout()
             figure.savefig(out / "training_curves.png")
             written.append(str(out / "training_curves.png"))
