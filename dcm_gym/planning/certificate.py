@@ -32,6 +32,7 @@ import weakref
 import numpy as np
 
 from dcm_gym.errors import InvalidArgumentError
+from dcm_gym.planning.cost import stance_reach
 
 __all__ = ["FeasibilityCertificate", "bounded_simplex_support", "certificate_for"]
 
@@ -122,8 +123,6 @@ class FeasibilityCertificate:
             if table is not None:
                 width = sum(Ab.shape[1] for Ab in table[0]) + 2 * table[2].size
                 row_owner += [np.repeat(waypoints, width)]
-            contacts = list(model.scenario.stances[s].contacts)
-            reach = model.robot.reach
             self._groups.append(
                 {
                     "stance": s,
@@ -131,10 +130,7 @@ class FeasibilityCertificate:
                     "rows": rows,
                     "starts": np.searchsorted(model._all_owner[rows], waypoints),
                     "table": table,
-                    "positions_T": np.array([c.position for c in contacts], dtype=float).T,
-                    "positions_sq": np.sum(np.array([c.position for c in contacts]) ** 2, 1),
-                    "low": np.array([reach[c.kind][0] for c in contacts]),
-                    "high": np.array([reach[c.kind][1] for c in contacts]),
+                    **stance_reach(model.scenario.stances[s], model.robot.reach),
                 }
             )
 

@@ -188,8 +188,6 @@ class CostModel:
             return None
         if not np.isclose(float(polytope.weight), self.robot.weight, rtol=1e-12, atol=0.0):
             return None
-        reach = self.robot.reach
-        contacts = list(stance.contacts)
         # the rows test the normalized wrench about p_ref, w_ref = T w0, where w0 = [f; q x f]/mg
         # is the wrench about the world origin: tau_ref = q x f - p_ref x f, torques over L.
         ref = np.asarray(polytope.reference, dtype=np.float64)
@@ -199,17 +197,17 @@ class CostModel:
         T[3:, :] /= scale
         A, b = np.asarray(polytope.A, dtype=np.float64), np.asarray(polytope.b, dtype=np.float64)
         E, e = np.asarray(polytope.E, dtype=np.float64), np.asarray(polytope.e, dtype=np.float64)
-        positions = np.array([c.position for c in contacts])
+        reach = stance_reach(stance, self.robot.reach)
         return {
             # augmented rows: [w0, -1] @ [(A T)^T; b] = A w_ref - b in one product
             "Ab": np.ascontiguousarray(np.vstack([(A @ T).T, b[None, :]])),
             "b": b,
             "E": np.ascontiguousarray((E @ T).T),
             "e": e,
-            "positions_T": np.ascontiguousarray(positions.T),
-            "positions_sq": np.sum(positions**2, axis=1),
-            "low_sq": np.array([reach[c.kind][0] for c in contacts]) ** 2,
-            "high_sq": np.array([reach[c.kind][1] for c in contacts]) ** 2,
+            "positions_T": reach["positions_T"],
+            "positions_sq": reach["positions_sq"],
+            "low_sq": reach["low"] ** 2,
+            "high_sq": reach["high"] ** 2,
         }
 
     # ------------------------------------------------------------------ helpers
@@ -373,6 +371,26 @@ class CostModel:
             wrenches,
             backend=_FEASIBILITY_BACKEND[self.backend] if backend is None else backend,
         ).astype(np.float64)
+
+
+def stance_reach(stance, reach) -> dict[str, np.ndarray]:
+    """A stance's contact positions and reach limits, as the CoM distance tests use them.
+
+    Args:
+        stance: the stance (its ``contacts``, each with ``position`` and ``kind``).
+        reach: the robot's ``{kind: (low, high)}`` CoM-to-contact distance limits, m.
+
+    Returns:
+        ``positions_T`` (3, c), ``positions_sq`` (c,) squared norms, ``low`` and ``high`` (c,).
+    """
+    contacts = list(stance.contacts)
+    positions = np.array([c.position for c in contacts], dtype=np.float64).reshape(-1, 3)
+    return {
+        "positions_T": np.ascontiguousarray(positions.T),
+        "positions_sq": np.sum(positions**2, axis=1),
+        "low": np.array([reach[c.kind][0] for c in contacts], dtype=np.float64),
+        "high": np.array([reach[c.kind][1] for c in contacts], dtype=np.float64),
+    }
 
 
 def _uniform_hull_samples(points: np.ndarray, count: int, rng: np.random.Generator) -> np.ndarray:

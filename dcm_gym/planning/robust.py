@@ -75,7 +75,7 @@ def robust_placement(
         InvalidArgumentError: non-positive region or budget, negative weight or cap.
         ShapeError, NonFiniteError: bad V0.
     """
-    from dcm_gym.planning.certificate import FeasibilityCertificate
+    from dcm_gym.planning.certificate import certificate_for
     from dcm_gym.planning.cost import cost_model as default_model
     from dcm_gym.planning.initial import initial_waypoints
 
@@ -86,14 +86,16 @@ def robust_placement(
     if weight < 0.0 or cap < 0.0:
         raise InvalidArgumentError(f"weight, cap: must be >= 0, got {weight}, {cap}")
     model = default_model(scenario) if cost_model is None else cost_model
-    certificate = FeasibilityCertificate(model)
+    certificate = certificate_for(model)
     V0 = initial_waypoints(scenario) if V0 is None else as_float_array("V0", V0, (model.n, 3))
     low, high = V0 - region, V0 + region
     shape = V0.shape
 
-    def objective(x: np.ndarray) -> float:
-        margins = certificate.waypoint_margins(np.clip(x.reshape(shape), low, high))
+    def h(margins: np.ndarray) -> float:
         return float(np.max(margins) + weight * np.mean(np.maximum(margins, -cap)))
+
+    def objective(x: np.ndarray) -> float:
+        return h(certificate.waypoint_margins(np.clip(x.reshape(shape), low, high)))
 
     start = time.perf_counter()
     result = minimize(
@@ -108,7 +110,7 @@ def robust_placement(
     return RobustPlacement(
         V=V,
         margins=margins,
-        objective=float(np.max(margins) + weight * np.mean(np.maximum(margins, -cap))),
+        objective=h(margins),
         cost=float(model.cost(V)),
         evaluations=int(result.nfev),
         seconds=seconds,

@@ -31,7 +31,8 @@ __all__ = [
     "pretrain_policy",
 ]
 
-_KEYS = ("observations", "actions", "margins", "costs", "seeds")
+_KEYS = ("observations", "actions", "margins", "costs", "seeds")  # required in a file
+_ALL_KEYS = _KEYS + ("names",)  # ``names`` is filled in for files written without it
 
 
 def collect_demonstrations(
@@ -95,7 +96,7 @@ def collect_demonstrations(
             f"got {env.max_step.tolist()} < {env.region_half_extents.tolist()}"
         )
     generator_kwargs = kwargs.get("generator_kwargs") or {}
-    rows: dict[str, list] = {key: [] for key in _KEYS + ("names",)}
+    rows: dict[str, list] = {key: [] for key in _ALL_KEYS}
     for item in tqdm(items, desc="demonstrations", disable=not progress):
         if isinstance(item, int):
             scenario = scenarios.generate(item, **generator_kwargs)
@@ -128,10 +129,14 @@ def collect_demonstrations(
         "seeds": np.asarray(rows["seeds"], dtype=np.int64),
         "names": np.asarray(rows["names"], dtype=str),
     }
+    _save(data, out)
+    return data
+
+
+def _save(data: dict[str, np.ndarray], out: str | Path | None) -> None:
     if out is not None:
         Path(out).parent.mkdir(parents=True, exist_ok=True)
         np.savez_compressed(out, **data)
-    return data
 
 
 def collect_demonstrations_parallel(
@@ -186,10 +191,8 @@ def collect_demonstrations_parallel(
             parts.append(future.result())
             bar.update(len(chunk))
         bar.close()
-    data = {key: np.concatenate([p[key] for p in parts]) for key in _KEYS + ("names",)}
-    if out is not None:
-        Path(out).parent.mkdir(parents=True, exist_ok=True)
-        np.savez_compressed(out, **data)
+    data = {key: np.concatenate([p[key] for p in parts]) for key in _ALL_KEYS}
+    _save(data, out)
     return data
 
 
@@ -201,7 +204,7 @@ def load_demonstrations(paths: str | Path | Sequence[str | Path]) -> dict[str, n
     """
     if isinstance(paths, str | Path):
         paths = [paths]
-    parts: dict[str, list[np.ndarray]] = {key: [] for key in _KEYS + ("names",)}
+    parts: dict[str, list[np.ndarray]] = {key: [] for key in _ALL_KEYS}
     for path in paths:
         path = Path(path)
         if not path.is_file():

@@ -173,17 +173,17 @@ class TrainedPolicy:
         initial_cost = float(info["g"])
         model = env.unwrapped._current.cost_model
         proposal = env.unwrapped.waypoints_after(self.act(observation))
-        evaluations = 0
+        V, evaluations = proposal, 0
         certified = bool(check) and certificate_for(model).certify(proposal)
-        proposal_cost = 0.0 if certified else None
-        V = proposal
-        if check and not certified:
+        if certified:
+            proposal_cost = 0.0
+        elif check:  # rejected: one g(V) decides between the proposal and V_ini
             proposal_cost = model.cost(proposal)
             evaluations = 1
             if proposal_cost >= initial_cost:
                 V = info["V"]
         seconds = time.perf_counter() - start
-        if proposal_cost is None:  # unchecked: g of the proposal for the record only
+        if not check:  # g of the unchecked proposal, for the record only
             proposal_cost = model.cost(proposal)
         cost = min(proposal_cost, initial_cost) if check else proposal_cost
         return PlacementResult(

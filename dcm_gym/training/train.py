@@ -229,11 +229,8 @@ def train(
         count,
         seconds,
         commit,
+        pretrained,
     )
-    if pretrained is not None:
-        record = yaml.safe_load(config_path.read_text())
-        record["pretrain"] = pretrained
-        config_path.write_text(yaml.safe_dump(record, sort_keys=False))
     env.close()
     for callback in callbacks:
         if isinstance(callback, EvalCallback):
@@ -248,11 +245,6 @@ def train(
     )
 
 
-def _evaluate_at_start(callback) -> None:
-    """Evaluate once before the first step (timestep 0: the pretrained policy)."""
-    callback._on_step()  # n_calls is 0 here, so EvalCallback evaluates and logs timestep 0
-
-
 def _make_pretrained_eval_callback():
     from stable_baselines3.common.callbacks import EvalCallback
 
@@ -261,7 +253,7 @@ def _make_pretrained_eval_callback():
 
         def _on_training_start(self) -> None:
             super()._on_training_start()
-            _evaluate_at_start(self)
+            self._on_step()  # n_calls is 0 here, so EvalCallback evaluates and logs step 0
 
     return PretrainedEvalCallback
 
@@ -373,6 +365,7 @@ def _write_record(
     n_envs: int,
     seconds: float,
     commit: str,
+    pretrained: dict | None = None,
 ) -> None:
     import gymnasium
     import stable_baselines3
@@ -405,4 +398,6 @@ def _write_record(
             "torch": str(torch.__version__),
         },
     }
+    if pretrained is not None:
+        record["pretrain"] = pretrained
     path.write_text(yaml.safe_dump(record, sort_keys=False))
