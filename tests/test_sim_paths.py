@@ -1,37 +1,145 @@
-"""Swing paths of the whole-body controller: end points, smooth ends, apex height."""
+"""Limb paths of dcm_gym.sim.limbs: end points, smooth ends, straight approach, clearance.
+
+The clearance truth is an independent closed form: the distance between the end box (an
+oriented box) and a sphere, from the sphere centre clamped into the box frame, not PyBullet's
+closest-point queries that the planner itself uses.
+"""
 
 import numpy as np
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from dcm_gym.sim.controller import swing_point
+pytest.importorskip("pybullet")
 
-coordinate = st.floats(-1.0, 1.0, allow_nan=False)
-point = st.tuples(coordinate, coordinate, st.floats(0.0, 0.5, allow_nan=False))
+from dcm_gym.contacts import Contact  # noqa: E402
+from dcm_gym.sim import Humanoid, HumanoidSpec, Simulation  # noqa: E402
+from dcm_gym.sim.limbs import LimbPlanner, interpolate_rotation  # noqa: E402
 
 
-@settings(max_examples=30, deadline=None)
-@given(point, point, st.floats(0.0, 0.3), st.sampled_from([0.15, 0.3]))
-def test_swing_path_ends_smoothly_and_clears_its_apex(p0, p1, height, rise):
-    p0, p1 = np.array(p0), np.array(p1)
-    np.testing.assert_allclose(swing_point(p0, p1, height, 0.0, rise), p0, atol=1e-12)
-    np.testing.assert_allclose(swing_point(p0, p1, height, 1.0, rise), p1, atol=1e-12)
-    # zero velocity at both ends (one-sided differences of the closed form)
-    h = 1e-4
-    for tau, sign in ((0.0, 1.0), (1.0, -1.0)):
-        step = swing_point(p0, p1, height, tau + sign * h, rise) - swing_point(
-            p0, p1, height, tau, rise
+def _world(sphere_centre=None, radius=0.15):
+    sim = Simulation()
+    sim.add_ground()
+    if sphere_centre is not None:
+        sim.add_sphere("obstacle", sphere_centre, radius)
+    humanoid = Humanoid(sim, HumanoidSpec.from_robot(76.0, 0.9))
+    spec = humanoid.spec
+    q = np.zeros(humanoid.n_joints)
+    base = np.array([0.0, 0.0, spec.hip_height + spec.torso_offset])
+    humanoid.reset_configuration(base, q)
+    return sim, humanoid
+
+
+def _box_sphere_distance(point, rotation, half, centre, radius):
+    """Signed distance of an end box (contact-face centre ``point``) to a sphere."""
+    box_centre = point + half[2] * rotation[:, 2]
+    local = rotation.T @ (np.asarray(centre) - box_centre)
+    clamped = np.clip(local, -half, half)
+    return float(np.linalg.norm(local - clamped)) - radius
+
+
+def _foot_contact(position):
+    return Contact(position, np.eye(3), half_extents=(0.11, 0.05), friction=0.7, kind="foot")
+
+
+def _sample(path, count=400):
+    times = np.linspace(path.start, path.end, count)
+    return times, [path.pose(t) for t in times]
+
+
+def test_path_starts_at_the_limb_ends_in_the_target_and_approaches_along_the_normal():
+    sim, humanoid = _world()
+    try:
+        state = humanoid.read_state()
+        start, _ = humanoid.end_pose(state, "right_leg")
+        origin = _foot_contact(start)
+        target = _foot_contact([0.5, -0.1, 0.0])
+        planner = LimbPlanner(sim, humanoid, approach=0.06)
+        path = planner.plan("right_leg", state, 1.0, 1.8, target, origin, press_depth=0.004)
+        p0, v0, r0 = path.pose(1.0)
+        p1, v1, r1 = path.pose(1.8)
+        np.testing.assert_allclose(p0, start, atol=1e-9)
+        np.testing.assert_allclose(p1, [0.5, -0.1, -0.004], atol=1e-9)
+        assert np.linalg.norm(v0) < 1e-3 and np.linalg.norm(v1) < 1e-3  # min-jerk ends
+        np.testing.assert_allclose(r1, np.eye(3), atol=1e-9)
+        # the last 6 cm run straight down the normal, above the target
+        times, poses = _sample(path)
+        late = [p for t, (p, _, _) in zip(times, poses, strict=True) if p[2] < 0.055 and t > 1.4]
+        assert late and all(np.linalg.norm(p[:2] - [0.5, -0.1]) < 1e-6 for p in late)
+        # the path clears the ground in its middle (the swing lifts the foot)
+        middle = [p[2] for t, (p, _, _) in zip(times, poses, strict=True) if 1.25 < t < 1.55]
+        assert min(middle) > 0.03
+    finally:
+        sim.close()
+
+
+def test_path_over_the_hemisphere_keeps_its_clearance():
+    centre, radius = np.array([0.33, -0.1, 0.0]), 0.15
+    sim, humanoid = _world(centre, radius)
+    try:
+        state = humanoid.read_state()
+        start, _ = humanoid.end_pose(state, "right_leg")
+        origin = _foot_contact(start)
+        target = _foot_contact([0.62, -0.1, 0.0])
+        half = np.asarray(humanoid.limbs["right_leg"].end_half_extents)
+        planner = LimbPlanner(sim, humanoid, clearance=0.05)
+        path = planner.plan("right_leg", state, 0.0, 0.8, target, origin)
+        assert path.clear
+        _, poses = _sample(path, 800)
+        distances = np.array(
+            [_box_sphere_distance(p, r, half, centre, radius) for p, _, r in poses]
         )
-        assert np.all(np.abs(step) / h < 1e-3 * (1.0 + np.abs(p1 - p0).max() + height))
-    # between 5 % and 95 % of the horizontal way the end is at the apex height
-    taus = np.linspace(0.0, 1.0, 201)
-    path = np.array([swing_point(p0, p1, height, t, rise) for t in taus])
-    top = max(p0[2], p1[2]) + height
-    span = p1[:2] - p0[:2]
-    if span @ span > 1e-12:
-        share = (path[:, :2] - p0[:2]) @ span / (span @ span)
-        middle = (share > 0.05) & (share < 0.95)
-        assert np.all(path[middle, 2] >= top - 1e-9)
-        # horizontal progress is monotone from p0 to p1
-        assert np.all(np.diff(share) >= -1e-12)
-    assert np.all(path[:, 2] <= top + 1e-12)
+        assert distances.min() > 0.0  # never touches the hemisphere
+        shares = np.array([path.share(t) for t in np.linspace(0.0, 0.8, 800)])
+        middle = (shares > 0.3) & (shares < 0.7)
+        assert distances[middle].min() > 0.8 * 0.05  # full clearance in the middle (smoothing)
+        # the obstacle is really in the way: without push-out the straight path hits it
+        straight = LimbPlanner(sim, humanoid, clearance=0.05, iterations=0)
+        unplanned = straight.plan("right_leg", state, 0.0, 0.8, target, origin)
+        assert not unplanned.clear
+        _, poses = _sample(unplanned, 800)
+        assert min(_box_sphere_distance(p, r, half, centre, radius) for p, _, r in poses) < 0.0
+    finally:
+        sim.close()
+
+
+@settings(max_examples=12, deadline=None)
+@given(
+    st.floats(0.15, 0.45),
+    st.floats(-0.12, 0.12),
+    st.floats(0.06, 0.16),
+)
+def test_a_path_reported_clear_never_touches_the_obstacle(x, dy, radius):
+    """Property: the planner's ``clear`` flag is truthful against the closed-form distance."""
+    centre = np.array([x, -0.1 + dy, 0.0])
+    sim, humanoid = _world(centre, radius)
+    try:
+        state = humanoid.read_state()
+        start, _ = humanoid.end_pose(state, "right_leg")
+        if _box_sphere_distance(
+            start, np.eye(3), np.asarray(humanoid.limbs["right_leg"].end_half_extents), centre,
+            radius,
+        ) < 0.02:  # fmt: skip
+            return  # the sphere covers the start foot: no path can leave
+        target = _foot_contact([0.65, -0.1, 0.0])
+        if np.linalg.norm(np.array([0.65, -0.1, 0.0]) - centre) < radius + 0.13:
+            return  # the sphere covers the target
+        planner = LimbPlanner(sim, humanoid)
+        path = planner.plan("right_leg", state, 0.0, 0.8, target, _foot_contact(start))
+        half = np.asarray(humanoid.limbs["right_leg"].end_half_extents)
+        _, poses = _sample(path, 500)
+        worst = min(_box_sphere_distance(p, r, half, centre, radius) for p, _, r in poses)
+        if path.clear:
+            assert worst > -1e-3
+    finally:
+        sim.close()
+
+
+def test_rotation_interpolation_reaches_the_target():
+    angle = 2.5
+    end = np.array(
+        [[1.0, 0.0, 0.0], [0.0, np.cos(angle), -np.sin(angle)], [0.0, np.sin(angle), np.cos(angle)]]
+    )
+    np.testing.assert_allclose(interpolate_rotation(np.eye(3), end, 1.0), end, atol=1e-12)
+    half = interpolate_rotation(np.eye(3), end, 0.5)
+    np.testing.assert_allclose(half @ half, end, atol=1e-12)  # geodesic: two halves make it

@@ -3,15 +3,23 @@
 This is the only subpackage of dcm_gym that imports pybullet (install the ``sim`` extra).
 
 Public names: :class:`Simulation` (the simulator wrapper), :class:`Humanoid` and
-:class:`HumanoidSpec` (the robot), :class:`WholeBodyController` and :class:`ControllerGains`,
-:class:`LimbSchedule`, :func:`simulate`, :func:`rollout_plan` and :class:`RolloutRecord`.
+:class:`HumanoidSpec` (the robot), :class:`WholeBodyController` and :class:`ControllerGains`
+(the tracker), :class:`LimbPlanner` and :class:`LimbPath` (collision-free limb paths),
+:class:`LimbSchedule`, :func:`simulate`, :func:`rollout_plan`, :class:`RolloutRecord` and
+:class:`RolloutMonitor` with its :class:`FailureEvent` causes, :class:`Disturbance` (mass
+errors and pushes), and :func:`rollout_waypoints`, the verdict on a VRP placement
+(:class:`RolloutVerdict`).
 """
 
 from __future__ import annotations
 
 from dcm_gym.sim.client import Simulation
 from dcm_gym.sim.controller import ControllerGains, ControlOutput, WholeBodyController
+from dcm_gym.sim.disturbance import Disturbance
+from dcm_gym.sim.executability import RolloutVerdict, rollout_waypoints
 from dcm_gym.sim.humanoid import Humanoid, HumanoidSpec, HumanoidState, LimbSpec
+from dcm_gym.sim.limbs import LimbPath, LimbPlanner
+from dcm_gym.sim.monitor import FailureEvent, RolloutMonitor
 from dcm_gym.sim.rollout import (
     RolloutRecord,
     build_world,
@@ -19,12 +27,21 @@ from dcm_gym.sim.rollout import (
     rollout_plan,
     segments_from_plan,
     simulate,
+    surface_frictions,
 )
 from dcm_gym.sim.schedule import LimbSchedule, schedule_from_switch_times
 
 __all__ = [
     "ControlOutput",
     "ControllerGains",
+    "Disturbance",
+    "FailureEvent",
+    "LimbPath",
+    "LimbPlanner",
+    "RolloutMonitor",
+    "RolloutVerdict",
+    "rollout_waypoints",
+    "surface_frictions",
     "Humanoid",
     "HumanoidSpec",
     "HumanoidState",

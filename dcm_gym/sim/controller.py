@@ -4,8 +4,8 @@ Each control step:
 
 1. DCM tracking law (Englsberger et al.): with the measured CoM x and DCM ``xi = x + b xdot``
    (eq. (1)) and the reference ``xi_ref``, ``xidot_ref``, command the VRP
-   ``v_cmd = xi - b (xidot_ref - k (xi - xi_ref))`` (eq. (3)) so that
-   ``xidot = xidot_ref - k (xi - xi_ref)``; the desired CoM force is
+   ``v_cmd = xi - b (xidot_ref - k e - k_i int(e))`` with ``e = xi - xi_ref`` (eq. (3) plus
+   integral action) so that ``xidot = xidot_ref - k e - k_i int(e)``; the desired CoM force is
    ``f = m (x - v_cmd) / b^2 - m g`` (eq. (2), NOTES.md); the desired moment about the CoM is a
    bounded torso-orientation PD.
 2. The wrench QP (34) of :class:`~dcm_gym.contacts.WrenchFeasibility` (piqp) distributes the
@@ -17,7 +17,8 @@ Each control step:
 3. Joint torques: ``tau = g(q) - sum_c J_c^T w_c`` for limbs in contact (``g`` holds the limbs
    against gravity relative to the torso, ``J_c`` the limb Jacobian at the contact), plus a
    small spring holding each contact limb on its contact (its reaction is removed from the QP's
-   target wrench); task-space PD along a smooth (minimum-jerk, raised) path for swinging limbs;
+   target wrench); task-space PD along the collision-free path that
+   :class:`~dcm_gym.sim.limbs.LimbPlanner` plans for each swinging limb;
    joint-space posture PD for free limbs; light joint damping. Torques are clipped to the
    joint limits.
 
@@ -34,9 +35,10 @@ import numpy as np
 from dcm_gym.contacts import Contact, Stance, WrenchFeasibility, contact_wrench_generators
 from dcm_gym.errors import SolverError
 from dcm_gym.sim.humanoid import Humanoid, HumanoidState, cross, rotation_error
+from dcm_gym.sim.limbs import LimbPath, LimbPlanner
 from dcm_gym.sim.schedule import LimbSchedule, SwingPlan
 
-__all__ = ["ControllerGains", "WholeBodyController", "ControlOutput", "swing_point"]
+__all__ = ["ControllerGains", "WholeBodyController", "ControlOutput"]
 
 
 @dataclass(frozen=True)
@@ -45,6 +47,9 @@ class ControllerGains:
 
     Attributes:
         dcm_gain: DCM convergence rate k, 1/s.
+        dcm_integral_gain: integral gain k_i of the DCM law, 1/s^2 (0: proportional only).
+        max_integral_rate: bound on the integral's correction ``|k_i int(e)|`` of the DCM
+            velocity, m/s (anti-windup).
         torso_stiffness: torso orientation stiffness, N m/rad.
         torso_damping: torso angular damping, N m s/rad.
         max_torso_moment: bound on the norm of the torso PD moment, N m.
@@ -56,9 +61,9 @@ class ControllerGains:
         posture_damping: joint posture damping of free limbs.
         joint_damping: damping on every joint, N m s/rad.
         blend_time: duration of the force blend at lift-off and touch-down, s.
-        swing_height: default swing apex above the higher end of the path, m.
-        obstacle_clearance: extra apex height above obstacles near the path, m.
         press_depth: the swing target lies this far below the contact surface, m.
+        replan_error: a swinging limb further than this from its path gets a new path from
+            where it is, m.
         support_scale: the controller's QP uses contact rectangles shrunk by this factor (the
             commanded centre of pressure keeps away from the edges of the real feet).
         friction_scale: the controller's QP uses the friction coefficients times this factor.
@@ -70,6 +75,8 @@ class ControllerGains:
     """
 
     dcm_gain: float = 4.0
+    dcm_integral_gain: float = 6.0
+    max_integral_rate: float = 0.6
     torso_stiffness: float = 800.0
     torso_damping: float = 100.0
     max_torso_moment: float = 100.0
@@ -81,11 +88,10 @@ class ControllerGains:
     posture_damping: float = 2.0
     joint_damping: float = 0.5
     blend_time: float = 0.1
-    swing_height: float = 0.07
-    obstacle_clearance: float = 0.06
     press_depth: float = 0.004
+    replan_error: float = 0.05
     support_scale: float = 0.75
-    friction_scale: float = 0.8
+    friction_scale: float = 0.6
     hold_stiffness: float = 800.0
     hold_damping: float = 25.0
     hold_depth: float = 0.01
@@ -115,59 +121,6 @@ class ControlOutput:
 _POSTURE_SCALE = np.array([1.0, 1.0, 1.0, 1.0, 0.1, 0.1])
 
 
-def _smooth5(u):
-    u = np.clip(u, 0.0, 1.0)
-    return u * u * u * (10.0 + u * (-15.0 + 6.0 * u))
-
-
-def swing_point(swing_from, swing_to, height: float, tau: float, rise: float = 0.3) -> np.ndarray:
-    """Point of a raised minimum-jerk swing path at normalized time ``tau`` in [0, 1].
-
-    The end first rises (to ``height`` above the higher end point within the first ``rise``
-    share of the swing), moves across between ``rise - 0.05`` and ``1.05 - rise`` (never
-    earlier than 5 % or later than 95 %), and descends over the last ``rise`` share; every
-    component has zero velocity and acceleration at both ends.
-
-    Args:
-        swing_from: start point (3,), m.
-        swing_to: end point (3,), m.
-        height: apex above ``max(z_from, z_to)``, m.
-        tau: normalized time.
-        rise: share of the swing spent rising (and descending), in (0.1, 0.5).
-
-    Returns:
-        The point (3,), m.
-    """
-    p0 = np.asarray(swing_from, dtype=float)
-    p1 = np.asarray(swing_to, dtype=float)
-    begin = max(rise - 0.05, 0.05)
-    across = _smooth5((tau - begin) / (1.0 - 2.0 * begin))
-    up = _smooth5(tau / rise)
-    down = _smooth5((1.0 - tau) / rise)
-    top = max(p0[2], p1[2]) + height
-    point = p0 + across * (p1 - p0)
-    point[2] = p0[2] + up * (top - p0[2]) if tau < 0.5 else p1[2] + down * (top - p1[2])
-    return point
-
-
-def _rodrigues(axis_angle: np.ndarray) -> np.ndarray:
-    angle = float(np.linalg.norm(axis_angle))
-    if angle < 1e-12:
-        return np.eye(3)
-    k = axis_angle / angle
-    kx = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
-    return np.eye(3) + np.sin(angle) * kx + (1 - np.cos(angle)) * kx @ kx
-
-
-def _log_rotation(rot: np.ndarray) -> np.ndarray:
-    cos = np.clip(0.5 * (np.trace(rot) - 1.0), -1.0, 1.0)
-    angle = float(np.arccos(cos))
-    vee = np.array([rot[2, 1] - rot[1, 2], rot[0, 2] - rot[2, 0], rot[1, 0] - rot[0, 1]])
-    if angle < 1e-9:
-        return 0.5 * vee
-    return angle / (2.0 * np.sin(angle)) * vee
-
-
 class WholeBodyController:
     """Torque controller tracking a DCM/CoM reference on the :class:`Humanoid`.
 
@@ -176,8 +129,8 @@ class WholeBodyController:
         schedule: the limb contact schedule.
         feasibility: wrench QP (34) provider (its robot gives m, g and b).
         gains: controller gains.
-        obstacles: scenario obstacle dicts (``type`` hemisphere/sphere/box) that swing paths
-            must clear.
+        planner: the limb planner of the swings (default: a :class:`LimbPlanner` against
+            every static body of the humanoid's simulation).
     """
 
     def __init__(
@@ -186,7 +139,7 @@ class WholeBodyController:
         schedule: LimbSchedule,
         feasibility: WrenchFeasibility,
         gains: ControllerGains | None = None,
-        obstacles=(),
+        planner: LimbPlanner | None = None,
     ) -> None:
         self.humanoid = humanoid
         self.schedule = schedule
@@ -196,10 +149,14 @@ class WholeBodyController:
         self.mass = robot.mass
         self.b = robot.b
         self.gravity = robot.gravity_vector
-        self.obstacles = list(obstacles)
-        self._swing_start: dict[tuple[str, float], tuple[np.ndarray, np.ndarray]] = {}
+        self.planner = planner if planner is not None else LimbPlanner(humanoid.sim, humanoid)
+        #: (limb, swing start) -> the LimbPath being tracked.
+        self.paths: dict[tuple[str, float], LimbPath] = {}
+        #: number of swings planned again because the limb was off its path.
+        self.replans = 0
         self._posture: dict[str, np.ndarray] = {}
-        self._swing_height: dict[tuple[str, float], float] = {}
+        self._integral = np.zeros(3)
+        self._last_time: float | None = None
         self.torso_rotation = np.eye(3)
         self._generators: dict[bytes, tuple] = {}
         # content keys of the schedule's stances and contacts, computed once
@@ -209,12 +166,26 @@ class WholeBodyController:
 
     # ------------------------------------------------------------------ wrench
     def desired_wrench(
-        self, state: HumanoidState, xi_ref, xi_dot_ref
+        self, state: HumanoidState, xi_ref, xi_dot_ref, dt: float = 0.0
     ) -> tuple[np.ndarray, np.ndarray]:
-        """DCM tracking force and torso PD moment about the CoM (6,), and the commanded VRP."""
+        """DCM tracking force and torso PD moment about the CoM (6,), and the commanded VRP.
+
+        The DCM law is proportional-integral: ``xidot = xidot_ref - k e - k_i int(e)`` with
+        ``e = xi - xi_ref``, so that a constant unmodelled force (a mass error, a push) leaves
+        no steady DCM offset. ``dt`` (s) advances the integral; its correction is bounded by
+        ``max_integral_rate`` (anti-windup).
+        """
         g = self.gains
         xi = state.com + self.b * state.com_velocity
-        v_cmd = xi - self.b * (xi_dot_ref - g.dcm_gain * (xi - xi_ref))
+        error = xi - np.asarray(xi_ref, dtype=float)
+        if g.dcm_integral_gain > 0.0 and dt > 0.0:
+            self._integral += error * dt
+            correction = g.dcm_integral_gain * self._integral
+            size = float(np.linalg.norm(correction))
+            if size > g.max_integral_rate:
+                self._integral *= g.max_integral_rate / size
+        integral = g.dcm_integral_gain * self._integral
+        v_cmd = xi - self.b * (xi_dot_ref - g.dcm_gain * error - integral)
         force = self.mass * (state.com - v_cmd) / self.b**2 - self.mass * self.gravity
         err = rotation_error(self.torso_rotation, state.base_rotation)
         moment = g.torso_stiffness * err - g.torso_damping * state.base_angular_velocity
@@ -298,64 +269,33 @@ class WholeBodyController:
         return mixed, (1.0 - alpha) * residual + alpha * residual2
 
     # ------------------------------------------------------------------ limbs
-    def _swing_height_for(self, swing: SwingPlan, p0: np.ndarray, p1: np.ndarray) -> float:
-        """Swing apex: the default, or enough to clear the obstacles the end box passes over.
-
-        An obstacle counts when the horizontal footprint of the path (the segment widened by
-        the end box's half size and 2 cm) meets the obstacle's footprint; obstacles more than
-        0.5 m above the path (walls) are left to the planner.
-        """
-        g = self.gains
-        height = g.swing_height
-        half = float(np.max(self.humanoid.limbs[swing.limb].end_half_extents[:2])) + 0.02
-        base = max(p0[2], p1[2])
-        path = p0[:2] + np.linspace(0.0, 1.0, 41)[:, None] * (p1[:2] - p0[:2])
-        for obstacle in self.obstacles:
-            top, distance = _obstacle_clearance(obstacle, path)
-            if top is None or top - base > 0.5 or top <= base:
-                continue
-            if distance < half:
-                height = max(height, top - base + g.obstacle_clearance)
-        return height
-
     def _swing_task(self, state, limb: str, swing: SwingPlan, t: float) -> np.ndarray:
-        """Task-space PD torques of a limb moving along its swing path."""
+        """Task-space PD torques of a limb tracking its planned :class:`LimbPath`.
+
+        The path is planned from the limb's measured pose at the first control step of the
+        swing, and planned again from where the limb is when it is more than
+        ``replan_error`` off its path (pushed by a contact, or slow to follow).
+        """
         g = self.gains
         hum = self.humanoid
         key = (limb, swing.start)
         point, rot = hum.end_pose(state, limb)
-        if key not in self._swing_start:
-            if swing.origin is not None:
-                start = (np.asarray(swing.origin.position), np.asarray(swing.origin.rotation))
-            else:
-                start = (point.copy(), rot.copy())
-            self._swing_start[key] = start
-            target = np.asarray(swing.target.position) - g.press_depth * swing.target.normal
-            offset = start[0] - target
-            normal = np.asarray(swing.target.normal)
-            lateral = offset - (offset @ normal) * normal
-            if swing.origin is None and offset @ normal > 0.02 and np.linalg.norm(lateral) < 0.05:
-                self._swing_height[key] = 0.0  # hovering above the target: straight approach
-            else:
-                self._swing_height[key] = self._swing_height_for(swing, start[0], target)
-        p0, r0 = self._swing_start[key]
-        target = np.asarray(swing.target.position) - g.press_depth * swing.target.normal
-        r1 = np.asarray(swing.target.rotation)
-        span = max(swing.end - swing.start, 1e-6)
-        height = self._swing_height[key]
-        dt = 1e-3
-        tau0 = np.clip((t - swing.start) / span, 0.0, 1.0)
-        tau1 = np.clip((t + dt - swing.start) / span, 0.0, 1.0)
-        if height == 0.0:
-            p_des = p0 + _smooth5(tau0) * (target - p0)
-            p_next = p0 + _smooth5(tau1) * (target - p0)
-        else:
-            rise = 0.3 if height > g.swing_height + 1e-9 else 0.15
-            p_des = swing_point(p0, target, height, tau0, rise)
-            p_next = swing_point(p0, target, height, tau1, rise)
-        v_des = (p_next - p_des) / dt
-        rel = _log_rotation(r0.T @ r1)
-        r_des = r0 @ _rodrigues(_smooth5(tau0) * rel)
+        path = self.paths.get(key)
+        if path is None:
+            path = self.planner.plan(
+                limb, state, t, swing.end, swing.target, swing.origin, g.press_depth
+            )
+            self.paths[key] = path
+        p_des, v_des, r_des = path.pose(t)
+        if (
+            float(np.linalg.norm(p_des - point)) > g.replan_error
+            and swing.end - t > 0.2
+            and t - path.start > 0.1
+        ):
+            path = self.planner.plan(limb, state, t, swing.end, swing.target, None, g.press_depth)
+            self.paths[key] = path
+            self.replans += 1
+            p_des, v_des, r_des = path.pose(t)
         vel, omega = hum.end_velocity(state, limb)
         force = g.swing_stiffness * (p_des - point) + g.swing_damping * (v_des - vel)
         moment = g.swing_rot_stiffness * rotation_error(r_des, rot) - g.swing_rot_damping * omega
@@ -378,7 +318,9 @@ class WholeBodyController:
         """Joint torques for time t (s) given the measured state and the DCM reference."""
         hum = self.humanoid
         g = self.gains
-        wrench, v_cmd = self.desired_wrench(state, xi_ref, xi_dot_ref)
+        dt = 0.0 if self._last_time is None else max(float(t) - self._last_time, 0.0)
+        self._last_time = float(t)
+        wrench, v_cmd = self.desired_wrench(state, xi_ref, xi_dot_ref, dt)
         holding = self.schedule.contacts_at(t)
         # contact holds: small springs keeping limbs on their contacts; the environment's
         # reaction to them is taken out of the wrench the QP distributes
@@ -422,18 +364,3 @@ class WholeBodyController:
             limb_wrenches=limb_wrenches,
             commanded_vrp=v_cmd,
         )
-
-
-def _obstacle_clearance(obstacle, path: np.ndarray) -> tuple[float | None, float]:
-    """Top height (m) of an obstacle dict and its horizontal distance to a path (k, 2), m."""
-    kind = str(obstacle.get("type", "")).lower()
-    centre = np.asarray(obstacle.get("center", (0.0, 0.0, 0.0)), dtype=float)
-    if kind in ("hemisphere", "sphere"):
-        radius = float(obstacle["radius"])
-        gap = np.linalg.norm(path - centre[:2], axis=1) - radius
-        return centre[2] + radius, float(max(gap.min(), 0.0))
-    if kind == "box":
-        half = np.asarray(obstacle["half_extents"], dtype=float)
-        outside = np.maximum(np.abs(path - centre[:2]) - half[:2], 0.0)
-        return centre[2] + half[2], float(np.linalg.norm(outside, axis=1).min())
-    return None, np.inf

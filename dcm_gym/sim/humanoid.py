@@ -3,9 +3,11 @@
 The robot is a floating torso (the base link, most of the mass) with four identical 6-DoF limb
 chains: two legs ending in box feet and two arms ending in box hands. Each chain is a spherical
 proximal joint (yaw z, roll x, pitch y), a telescopic prismatic joint along the limb (-z of the
-upper segment) and a 2-DoF distal joint (pitch y, roll x) carrying the end box. Only the feet and
-hands have collision shapes, so every contact force comes from PyBullet's contact physics at
-those boxes. Total mass and standing CoM height match the scenario's :class:`RobotModel`.
+upper segment) and a 2-DoF distal joint (pitch y, roll x) carrying the end box. Every link
+collides with the world (boxes for the chest, pelvis and end boxes, capsules for the limb
+segments, a sphere for the head), so every contact force comes from PyBullet's contact physics,
+planned (end boxes on their contacts) or not (a shin on a step edge). The robot does not collide
+with itself. Total mass and standing CoM height match the scenario's :class:`RobotModel`.
 
 Kinematics used by the controller (Jacobians, gravity torques) are computed here from PyBullet's
 link frames; the joint frame of every joint is its child link's URDF frame.
@@ -249,6 +251,19 @@ class HumanoidSpec:
         """Torso CoM height above the hips in the standing pose, m."""
         return -self.limbs[0].attach[2]
 
+    def torso_boxes(self) -> list[tuple[tuple[float, ...], tuple[float, ...]]]:
+        """``(centre, half extents)`` of the torso's chest and pelvis boxes in its frame, m.
+
+        The chest spans the upper half of the torso, 0.9 of its width (the shoulders stand out
+        at the arms' attachment points); the pelvis below it is narrower (0.75 of the width,
+        0.8 of the depth), like a humanoid's hips.
+        """
+        tx, ty, tz = self.torso_half_extents
+        split = 0.0  # chest from split to +tz, pelvis from -tz to split
+        chest = ((0.0, 0.0, 0.5 * (split + tz)), (tx, 0.9 * ty, 0.5 * (tz - split)))
+        pelvis = ((0.0, 0.0, 0.5 * (split - tz)), (0.8 * tx, 0.75 * ty, 0.5 * (tz + split)))
+        return [chest, pelvis]
+
     def to_urdf(self) -> str:
         """The URDF text of the robot (inertias given explicitly)."""
         parts = ['<?xml version="1.0"?>', '<robot name="dcm_gym_humanoid">']
@@ -258,8 +273,10 @@ class HumanoidSpec:
                 "torso",
                 self.torso_mass,
                 _box_inertia(self.torso_mass, tx, ty, tz),
-                visuals=[_box_xml((0, 0, 0), (tx, ty, tz), "0.35 0.45 0.7 1")]
+                visuals=[_box_xml(c, h, "0.35 0.45 0.7 1") for c, h in self.torso_boxes()]
                 + [_sphere_xml((0, 0, tz + 0.09), 0.09, "0.9 0.8 0.7 1")],
+                collisions=[_box_xml(c, h, "", collision=True) for c, h in self.torso_boxes()]
+                + [_sphere_collision((0, 0, tz + 0.09), 0.09)],
             )
         )
         for limb in self.limbs:
@@ -271,6 +288,10 @@ class HumanoidSpec:
 #: Rotational inertia (kg m^2) of the small links between the axes of a spherical joint. Large
 #: enough that motion along a gimbal singularity (two axes aligned) stays well damped at 1 kHz.
 _JOINT_LINK_INERTIA = 0.005
+
+
+#: Gap (m) between the lower segment's collision capsule and the distal joint.
+_SEGMENT_GAP = 0.03
 
 
 def _box_inertia(m: float, hx: float, hy: float, hz: float) -> tuple[float, float, float]:
@@ -310,6 +331,21 @@ def _sphere_xml(origin, radius, rgba) -> str:
     return (
         f'<visual><origin xyz="{_fmt(origin)}"/><geometry><sphere radius="{radius:.6g}"/>'
         f"</geometry>{_material(rgba)}</visual>"
+    )
+
+
+def _capsule_collision(origin, length, radius) -> str:
+    """A capsule collision shape along the link's z axis (cylinder length plus two caps)."""
+    return (
+        f'<collision><origin xyz="{_fmt(origin)}"/><geometry><capsule length="{length:.6g}" '
+        f'radius="{radius:.6g}"/></geometry></collision>'
+    )
+
+
+def _sphere_collision(origin, radius) -> str:
+    return (
+        f'<collision><origin xyz="{_fmt(origin)}"/><geometry><sphere radius="{radius:.6g}"/>'
+        "</geometry></collision>"
     )
 
 
@@ -361,6 +397,17 @@ def _limb_xml(limb: LimbSpec) -> list[str]:
     # floor on the end box inertia: keeps the distal joints well conditioned at a 1 kHz step
     floor = 0.01 if limb.kind == "foot" else 0.005
     box_centre = (0.0, 0.0, -(limb.end_height - hz))
+    # collision capsules of the two segments; the lower one ends _SEGMENT_GAP short of the
+    # distal joint, so that a tilted end box does not make the segment touch its own contact
+    # (telescopic: the upper tube only reaches as far as the shortest proximal-distal distance,
+    # else a retracted arm would poke its upper tube through its own wrist)
+    upper_radius, lower_radius = radius, 0.8 * radius
+    shortest = limb.nominal_length + limb.extension_range[0] - _SEGMENT_GAP
+    upper_reach = min(limb.upper_length, shortest)
+    upper_capsule = upper_reach - 2.0 * upper_radius
+    lower_top = -lower_radius
+    lower_bottom = -limb.lower_length + _SEGMENT_GAP + lower_radius
+    lower_capsule = max(lower_top - lower_bottom, 0.01)
     links = [
         _link(names[0] + "_link", m[0], (_JOINT_LINK_INERTIA,) * 3),
         _link(names[1] + "_link", m[1], (_JOINT_LINK_INERTIA,) * 3),
@@ -372,6 +419,11 @@ def _limb_xml(limb: LimbSpec) -> list[str]:
             visuals=[
                 _cylinder_xml((0, 0, -0.5 * limb.upper_length), limb.upper_length, radius, colour)
             ],
+            collisions=[
+                _capsule_collision(
+                    (0, 0, -0.5 * upper_reach), max(upper_capsule, 0.01), upper_radius
+                )
+            ],
         ),
         _link(
             names[3] + "_link",
@@ -381,6 +433,11 @@ def _limb_xml(limb: LimbSpec) -> list[str]:
             visuals=[
                 _cylinder_xml(
                     (0, 0, -0.5 * limb.lower_length), limb.lower_length, 0.8 * radius, colour
+                )
+            ],
+            collisions=[
+                _capsule_collision(
+                    (0, 0, 0.5 * (lower_top + lower_bottom)), lower_capsule, lower_radius
                 )
             ],
         ),
@@ -524,6 +581,16 @@ class Humanoid:
             pybullet.VELOCITY_CONTROL,
             forces=[0.0] * self.n_joints,
         )
+
+    def set_torso_mass(self, mass: float) -> None:
+        """Change the simulated torso mass (kg, inertia scaled with it); the CoM follows it."""
+        mass = positive_scalar("mass", mass)
+        inertia = np.asarray(self.physics.getDynamicsInfo(self.body, -1)[2]) * (
+            mass / self.base_mass
+        )
+        self.physics.changeDynamics(self.body, -1, mass=mass, localInertiaDiagonal=inertia.tolist())
+        self.base_mass = float(self.physics.getDynamicsInfo(self.body, -1)[0])
+        self.total_mass = float(self.base_mass + self.link_masses.sum())
 
     # ------------------------------------------------------------------ state
     def read_state(self) -> HumanoidState:

@@ -23,7 +23,17 @@ from dcm_gym.dcm import Trajectory
 from dcm_gym.errors import InvalidArgumentError, NonFiniteError
 from dcm_gym.sim.client import Simulation
 from dcm_gym.sim.controller import ControllerGains, WholeBodyController
+from dcm_gym.sim.disturbance import Disturbance
 from dcm_gym.sim.humanoid import Humanoid, HumanoidSpec, matrix_to_quaternion, rotation_error
+from dcm_gym.sim.limbs import LimbPlanner
+from dcm_gym.sim.monitor import (
+    SUCCESS_COM_ERROR,
+    SUCCESS_SLIP,
+    SUCCESS_UNPLANNED_FORCE,
+    FailureEvent,
+    RolloutMonitor,
+    primary_cause,
+)
 from dcm_gym.sim.schedule import LimbSchedule
 
 __all__ = [
@@ -33,17 +43,12 @@ __all__ = [
     "segments_from_plan",
     "build_world",
     "ground_height",
+    "surface_frictions",
     "SUCCESS_COM_ERROR",
 ]
 
-#: Largest CoM tracking error (m) of a successful rollout.
-SUCCESS_COM_ERROR = 0.05
-#: Largest normal force (N) on a limb outside its planned contacts in a successful rollout.
-SUCCESS_UNPLANNED_FORCE = 50.0
 #: Height above its first contact at which a free limb starts when it can reach there, m.
 HOVER_HEIGHT = 0.08
-#: Largest contact slip (m) of a successful rollout.
-SUCCESS_SLIP = 0.02
 
 
 @dataclass
@@ -85,6 +90,8 @@ class RolloutRecord:
             fixes the robot to the world).
         frames: rendered RGB frames ``(h, w, 3)`` uint8 (empty unless requested).
         frame_fps: frames per simulated second.
+        failures: every violated criterion as a :class:`~dcm_gym.sim.monitor.FailureEvent`
+            (cause, limb or link, world body, time, worst value), earliest first.
     """
 
     scenario: str
@@ -115,6 +122,12 @@ class RolloutRecord:
     user_constraints: int = 0
     frames: list = field(default_factory=list)
     frame_fps: float = 0.0
+    failures: list[FailureEvent] = field(default_factory=list)
+
+    @property
+    def failure_cause(self) -> str:
+        """Primary failure cause (``""`` when the rollout succeeded; see ``primary_cause``)."""
+        return "" if self.success else primary_cause(self.failures)
 
     @property
     def real_time_factor(self) -> float:
@@ -145,6 +158,8 @@ class RolloutRecord:
             "user_constraints": int(self.user_constraints),
             "sim_seconds_per_wall_second": float(self.real_time_factor),
             "frames": len(self.frames),
+            "failure_cause": self.failure_cause,
+            "failures": [event.to_dict() for event in self.failures],
         }
 
     def save_gif(self, path: Path | str) -> Path:
@@ -234,7 +249,51 @@ def ground_height(scenario) -> float:
     return lowest
 
 
-def build_world(sim: Simulation, scenario, friction: float = 1.0) -> None:
+def _scenario_contacts(scenario) -> list:
+    """Every distinct contact of a scenario's stances, in order of first use."""
+    contacts = {}
+    for stance in scenario.stances:
+        for contact in stance:
+            contacts.setdefault(contact.key, contact)
+    return list(contacts.values())
+
+
+def _box_distance(point, obstacle) -> float:
+    """Distance (m) of a point to an axis-aligned box obstacle dict (0 inside)."""
+    centre = np.asarray(obstacle["center"], dtype=float)
+    half = np.asarray(obstacle["half_extents"], dtype=float)
+    outside = np.maximum(np.abs(np.asarray(point) - centre) - half, 0.0)
+    return float(np.linalg.norm(outside))
+
+
+def surface_frictions(scenario) -> dict:
+    """Friction coefficient of every world surface, taken from the contacts made on it.
+
+    Returns ``{"ground": mu, "obstacles": [mu per obstacle], "default": mu}``: the ground takes
+    the smallest friction of the foot contacts on it (all feet when none is on it), a box takes
+    the smallest friction of the contacts on its surface (within 1 cm), and a surface that
+    holds no contact (a hemisphere to step over) takes the scenario's smallest friction.
+    Bullet multiplies the two bodies' coefficients, so with the robot's end boxes at 1.0 the
+    simulated friction of a contact equals its scenario ``friction``.
+    """
+    contacts = _scenario_contacts(scenario)
+    ground = ground_height(scenario)
+    default = min((c.friction for c in contacts), default=1.0)
+    feet = [c for c in contacts if c.kind == "foot"]
+    on_ground = [
+        c.friction for c in feet if abs(float(np.min(np.asarray(c.corners)[:, 2])) - ground) < 1e-3
+    ]
+    ground_mu = min(on_ground or [c.friction for c in feet] or [default])
+    obstacles = []
+    for obstacle in getattr(scenario, "obstacles", []) or []:
+        held = []
+        if str(obstacle.get("type", "")).lower() == "box":
+            held = [c.friction for c in contacts if _box_distance(c.position, obstacle) < 0.01]
+        obstacles.append(min(held) if held else default)
+    return {"ground": float(ground_mu), "obstacles": obstacles, "default": float(default)}
+
+
+def build_world(sim: Simulation, scenario) -> None:
     """Add the ground, the scenario's obstacles and a support under any other contact.
 
     The ground plane is at z = 0, or lower when a foot contact lies below 0 (the other contacts
@@ -242,11 +301,14 @@ def build_world(sim: Simulation, scenario, friction: float = 1.0) -> None:
     their base (the lower half underground); boxes become static boxes; a contact that is
     neither on the ground nor on a box's top face gets a static support under it: a column
     down to the ground for a horizontal contact, else a 4 cm plate oriented with the contact.
+    Every surface has the friction of the contacts made on it (:func:`surface_frictions`); a
+    support has its contact's.
     """
     ground = ground_height(scenario)
-    sim.add_ground(friction=friction, height=ground)
+    frictions = surface_frictions(scenario)
+    sim.add_ground(friction=frictions["ground"], height=ground)
     obstacles = list(getattr(scenario, "obstacles", []) or [])
-    for k, obstacle in enumerate(obstacles):
+    for k, (obstacle, friction) in enumerate(zip(obstacles, frictions["obstacles"], strict=True)):
         kind = str(obstacle.get("type", "")).lower()
         if kind in ("hemisphere", "sphere"):
             sim.add_sphere(f"obstacle{k}", obstacle["center"], obstacle["radius"], friction)
@@ -258,11 +320,7 @@ def build_world(sim: Simulation, scenario, friction: float = 1.0) -> None:
                 friction,
                 rgba=(0.55, 0.45, 0.35, 1.0),
             )
-    contacts = {}
-    for stance in scenario.stances:
-        for contact in stance:
-            contacts[contact.key] = contact
-    for k, contact in enumerate(contacts.values()):
+    for k, contact in enumerate(_scenario_contacts(scenario)):
         if _supported(contact, obstacles, ground):
             continue
         rot = np.asarray(contact.rotation)
@@ -273,11 +331,12 @@ def build_world(sim: Simulation, scenario, friction: float = 1.0) -> None:
         depth = 0.02
         if rot[2, 2] > 0.999 and contact.kind == "foot" and position[2] - ground > 0.04:
             depth = 0.5 * (position[2] - ground)  # a column from the ground up
+        rim = 0.05 if contact.kind == "foot" else 0.01  # a hand plate stays small
         sim.add_box(
             f"support{k}",
             position - depth * rot[:, 2],
-            [half[0] + 0.05, half[1] + 0.05, depth],
-            friction,
+            [half[0] + rim, half[1] + rim, depth],
+            contact.friction,
             rgba=(0.5, 0.5, 0.55, 1.0),
             quaternion=matrix_to_quaternion(rot),
         )
@@ -385,19 +444,6 @@ def _camera_yaw(scenario, trajectory) -> float:
     return 30.0 if walls > 0 else 140.0
 
 
-def _near_target(schedule: LimbSchedule, limb: str, t: float, position) -> bool:
-    """True for a contact point of a swinging limb on its target surface late in the swing."""
-    swing = schedule.swing_at(limb, t)
-    if swing is None or t < 0.5 * (swing.start + swing.end):
-        return False
-    target = swing.target
-    offset = np.asarray(position) - np.asarray(target.position)
-    normal = np.asarray(target.normal)
-    lateral = offset - (offset @ normal) * normal
-    half = 0.0 if target.half_extents is None else float(np.max(target.half_extents))
-    return abs(offset @ normal) < 0.03 and float(np.linalg.norm(lateral)) < half + 0.05
-
-
 def _initial_velocity(humanoid: Humanoid, schedule: LimbSchedule, velocity: np.ndarray) -> None:
     """Start with the plan's CoM velocity: the torso translates, contact limbs stay at rest.
 
@@ -454,6 +500,7 @@ def simulate(
     control_every: int = 2,
     check_reach: bool = True,
     start_moving: bool = True,
+    disturbance: Disturbance | None = None,
 ) -> RolloutRecord:
     """Run a planned motion on the humanoid in PyBullet.
 
@@ -476,6 +523,8 @@ def simulate(
         check_reach: reject trajectories whose CoM leaves the stances' reach.
         start_moving: start with the plan's initial CoM velocity ``(xi_1 - x_s) / b`` (the
             torso moving, the contact limbs at rest); else start at rest.
+        disturbance: a torso mass error and/or a push (:class:`~dcm_gym.sim.Disturbance`)
+            that the controller does not know of.
 
     Returns:
         The :class:`RolloutRecord`.
@@ -553,14 +602,20 @@ def simulate(
     try:
         build_world(sim, scenario)
         humanoid = Humanoid(sim, spec)
+        if disturbance is not None:
+            disturbance.prepare(humanoid)
         _initial_pose(humanoid, schedule, x_start + offset)
         if start_moving:
             start = trajectory.sample([0.0])
             _initial_velocity(humanoid, schedule, start.com_velocity[0])
         feasibility = WrenchFeasibility(robot, regularization=1e-4)
-        controller = WholeBodyController(
-            humanoid, schedule, feasibility, gains, obstacles=getattr(scenario, "obstacles", [])
-        )
+        duration = trajectory.duration
+
+        def com_reference(t: float) -> np.ndarray:
+            return trajectory.sample([float(np.clip(t, 0.0, duration))]).com[0]
+
+        planner = LimbPlanner(sim, humanoid, com_reference=com_reference)
+        controller = WholeBodyController(humanoid, schedule, feasibility, gains, planner)
         return _run(
             sim,
             humanoid,
@@ -573,6 +628,7 @@ def simulate(
             frame_size,
             record_every,
             max(int(control_every), 1),
+            disturbance,
         )
     finally:
         sim.close()
@@ -590,6 +646,7 @@ def _run(
     frame_size,
     every,
     control_every,
+    disturbance,
 ):
     dt = sim.time_step
     robot = scenario.robot
@@ -607,17 +664,16 @@ def _run(
         ref_dcm[after] = xi_end
         ref_com[after] = xi_end + (x_end - xi_end) * decay
         xi_dot_ref[after] = 0.0
-    blend = controller.gains.blend_time
     limbs = list(humanoid.limbs)
+    body_names = {body: name for name, body in sim.bodies.items()}
+    monitor = RolloutMonitor(
+        humanoid, schedule, body_names, robot.delta_z, controller.gains.blend_time, duration
+    )
     rec_t, rec_com, rec_ref, rec_dcm, rec_dref, rec_seg = [], [], [], [], [], []
     rec_fn = {limb: [] for limb in limbs}
-    anchors: dict[tuple[str, float], np.ndarray] = {}
-    max_slip, min_fn, max_res, max_unplanned = 0.0, np.inf, 0.0, 0.0
-    min_fn_contact = ""
-    fell, fall_time = False, None
+    max_res = 0.0
     frames = []
     next_frame = 0.0
-    link_of = {humanoid.end_link[limb]: limb for limb in limbs}
     camera_yaw = _camera_yaw(scenario, trajectory)
     wall0 = _time.perf_counter()
     cpu0 = _time.process_time()
@@ -630,49 +686,18 @@ def _run(
             max_res = max(max_res, out.residual_norm)
         else:  # PyBullet clears TORQUE_CONTROL forces after every step: hold them
             humanoid.apply_torques(out.torques)
+        if disturbance is not None:
+            disturbance.apply(humanoid, t)
         if i % every == 0:
-            forces = dict.fromkeys(limbs, 0.0)
-            stray = dict.fromkeys(limbs, 0.0)
-            k = schedule.segment_index(t)
-            holding = schedule.assignment[k]
-            for point in sim.contact_points(humanoid.body):
-                limb = link_of.get(point[3])
-                if limb is None:
-                    continue
-                forces[limb] += point[9]
-                if limb not in holding and not _near_target(schedule, limb, t, point[5]):
-                    stray[limb] += point[9]
-            max_unplanned = max(max_unplanned, max(stray.values()))
-            dcm = state.com + robot.b * state.com_velocity
+            forces = monitor.observe(t, state, sim.contact_points(humanoid.body), ref_com[i])
             rec_t.append(t)
             rec_com.append(state.com)
             rec_ref.append(ref_com[i])
-            rec_dcm.append(dcm)
+            rec_dcm.append(state.com + robot.b * state.com_velocity)
             rec_dref.append(ref_dcm[i])
-            rec_seg.append(k)
+            rec_seg.append(schedule.segment_index(t))
             for limb in limbs:
                 rec_fn[limb].append(forces[limb])
-            for limb, contact in schedule.assignment[k].items():
-                ts = min(t, duration)
-                run = next(r for r in schedule.intervals[limb] if r.start <= ts <= r.end + 1e-9)
-                settled = t >= run.start + blend + 0.05 and (
-                    t <= run.end - blend or run.end >= duration
-                )
-                if not settled:
-                    continue
-                if forces[limb] < min_fn:
-                    min_fn, min_fn_contact = forces[limb], contact.name or limb
-                point, _ = humanoid.end_pose(state, limb)
-                key = (limb, run.start)
-                anchor = anchors.setdefault(key, point)
-                normal = np.asarray(contact.normal)
-                delta = point - anchor
-                slip = float(np.linalg.norm(delta - (delta @ normal) * normal))
-                max_slip = max(max_slip, slip)
-            tilt = float(np.arccos(np.clip(state.base_rotation[2, 2], -1.0, 1.0)))
-            err = float(np.linalg.norm(state.com - ref_com[i]))
-            if state.com[2] < 0.6 * robot.delta_z or tilt > 0.7 or err > 0.3:
-                fell, fall_time = True, float(t)
         if frame_fps > 0 and t >= next_frame - 1e-12:
             frames.append(
                 sim.render(
@@ -684,7 +709,7 @@ def _run(
                 )
             )
             next_frame += 1.0 / frame_fps
-        if fell:
+        if monitor.fell:
             break
         sim.step()
     wall = _time.perf_counter() - wall0
@@ -696,13 +721,15 @@ def _run(
     dcm_ref = np.array(rec_dref)
     com_err = np.linalg.norm(com - com_ref, axis=1)
     dcm_err = np.linalg.norm(dcm - dcm_ref, axis=1)
+    min_fn = monitor.min_normal_force
     min_fn = 0.0 if not np.isfinite(min_fn) else float(min_fn)
     com_max = float(com_err.max())
+    failures = monitor.finish(np.array(rec_t), com_err)
     success = (
-        (not fell)
+        (not monitor.fell)
         and com_max < SUCCESS_COM_ERROR
-        and max_slip < SUCCESS_SLIP
-        and max_unplanned < SUCCESS_UNPLANNED_FORCE
+        and monitor.max_slip < SUCCESS_SLIP
+        and monitor.max_unplanned < SUCCESS_UNPLANNED_FORCE
     )
     return RolloutRecord(
         scenario=str(getattr(scenario, "name", "")),
@@ -717,15 +744,16 @@ def _run(
         com_error_max=com_max,
         dcm_error_rms=float(np.sqrt(np.mean(dcm_err**2))),
         dcm_error_max=float(dcm_err.max()),
-        max_slip=float(max_slip),
+        max_slip=float(monitor.max_slip),
         min_normal_force=min_fn,
         min_normal_force_ratio=min_fn / robot.weight,
-        min_normal_force_contact=min_fn_contact,
+        min_normal_force_contact=monitor.min_normal_force_contact,
         max_residual=float(max_res),
-        max_unplanned_force=float(max_unplanned),
-        fell=fell,
-        fall_time=fall_time,
+        max_unplanned_force=float(monitor.max_unplanned),
+        fell=monitor.fell,
+        fall_time=monitor.fall_time,
         success=bool(success),
+        failures=failures,
         motion_duration=float(duration),
         simulated_seconds=float(len(rec_t) * every * dt),
         wall_seconds=float(wall),

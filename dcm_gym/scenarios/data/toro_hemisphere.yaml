@@ -26,4 +26,4 @@ stances:
 waypoint_stances: [0, 0, 1, 1, 2, 3, 3]
 obstacles:
   - {type: hemisphere, center: [0.33, -0.1, 0.0], radius: 0.15}
-  - {type: box, center: [0.25, 0.4, 0.85], half_extents: [0.15, 0.1, 0.05]}
+  - {type: box, center: [0.25, 0.4, 0.85], half_extents: [0.15, 0.06, 0.05]}
