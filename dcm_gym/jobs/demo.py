@@ -4,7 +4,9 @@ Steps, each writing into one run folder:
 1. the paper's Fig. 2-style trajectory example (VRP/DCM/CoM figure, waypoint summary);
 2. bounded convex hulls of CoM waypoints (Figs. 5-7) and the hull volume ratio;
 3. the paper's workflow on ``toro_hemisphere``: rest VRPs, g(V_ini), Nelder-Mead (Figs. 9-10);
-4. the comparison of the shipped policy with the baselines on held-out scenarios;
+4. the comparison of the shipped policy with the baselines on held-out scenarios, with PyBullet
+   rollouts of every method's final waypoints on ``toro_hemisphere`` and the first
+   :data:`DEMO_ROLLOUT_LIMIT` held-out scenarios (``--no-rollout`` skips them);
 5. duration planning and a PyBullet rollout of the best plan.
 """
 
@@ -23,6 +25,8 @@ from dcm_gym.jobs._runs import make_run_dir
 __all__ = ["command", "trajectory_example"]
 
 DEFAULT_SCENARIO = "toro_hemisphere"
+#: Held-out scenarios whose final waypoints the comparison rolls out (besides toro_hemisphere).
+DEMO_ROLLOUT_LIMIT = 3
 
 
 def trajectory_example(out_dir: Path) -> dict:
@@ -60,7 +64,9 @@ def command(
     n_scenarios: Annotated[
         int, typer.Option(min=1, help="Held-out generated scenarios in the comparison.")
     ] = 50,
-    rollout: Annotated[bool, typer.Option(help="Run the PyBullet rollout (step 5).")] = True,
+    rollout: Annotated[
+        bool, typer.Option(help="Run the PyBullet rollouts (comparison and step 5).")
+    ] = True,
     gif: Annotated[bool, typer.Option(help="Save the rollout as a GIF.")] = True,
 ) -> None:
     """Run the whole pipeline on the embedded default scenario and write a run folder."""
@@ -69,7 +75,7 @@ def command(
         ("trajectory", lambda: trajectory_example(out_dir)),
         ("hulls", lambda: _hulls(out_dir)),
         ("baseline", lambda: _baseline(scenario, out_dir)),
-        ("comparison", lambda: _comparison(out_dir, n_scenarios)),
+        ("comparison", lambda: _comparison(out_dir, n_scenarios, rollout)),
     ]
     if rollout:
         steps.append(("rollout", lambda: _rollout(scenario, out_dir, gif)))
@@ -97,10 +103,18 @@ def _baseline(scenario: str, out_dir: Path) -> dict:
     return dict(run_baseline(scenario, out_dir))
 
 
-def _comparison(out_dir: Path, n_scenarios: int) -> dict:
+def _comparison(out_dir: Path, n_scenarios: int, rollouts: bool = True) -> dict:
+    """Step 4; with ``rollouts``, on toro_hemisphere and :data:`DEMO_ROLLOUT_LIMIT` held-out."""
     from dcm_gym.training.evaluate import run_comparison
 
-    return dict(run_comparison(out_dir, n_scenarios=n_scenarios))
+    return dict(
+        run_comparison(
+            out_dir,
+            n_scenarios=n_scenarios,
+            rollouts=rollouts,
+            rollout_limit=DEMO_ROLLOUT_LIMIT,
+        )
+    )
 
 
 def _rollout(scenario: str, out_dir: Path, gif: bool) -> dict:

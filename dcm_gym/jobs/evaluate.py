@@ -1,4 +1,9 @@
-"""``dcm-gym evaluate``: compare a policy with rest VRPs, Nelder-Mead and CMA-ES on g(V)."""
+"""``dcm-gym evaluate``: compare a policy with rest VRPs, Nelder-Mead and CMA-ES on g(V).
+
+With ``--rollouts`` every method's final waypoints are also rolled out in PyBullet (duration
+planner, then simulation) and the table adds rollout success, falls, failure causes and
+whether the planned durations were feasible.
+"""
 
 from __future__ import annotations
 
@@ -25,6 +30,24 @@ def command(
     ] = 30,
     toro: Annotated[bool, typer.Option(help="Also evaluate toro_hemisphere.")] = True,
     progress: Annotated[bool, typer.Option(help="Show a progress bar.")] = True,
+    rollouts: Annotated[
+        bool,
+        typer.Option(
+            help="Roll out every method's final waypoints in PyBullet (needs the sim extra) "
+            "and report rollout success, falls, failure causes and feasible durations."
+        ),
+    ] = False,
+    rollout_seed: Annotated[
+        int, typer.Option(help="Seed of each rollout's initial CoM offset.")
+    ] = 0,
+    rollout_limit: Annotated[
+        int | None,
+        typer.Option(
+            min=0,
+            help="Roll out on toro_hemisphere and the first N held-out scenarios only "
+            "(default: every scenario).",
+        ),
+    ] = None,
 ) -> None:
     """Write table.md, results.csv/json and figures comparing the methods."""
     from dcm_gym.errors import DcmGymError
@@ -40,6 +63,9 @@ def command(
             refine_iterations=refine_iterations,
             include_toro=toro,
             progress=progress,
+            rollouts=rollouts,
+            rollout_seed=rollout_seed,
+            rollout_limit=rollout_limit,
         )
     except DcmGymError as exc:
         typer.echo(f"error: {exc}", err=True)

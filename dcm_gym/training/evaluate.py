@@ -16,6 +16,15 @@ Scenarios: ``toro_hemisphere`` (Section VI) and ``n_scenarios`` held-out generat
 Wall times exclude the per-scenario preparation every method shares (rest VRPs (36), the
 cost model and its certificate), which is reported separately as the time of ``rest``. The
 g of a method's result is computed outside its timing when the method did not need it.
+
+Rollouts (``rollouts=True``, ``dcm-gym evaluate --rollouts``): every method's final waypoints
+V (the ones whose g is reported) go through
+:func:`dcm_gym.sim.executability.rollout_waypoints`: the duration planner, then a PyBullet
+rollout. Each rolled-out row gets :data:`ROLLOUT_COLUMNS`; the summary adds the success rate,
+falls, failure causes (``planner`` when the duration planner found no feasible durations, so
+that a failure is attributed to planning, else the controller's ``fell``, ``slip``,
+``unplanned contact`` or ``tracking``) and the share of feasible durations, and the table and
+``rollout_success.png`` show them. Rollouts are outside every method's timing.
 """
 
 from __future__ import annotations
@@ -31,7 +40,15 @@ import numpy as np
 
 from dcm_gym.errors import InvalidArgumentError
 
-__all__ = ["METHODS", "run_comparison", "summarize", "markdown_table", "read_monitor_logs"]
+__all__ = [
+    "METHODS",
+    "ROLLOUT_COLUMNS",
+    "ROLLOUT_CAUSES",
+    "run_comparison",
+    "summarize",
+    "markdown_table",
+    "read_monitor_logs",
+]
 
 METHODS = ("rest", "nelder_mead", "cmaes", "policy", "policy+nm")
 _LABELS = {
@@ -42,6 +59,25 @@ _LABELS = {
     "policy+nm": "policy + Nelder-Mead",
 }
 _TIE = 1e-9
+
+#: Columns a rolled-out row gets (rows that were not rolled out have none of these keys).
+ROLLOUT_COLUMNS = (
+    "rollout_success",
+    "rollout_fell",
+    "rollout_cause",
+    "durations_feasible",
+    "rollout_com_error_max",
+    "rollout_detail",
+)
+#: Failure causes in report order: the duration planner's, then the rollout monitor's.
+ROLLOUT_CAUSES = ("planner", "fell", "unplanned contact", "slip", "tracking")
+_CAUSE_COLORS = {
+    "planner": "tab:gray",
+    "fell": "tab:red",
+    "unplanned contact": "tab:orange",
+    "slip": "tab:purple",
+    "tracking": "tab:blue",
+}
 
 
 def run_comparison(
@@ -57,6 +93,9 @@ def run_comparison(
     methods: Sequence[str] = METHODS,
     progress: bool = True,
     figures: bool = True,
+    rollouts: bool = False,
+    rollout_seed: int = 0,
+    rollout_limit: int | None = None,
 ) -> dict[str, Any]:
     """Run every method on the evaluation scenarios and write a table and figures.
 
@@ -71,15 +110,24 @@ def run_comparison(
         include_toro: evaluate ``toro_hemisphere`` too (reported in its own column).
         held_out_seed: offset into the held-out seed range.
         methods: subset of :data:`METHODS` to run.
-        progress: show a tqdm progress bar.
-        figures: write ``g_bar.png``, ``g_vs_time.png`` and ``training_curves.png``.
+        progress: show a tqdm progress bar (with the rollout count when rolling out).
+        figures: write ``g_bar.png``, ``g_vs_time.png`` and ``training_curves.png``, and
+            ``rollout_success.png`` when rollouts ran.
+        rollouts: roll out every method's final waypoints in PyBullet (needs the ``sim``
+            extra) and add :data:`ROLLOUT_COLUMNS` to the rolled-out rows.
+        rollout_seed: seed of each rollout's initial CoM offset.
+        rollout_limit: roll out on ``toro_hemisphere`` (when included) and the first
+            ``rollout_limit`` held-out scenarios only; default every scenario. Rows of the
+            other scenarios lack the rollout keys in ``rows`` and ``results.json`` and have
+            empty rollout cells in ``results.csv`` (whose header is the union of all keys).
 
     Returns:
         ``{"out_dir", "summary" (method -> statistics), "rows" (per scenario and method),
         "table" (markdown), "figures" (paths), "policy" (its record)}``.
 
     Raises:
-        InvalidArgumentError: unknown method, negative counts, or no scenario at all.
+        InvalidArgumentError: unknown method, negative counts, no scenario at all, or
+            ``rollouts`` without pybullet installed.
     """
     from tqdm.auto import tqdm
 
@@ -96,6 +144,9 @@ def run_comparison(
             "n_scenarios must be >= 0, nm_iterations >= 1 and refine_iterations >= 0, got "
             f"{n_scenarios}, {nm_iterations}, {refine_iterations}"
         )
+    if rollout_limit is not None and int(rollout_limit) < 0:
+        raise InvalidArgumentError(f"rollout_limit: must be >= 0 or None, got {rollout_limit}")
+    rollout = _rollout_function() if rollouts else None
     chosen = [m for m in METHODS if m in methods]
     out = make_run_dir("evaluate", out_dir)
     cases: list[tuple[str, Any]] = []
@@ -114,9 +165,11 @@ def run_comparison(
         policy_env = policy.make_env(cases[0][1])
 
     rows: list[dict[str, Any]] = []
+    rolled: list[bool] = []  # rollout successes so far, for the progress bar
+    held_index = 0
     bar = tqdm(cases, desc="evaluate", disable=not progress)
     for group, scenario in bar:
-        bar.set_postfix_str(scenario.name)
+        bar.set_postfix_str(_postfix(scenario.name, rolled))
         start = time.perf_counter()
         entry = prepared(scenario_key(scenario), lambda s=scenario: s)
         certificate_for(entry.cost_model)  # shared preparation of the policy's check
@@ -124,8 +177,10 @@ def run_comparison(
         rest = entry.rest.copy()
         model = entry.cost_model
         results: dict[str, tuple[float, float, int]] = {}
+        finals: dict[str, np.ndarray] = {}  # each method's waypoints, those of its reported g
         if "rest" in chosen:
             results["rest"] = (entry.start_cost, prep_seconds, 1)
+            finals["rest"] = rest
         nm_evaluations = None
         if "nelder_mead" in chosen:
             start = time.perf_counter()
@@ -134,6 +189,7 @@ def run_comparison(
             )
             results["nelder_mead"] = (float(nm.cost), time.perf_counter() - start, nm.evaluations)
             nm_evaluations = int(nm.evaluations)
+            finals["nelder_mead"] = nm.V
         if "cmaes" in chosen:
             budget = cmaes_evaluations or nm_evaluations or 22 * int(nm_iterations) // 10
             start = time.perf_counter()
@@ -141,13 +197,15 @@ def run_comparison(
                 scenario, V0=rest, max_evaluations=int(budget), seed=0, cost_model=model
             )
             results["cmaes"] = (float(cma.cost), time.perf_counter() - start, cma.evaluations)
+            finals["cmaes"] = cma.V
         if policy is not None:
             placed = policy.place(scenario, env=policy_env)
             if "policy" in chosen:
                 results["policy"] = (placed.cost, placed.seconds, placed.evaluations)
+                finals["policy"] = placed.V
             if "policy+nm" in chosen:
                 start = time.perf_counter()
-                refined_cost, evaluations = placed.cost, 0
+                refined_cost, refined_V, evaluations = placed.cost, placed.V, 0
                 if int(refine_iterations) > 0 and placed.cost > 0.0:  # g = 0 is optimal
                     refined = planning.nelder_mead(
                         scenario,
@@ -155,31 +213,44 @@ def run_comparison(
                         max_iterations=int(refine_iterations),
                         cost_model=model,
                     )
-                    refined_cost = min(placed.cost, float(refined.cost))
+                    if float(refined.cost) < placed.cost:
+                        refined_cost, refined_V = float(refined.cost), refined.V
                     evaluations = int(refined.evaluations)
                 seconds = placed.seconds + time.perf_counter() - start
                 results["policy+nm"] = (refined_cost, seconds, placed.evaluations + evaluations)
+                finals["policy+nm"] = refined_V
         best = min(cost for cost, _, _ in results.values())
+        roll_here = rollout is not None and (
+            group == "toro" or rollout_limit is None or held_index < int(rollout_limit)
+        )
+        held_index += group == "held_out"
         for method, (cost, seconds, evaluations) in results.items():
-            rows.append(
-                {
-                    "scenario": scenario.name,
-                    "group": group,
-                    "n_waypoints": int(scenario.n_waypoints),
-                    "method": method,
-                    "g": float(cost),
-                    "g_start": float(entry.start_cost),
-                    "seconds": float(seconds),
-                    "evaluations": int(evaluations),
-                    "best": bool(cost <= best + _TIE),
-                }
-            )
+            row = {
+                "scenario": scenario.name,
+                "group": group,
+                "n_waypoints": int(scenario.n_waypoints),
+                "method": method,
+                "g": float(cost),
+                "g_start": float(entry.start_cost),
+                "seconds": float(seconds),
+                "evaluations": int(evaluations),
+                "best": bool(cost <= best + _TIE),
+            }
+            if roll_here:
+                bar.set_postfix_str(_postfix(f"{scenario.name} rollout {method}", rolled))
+                verdict = rollout(scenario, finals[method], seed=int(rollout_seed))
+                row.update(_rollout_columns(verdict))
+                rolled.append(row["rollout_success"])
+            rows.append(row)
+        bar.set_postfix_str(_postfix(scenario.name, rolled))
 
     summary = summarize(rows, chosen)
     table = markdown_table(summary)
     _write_rows(out, rows)
     (out / "summary.json").write_text(json.dumps(summary, indent=2))
     header = _table_header(policy, n_scenarios, nm_iterations, refine_iterations)
+    if rollout is not None:
+        header += _rollout_header(rollout_limit, rollout_seed, len(rolled), include_toro)
     (out / "table.md").write_text(header + table + "\n")
     written: list[str] = []
     if figures:
@@ -197,9 +268,21 @@ def run_comparison(
 def summarize(rows: list[dict[str, Any]], methods: Sequence[str]) -> dict[str, dict[str, Any]]:
     """Per-method statistics over the held-out rows, plus the toro_hemisphere result.
 
+    When rows carry :data:`ROLLOUT_COLUMNS`, the rollout statistics cover every rolled-out row
+    of the method (toro_hemisphere and held-out alike).
+
+    Args:
+        rows: per scenario and method, as :func:`run_comparison` writes them.
+        methods: the methods to summarize, in order (methods without rows are left out).
+
     Returns:
         method -> ``{"mean_g", "median_g", "best_share", "seconds_mean", "seconds_median",
-        "evaluations_mean", "n", "toro_g", "toro_seconds"}`` (NaN-free; None when missing).
+        "evaluations_mean", "n", "toro_g", "toro_seconds"}`` (NaN-free; None when missing),
+        plus, with rollouts, ``"n_rollouts"``, ``"rollout_successes"``,
+        ``"rollout_success_rate"``, ``"falls"`` (count), ``"causes"`` (cause -> count over
+        the failed rollouts, in :data:`ROLLOUT_CAUSES` order, ``"planner"`` included),
+        ``"durations_feasible_rate"``, ``"toro_rollout_success"`` and
+        ``"toro_rollout_cause"`` (None when toro_hemisphere was not rolled out).
     """
     summary: dict[str, dict[str, Any]] = {}
     for method in methods:
@@ -223,6 +306,9 @@ def summarize(rows: list[dict[str, Any]], methods: Sequence[str]) -> dict[str, d
             "toro_seconds": toro[0]["seconds"] if toro else None,
             "over": "held_out" if held else "toro",
         }
+        rolled = [r for r in rows if r["method"] == method and "rollout_success" in r]
+        if rolled:
+            summary[method].update(_rollout_statistics(rolled))
     reference = summary.get("nelder_mead")
     for stats in summary.values():
         if reference is not None and stats["seconds_mean"] > 0.0:
@@ -233,12 +319,25 @@ def summarize(rows: list[dict[str, Any]], methods: Sequence[str]) -> dict[str, d
 
 
 def markdown_table(summary: dict[str, dict[str, Any]]) -> str:
-    """Markdown table of :func:`summarize`'s statistics."""
-    lines = [
+    """Markdown table of :func:`summarize`'s statistics.
+
+    With rollout statistics in the summary, the columns "rollout success", "falls", "failure
+    causes" (e.g. ``fell 1, slip 2``), "durations feasible" and "rollout toro_hemisphere"
+    follow; without them the table is the g-only one.
+    """
+    with_rollouts = any("n_rollouts" in stats for stats in summary.values())
+    header = (
         "| Method | mean g | median g | best on | s / scenario | g evals | vs NM time "
-        "| g toro_hemisphere |",
-        "|---|---|---|---|---|---|---|---|",
-    ]
+        "| g toro_hemisphere |"
+    )
+    rule = "|---|---|---|---|---|---|---|---|"
+    if with_rollouts:
+        header += (
+            " rollout success | falls | failure causes | durations feasible "
+            "| rollout toro_hemisphere |"
+        )
+        rule += "---|---|---|---|---|"
+    lines = [header, rule]
     for stats in summary.values():
         speed = stats["speedup_vs_nm"]
         toro = stats["toro_g"]
@@ -256,6 +355,7 @@ def markdown_table(summary: dict[str, dict[str, Any]]) -> str:
             f"| {stats['evaluations_mean']:.3g} "
             f"| {versus} "
             f"| {'-' if toro is None else f'{toro:.4f}'} |"
+            + (_rollout_cells(stats) if with_rollouts else "")
         )
     return "\n".join(lines)
 
@@ -280,6 +380,90 @@ def read_monitor_logs(folder: str | Path) -> list[dict[str, np.ndarray]]:
             }
         )
     return logs
+
+
+def _rollout_function():
+    """:func:`~dcm_gym.sim.executability.rollout_waypoints`, or a clear error without pybullet."""
+    try:
+        from dcm_gym.sim.executability import rollout_waypoints
+    except ModuleNotFoundError as error:
+        if (error.name or "").split(".")[0] not in ("pybullet", "pybullet_utils"):
+            raise
+        raise InvalidArgumentError(
+            "rollouts: PyBullet rollouts need pybullet; install the `sim` extra "
+            "(pip install 'dcm_gym[sim]') or run without rollouts"
+        ) from error
+    return rollout_waypoints
+
+
+def _rollout_columns(verdict) -> dict[str, Any]:
+    """The :data:`ROLLOUT_COLUMNS` of a row from a rollout verdict."""
+    return {
+        "rollout_success": bool(verdict.success),
+        "rollout_fell": bool(verdict.fell),
+        "rollout_cause": str(verdict.cause),
+        "durations_feasible": bool(verdict.durations_feasible),
+        "rollout_com_error_max": float(verdict.com_error_max),
+        "rollout_detail": str(verdict.detail),
+    }
+
+
+def _rollout_statistics(rolled: list[dict[str, Any]]) -> dict[str, Any]:
+    """Rollout statistics of one method's rolled-out rows (see :func:`summarize`)."""
+    failed = [r for r in rolled if not r["rollout_success"]]
+    counts: dict[str, int] = {}
+    for r in failed:
+        cause = r["rollout_cause"] or "unknown"
+        counts[cause] = counts.get(cause, 0) + 1
+    order = [c for c in ROLLOUT_CAUSES if c in counts] + sorted(set(counts) - set(ROLLOUT_CAUSES))
+    toro = [r for r in rolled if r["group"] == "toro"]
+    successes = len(rolled) - len(failed)
+    return {
+        "n_rollouts": len(rolled),
+        "rollout_successes": successes,
+        "rollout_success_rate": successes / len(rolled),
+        "falls": sum(bool(r["rollout_fell"]) for r in rolled),
+        "causes": {cause: counts[cause] for cause in order},
+        "durations_feasible_rate": float(np.mean([bool(r["durations_feasible"]) for r in rolled])),
+        "toro_rollout_success": bool(toro[0]["rollout_success"]) if toro else None,
+        "toro_rollout_cause": str(toro[0]["rollout_cause"]) if toro else None,
+    }
+
+
+def _rollout_cells(stats: dict[str, Any]) -> str:
+    """The rollout cells of one table line (``-`` for a method without rollouts)."""
+    if "n_rollouts" not in stats:
+        return " - | - | - | - | - |"
+    n = stats["n_rollouts"]
+    feasible = round(stats["durations_feasible_rate"] * n)
+    causes = ", ".join(f"{cause} {count}" for cause, count in stats["causes"].items()) or "-"
+    toro = stats["toro_rollout_success"]
+    if toro is None:
+        toro_cell = "-"
+    else:
+        toro_cell = "success" if toro else f"failed ({stats['toro_rollout_cause'] or 'unknown'})"
+    return (
+        f" {stats['rollout_successes']}/{n} ({100 * stats['rollout_success_rate']:.0f} %) "
+        f"| {stats['falls']} | {causes} "
+        f"| {feasible}/{n} ({100 * stats['durations_feasible_rate']:.0f} %) | {toro_cell} |"
+    )
+
+
+def _postfix(text: str, rolled: list[bool]) -> str:
+    """Progress-bar postfix: the current step, and the rollouts so far when any."""
+    if not rolled:
+        return text
+    return f"{text} | rollouts {sum(rolled)}/{len(rolled)} ok"
+
+
+def _rollout_header(limit: int | None, seed: int, count: int, include_toro: bool) -> str:
+    where = "every scenario" if limit is None else f"the first {int(limit)} held-out scenario(s)"
+    if limit is not None and include_toro:
+        where = "toro_hemisphere and " + where
+    return (
+        f"Rollouts: {count}, every method's final waypoints on {where} (duration planner, "
+        f"then PyBullet; seed {int(seed)}); cause `planner`: no feasible durations.\n\n"
+    )
 
 
 def _seconds(value: float) -> str:
@@ -308,8 +492,9 @@ def _write_rows(out: Path, rows: list[dict[str, Any]]) -> None:
     (out / "results.json").write_text(json.dumps(rows, indent=1))
     if not rows:
         return
+    fields = list(dict.fromkeys(key for row in rows for key in row))  # rollout keys may be partial
     with (out / "results.csv").open("w", newline="") as handle:
-        writer = csv.DictWriter(handle, fieldnames=list(rows[0]))
+        writer = csv.DictWriter(handle, fieldnames=fields, restval="")
         writer.writeheader()
         writer.writerows(rows)
 
@@ -407,4 +592,40 @@ def _figures(out: Path, rows, summary, policy) -> list[str]:
             figure.tight_layout()
             figure.savefig(out / "training_curves.png")
             written.append(str(out / "training_curves.png"))
+
+    if any("n_rollouts" in stats for stats in summary.values()):
+        written.append(_rollout_figure(out, summary))
     return written
+
+
+def _rollout_figure(out: Path, summary) -> str:
+    """``rollout_success.png``: per method, the shares of successes and of each failure cause."""
+    from matplotlib.figure import Figure
+
+    methods = [m for m in summary if "n_rollouts" in summary[m]]
+    causes = [c for c in ROLLOUT_CAUSES if any(summary[m]["causes"].get(c) for m in methods)]
+    causes += sorted({c for m in methods for c in summary[m]["causes"]} - set(ROLLOUT_CAUSES))
+    figure = Figure(figsize=(7, 3.5), dpi=110)
+    axes = figure.subplots()
+    positions = np.arange(len(methods))
+    shares = np.array([summary[m]["rollout_success_rate"] for m in methods])
+    axes.bar(positions, shares, color="tab:green", label="success")
+    bottom = shares.copy()
+    for index, cause in enumerate(causes):
+        part = np.array(
+            [summary[m]["causes"].get(cause, 0) / summary[m]["n_rollouts"] for m in methods]
+        )
+        color = _CAUSE_COLORS.get(cause, f"C{5 + index}")
+        axes.bar(positions, part, bottom=bottom, color=color, label=cause)
+        bottom += part
+    for position, method in zip(positions, methods, strict=True):
+        axes.text(position, 1.01, f"n = {summary[method]['n_rollouts']}", ha="center", fontsize=7)
+    labels = [summary[m]["label"] for m in methods]
+    axes.set_xticks(positions, labels, rotation=15, fontsize=8)
+    axes.set_ylim(0.0, 1.1)
+    axes.set_ylabel("share of rollouts")
+    axes.set_title("PyBullet rollouts of each method's final waypoints", fontsize=9)
+    axes.legend(fontsize=7, loc="center left", bbox_to_anchor=(1.0, 0.5))
+    figure.tight_layout()
+    figure.savefig(out / "rollout_success.png")
+    return str(out / "rollout_success.png")
