@@ -74,8 +74,8 @@ class ControllerGains:
             ``hold_stiffness * hold_depth``), m.
     """
 
-    dcm_gain: float = 4.0
-    dcm_integral_gain: float = 6.0
+    dcm_gain: float = 5.0
+    dcm_integral_gain: float = 20.0
     max_integral_rate: float = 0.6
     torso_stiffness: float = 800.0
     torso_damping: float = 100.0
@@ -92,8 +92,8 @@ class ControllerGains:
     replan_error: float = 0.05
     support_scale: float = 0.75
     friction_scale: float = 0.6
-    hold_stiffness: float = 800.0
-    hold_damping: float = 25.0
+    hold_stiffness: float = 2000.0
+    hold_damping: float = 60.0
     hold_depth: float = 0.01
 
 
