@@ -64,14 +64,24 @@ class ControllerGains:
         press_depth: the swing target lies this far below the contact surface, m.
         replan_error: a swinging limb further than this from its path gets a new path from
             where it is, m.
+        swing_feedforward: share of the path's acceleration times the limb mass added to a
+            swinging limb's task force (feedforward of its inertia).
         support_scale: the controller's QP uses contact rectangles shrunk by this factor (the
             commanded centre of pressure keeps away from the edges of the real feet).
         friction_scale: the controller's QP uses the friction coefficients times this factor.
-        hold_stiffness: stiffness keeping a limb in contact at its contact point, N/m (a
+        hand_friction_share: a further factor on hand contacts' friction in the controller's
+            QP (a hand's realized tangential force follows the whole body's dynamics least).
+        hold_stiffness: stiffness keeping a limb in contact where it touched down, N/m (a
             limb with a small commanded wrench would otherwise drift off, e.g. a hand on a wall).
         hold_damping: damping of that hold, N s/m.
         hold_depth: the hold target lies this far inside the surface (a preload of about
             ``hold_stiffness * hold_depth``), m.
+        hold_twist_stiffness: stiffness keeping a contact limb's rotation about the contact
+            normal at the rotation it touched down with, N m/rad.
+        hold_twist_damping: damping of that rotation, N m s/rad.
+        hold_tilt_stiffness: stiffness keeping a contact limb's tilt (rotation about the
+            contact's tangential axes) at its touch-down rotation, N m/rad.
+        hold_tilt_damping: damping of that tilt, N m s/rad.
     """
 
     dcm_gain: float = 5.0
@@ -89,12 +99,18 @@ class ControllerGains:
     joint_damping: float = 0.5
     blend_time: float = 0.1
     press_depth: float = 0.004
-    replan_error: float = 0.05
+    replan_error: float = 0.1
+    swing_feedforward: float = 1.0
     support_scale: float = 0.75
     friction_scale: float = 0.6
+    hand_friction_share: float = 1.0
     hold_stiffness: float = 2000.0
     hold_damping: float = 60.0
     hold_depth: float = 0.01
+    hold_twist_stiffness: float = 40.0
+    hold_twist_damping: float = 2.0
+    hold_tilt_stiffness: float = 40.0
+    hold_tilt_damping: float = 2.0
 
 
 @dataclass
@@ -156,6 +172,7 @@ class WholeBodyController:
         self.replans = 0
         self._posture: dict[str, np.ndarray] = {}
         self._integral = np.zeros(3)
+        self._anchors: dict[tuple[str, bytes], tuple[np.ndarray, np.ndarray]] = {}
         self._last_time: float | None = None
         self.torso_rotation = np.eye(3)
         self._generators: dict[bytes, tuple] = {}
@@ -233,7 +250,9 @@ class WholeBodyController:
                     c.position,
                     c.rotation,
                     half_extents=half,
-                    friction=g.friction_scale * c.friction,
+                    friction=g.friction_scale
+                    * (g.hand_friction_share if c.kind == "hand" else 1.0)
+                    * c.friction,
                     max_normal_force=c.max_normal_force,
                     name=c.name,
                     kind=c.kind,
@@ -298,6 +317,7 @@ class WholeBodyController:
             p_des, v_des, r_des = path.pose(t)
         vel, omega = hum.end_velocity(state, limb)
         force = g.swing_stiffness * (p_des - point) + g.swing_damping * (v_des - vel)
+        force += g.swing_feedforward * hum.limbs[limb].mass * path.acceleration(t)
         moment = g.swing_rot_stiffness * rotation_error(r_des, rot) - g.swing_rot_damping * omega
         jac = hum.limb_jacobian(state, limb, point)
         return jac.T @ np.concatenate([force, moment])
@@ -327,13 +347,32 @@ class WholeBodyController:
         holds = {}
         reaction = np.zeros(6)
         for limb, contact in holding.items():
-            point, _ = hum.end_pose(state, limb)
-            vel, _ = hum.end_velocity(state, limb)
-            target = np.asarray(contact.position) - g.hold_depth * np.asarray(contact.normal)
+            point, rot = hum.end_pose(state, limb)
+            vel, omega = hum.end_velocity(state, limb)
+            normal = np.asarray(contact.normal)
+            # the hold keeps the limb where it touched down (tangentially) and presses it
+            # hold_depth into the contact plane: a touch-down a little off the contact's
+            # centre must not load the friction cone with a spring force towards the centre
+            landed, anchor = self._anchors.setdefault((limb, contact.key), (point.copy(), rot))
+            position = np.asarray(contact.position)
+            target = landed - ((landed - position) @ normal + g.hold_depth) * normal
             hold = g.hold_stiffness * (target - point) - g.hold_damping * vel
-            holds[limb] = (point, hold)
+            # rotational hold towards the rotation the limb had when it touched down: the QP's
+            # moments alone leave a light hand free to spin about its normal or tip over an
+            # edge; the normal (torsion) axis gets ``hold_twist_*``, the tangential (tipping)
+            # axes ``hold_tilt_*``
+            error = rotation_error(anchor, rot)
+            along = (error @ normal) * normal
+            spin_along = (omega @ normal) * normal
+            spin = (
+                g.hold_twist_stiffness * along
+                - g.hold_twist_damping * spin_along
+                + g.hold_tilt_stiffness * (error - along)
+                - g.hold_tilt_damping * (omega - spin_along)
+            )
+            holds[limb] = (point, hold, spin)
             reaction[:3] -= hold
-            reaction[3:] -= cross(point - state.com, hold)
+            reaction[3:] -= cross(point - state.com, hold) + spin
         by_key, residual = self.contact_wrenches(t, state.com, wrench - reaction)
         tau = hum.gravity_torques(state) - g.joint_damping * state.qd
         limb_wrenches = {}
@@ -344,10 +383,10 @@ class WholeBodyController:
                 self._posture.pop(limb, None)
                 key = self._contact_keys.get(id(contact)) or contact.key
                 w = by_key.get(key, np.zeros(6))
-                point, hold = holds[limb]
+                point, hold, spin = holds[limb]
                 moment = w[3:] + cross(np.asarray(contact.position) - point, w[:3])
                 jac = hum.limb_jacobian(state, limb, point)
-                tau[idx] -= jac.T @ np.concatenate([w[:3] - hold, moment])
+                tau[idx] -= jac.T @ np.concatenate([w[:3] - hold, moment - spin])
                 limb_wrenches[limb] = w
                 continue
             swing = self.schedule.swing_at(limb, t)

@@ -215,7 +215,7 @@ class HumanoidSpec:
                         attach=(0.0, 0.1 * side, -offset),
                         upper_length=upper,
                         lower_length=lower,
-                        extension_range=(-0.4 * leg_length, 0.25 * leg_length),
+                        extension_range=(-0.5 * leg_length, 0.25 * leg_length),
                         end_height=ankle,
                         end_half_extents=(float(foot[0]), float(foot[1]), 0.02),
                         masses=leg_masses,
@@ -261,7 +261,7 @@ class HumanoidSpec:
         tx, ty, tz = self.torso_half_extents
         split = 0.0  # chest from split to +tz, pelvis from -tz to split
         chest = ((0.0, 0.0, 0.5 * (split + tz)), (tx, 0.9 * ty, 0.5 * (tz - split)))
-        pelvis = ((0.0, 0.0, 0.5 * (split - tz)), (0.8 * tx, 0.75 * ty, 0.5 * (tz + split)))
+        pelvis = ((0.0, 0.0, 0.5 * (split - tz)), (0.8 * tx, 0.6 * ty, 0.5 * (tz + split)))
         return [chest, pelvis]
 
     def to_urdf(self) -> str:
@@ -292,6 +292,8 @@ _JOINT_LINK_INERTIA = 0.005
 
 #: Gap (m) between the lower segment's collision capsule and the distal joint.
 _SEGMENT_GAP = 0.03
+#: Length (m) of a thigh below the hip joint that lies inside the pelvis (no thigh capsule).
+_HIP_HOUSING = 0.05
 
 
 def _box_inertia(m: float, hx: float, hy: float, hz: float) -> tuple[float, float, float]:
@@ -404,7 +406,8 @@ def _limb_xml(limb: LimbSpec) -> list[str]:
     upper_radius, lower_radius = radius, 0.8 * radius
     shortest = limb.nominal_length + limb.extension_range[0] - _SEGMENT_GAP
     upper_reach = min(limb.upper_length, shortest)
-    upper_capsule = upper_reach - 2.0 * upper_radius
+    housed = _HIP_HOUSING if limb.kind == "foot" else 0.0  # the hip joint sits in the pelvis
+    upper_capsule = upper_reach - housed - 2.0 * upper_radius
     lower_top = -lower_radius
     lower_bottom = -limb.lower_length + _SEGMENT_GAP + lower_radius
     lower_capsule = max(lower_top - lower_bottom, 0.01)
@@ -421,7 +424,7 @@ def _limb_xml(limb: LimbSpec) -> list[str]:
             ],
             collisions=[
                 _capsule_collision(
-                    (0, 0, -0.5 * upper_reach), max(upper_capsule, 0.01), upper_radius
+                    (0, 0, -0.5 * (upper_reach + housed)), max(upper_capsule, 0.01), upper_radius
                 )
             ],
         ),

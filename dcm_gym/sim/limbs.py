@@ -116,6 +116,11 @@ class LimbPath:
         )
         return p0, (p1 - p0) / dt, rot
 
+    def acceleration(self, t: float, dt: float = 2e-3) -> np.ndarray:
+        """Desired acceleration (3,) at time t, m/s^2 (central differences of the path)."""
+        points = [self.point_at_share(self.share(t + k * dt)) for k in (-1, 0, 1)]
+        return (points[0] - 2.0 * points[1] + points[2]) / dt**2
+
 
 class LimbPlanner:
     """Plans :class:`LimbPath` swings against the static bodies of a simulation.
@@ -128,8 +133,8 @@ class LimbPlanner:
         approach: distance above the target along its normal where the straight descent
             starts, m.
         lift: distance along the normal of the contact left over which a swing lifts off, m.
-        foot_arch: extra height of a foot's path in the middle of its swing (a sine arch
-            between lift-off and approach), m.
+        foot_arch: a foot rises to this height above the higher of its lift-off and approach
+            points, crosses, then descends to the approach point (a rounded trapezoid), m.
         knots: number of path knots checked and pushed out.
         iterations: most push-out iterations.
         com_reference: planned CoM as a function of time (to predict where the proximal
@@ -235,6 +240,24 @@ class LimbPlanner:
         shift = np.asarray(self.com_reference(t1)) - np.asarray(self.com_reference(t0))
         return start, start + shift
 
+    def _within_reach(self, limb: str, knots: np.ndarray, j: int, rotation, proximal) -> bool:
+        """Move knot j into the limb's reach (telescope limits, 3 cm margin); True if moved.
+
+        The distal joint of this robot is ``end_height`` above the contact face along the end
+        box's z axis, and its distance to the proximal joint is the telescope's length.
+        """
+        spec = self.humanoid.limbs[limb]
+        shortest = spec.nominal_length + spec.extension_range[0] + 0.03
+        longest = spec.nominal_length + spec.extension_range[1] - 0.03
+        distal = knots[j] + spec.end_height * np.asarray(rotation)[:, 2]
+        offset = distal - np.asarray(proximal)
+        length = float(np.linalg.norm(offset))
+        if length < 1e-9 or shortest <= length <= longest:
+            return False
+        goal = shortest if length < shortest else longest
+        knots[j] = knots[j] + (goal - length) * offset / length
+        return True
+
     def plan(
         self,
         limb: str,
@@ -275,9 +298,16 @@ class LimbPlanner:
         if origin is not None:
             lift = start + self.lift * np.asarray(origin.normal, dtype=float)
         u = np.linspace(0.0, 1.0, self.knots)
-        knots = lift + u[:, None] * (approach - lift)
-        if self.humanoid.limbs[limb].kind == "foot":  # feet swing in an arch
-            knots[:, 2] += self.foot_arch * np.sin(np.pi * u)
+        if self.humanoid.limbs[limb].kind == "foot":
+            # feet rise first, cross at the higher end's height plus the arch, then descend:
+            # robust to a lagging foot near step risers
+            top = max(lift[2], approach[2]) + self.foot_arch
+            corners = np.array(
+                [lift, [lift[0], lift[1], top], [approach[0], approach[1], top], approach]
+            )
+            knots = _resample(corners, self.knots)
+        else:
+            knots = lift + u[:, None] * (approach - lift)
         rotations = [interpolate_rotation(r0, r1, s) for s in u]
         proximal = prox0 + u[:, None] * (prox1 - prox0)
         taper = np.clip(np.minimum(u, 1.0 - u) / 0.25, 0.35, 1.0)
@@ -291,6 +321,7 @@ class LimbPlanner:
                 if worst[j] < 0.0:
                     knots[j] = knots[j] + (0.01 - worst[j]) * direction
                     moved = True
+                moved |= self._within_reach(limb, knots, j, rotations[j], proximal[j])
             if not moved:
                 break
             knots[1:-1] = 0.7 * knots[1:-1] + 0.15 * (knots[:-2] + knots[2:])
@@ -325,6 +356,17 @@ class LimbPlanner:
             clearance=float(margin),
             required=float(required),
         )
+
+
+def _resample(corners: np.ndarray, count: int) -> np.ndarray:
+    """``count`` points evenly spaced in arc length along a polyline (ends included)."""
+    lengths = np.linalg.norm(np.diff(corners, axis=0), axis=1)
+    total = float(lengths.sum())
+    if total < 1e-12:
+        return np.repeat(corners[:1], count, axis=0)
+    arc = np.concatenate([[0.0], np.cumsum(lengths)]) / total
+    share = np.linspace(0.0, 1.0, count)
+    return np.column_stack([np.interp(share, arc, corners[:, k]) for k in range(3)])
 
 
 def _chaikin(points: np.ndarray, passes: int) -> np.ndarray:

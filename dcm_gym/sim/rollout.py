@@ -1,11 +1,14 @@
 """Roll a planned DCM/CoM motion out in PyBullet and record how well it was tracked.
 
 :func:`simulate` builds the world of a scenario (ground, obstacles as static bodies, supports
-under raised contacts), places the humanoid on the first stance with its CoM at the plan's start
-point (the only pose reset, before the first step), then runs the
-:class:`~dcm_gym.sim.controller.WholeBodyController` at every physics step. It returns a
-:class:`RolloutRecord`: CoM and DCM tracking errors, contact slip, the minimum measured normal
-force of the contacts that should be loaded, fall detection, a success flag and optional frames.
+under raised contacts, each surface with its scenario friction), places the humanoid on the
+first stance with its CoM at the plan's start point (the only pose reset, before the first
+step), then orchestrates: the :class:`~dcm_gym.sim.controller.WholeBodyController` tracks at
+every control step, its :class:`~dcm_gym.sim.limbs.LimbPlanner` plans the swings, and the
+:class:`~dcm_gym.sim.monitor.RolloutMonitor` judges. It returns a :class:`RolloutRecord`: CoM
+and DCM tracking errors, contact slip, the minimum measured normal force of the contacts that
+should be loaded, unplanned contact on any link, fall detection, a success flag, the failure
+events with their causes and optional frames.
 :func:`rollout_plan` does the same for a :class:`~dcm_gym.planning.durations_plan.DurationPlan`.
 """
 
@@ -74,9 +77,10 @@ class RolloutRecord:
         min_normal_force_ratio: ``min_normal_force`` divided by the robot weight.
         min_normal_force_contact: name of the contact where that minimum occurred.
         max_residual: largest wrench-QP residual norm (35) met by the controller, N.
-        max_unplanned_force: largest normal force on a foot or hand that holds no contact
-            (touching an obstacle, scuffing the ground), N; touching the target surface near
-            the target (within 3 cm of its plane) in the second half of a swing (an early
+        max_unplanned_force: largest normal force on the robot outside its planned contacts
+            (a link other than an end box touching anything, or an end box touching a surface
+            other than its contact), N; a swinging limb touching its target surface near the
+            target (within 3 cm of its plane) in the second half of its swing (an early
             touch-down) is not counted.
         fell: True when the robot fell (CoM low, torso tilted or CoM error > 0.3 m).
         fall_time: time of the fall, s (``None`` if it did not fall).
