@@ -31,7 +31,7 @@ from dcm_gym.sim import (  # noqa: E402
 @pytest.fixture(scope="module")
 def plans():
     out = {}
-    for name in ("flat_walk", "toro_hemisphere"):
+    for name in ("flat_walk", "toro_hemisphere", "wall_support"):
         scenario = scenarios.load(name)
         out[name] = (scenario, plan_durations(planning.initial_waypoints(scenario), scenario))
     return out
@@ -127,8 +127,11 @@ def _with_friction(scenario, friction):
 
 
 def test_low_scenario_friction_makes_the_same_plan_fail(plans):
-    """The world takes the scenario's friction: at 0.05 the plan made for 0.7 slips or falls."""
-    scenario, plan = plans["toro_hemisphere"]
+    """The world takes the scenario's friction: at 0.05 the plan made for 0.7 slips or falls.
+
+    On wall_support the hand on the wall holds part of the weight by friction alone.
+    """
+    scenario, plan = plans["wall_support"]
     slippery, contacts = _with_friction(scenario, 0.05)
     assert surface_frictions(slippery)["ground"] == pytest.approx(0.05)
     segments = [
@@ -139,7 +142,7 @@ def test_low_scenario_friction_makes_the_same_plan_fail(plans):
     assert reference.success  # at the scenario's 0.7 the plan walks
     record = simulate(slippery, plan.trajectory, segments, hold=0.5)
     assert not record.success
-    assert record.failures
+    assert {e.cause for e in record.failures} & {"slip", "fell"}
 
 
 def test_surface_frictions_follow_the_contacts():
@@ -187,3 +190,28 @@ def test_a_shin_on_a_step_edge_is_an_unplanned_contact():
         assert {p[3] for p in on_step} <= leg_links - {humanoid.end_link["right_leg"]}
     finally:
         sim.close()
+
+
+def test_every_link_collides():
+    sim = Simulation()
+    try:
+        humanoid = Humanoid(sim, HumanoidSpec.from_robot(76.0, 0.9))
+        for link in range(-1, humanoid.n_joints):
+            shapes = sim.physics.getCollisionShapeData(humanoid.body, link)
+            if link >= 0 and link % 6 in (0, 1, 4):
+                continue  # the massless-looking links between the axes of a spherical joint
+            assert shapes, f"link {link} has no collision shape"
+    finally:
+        sim.close()
+
+
+def test_primary_cause_prefers_the_earliest_physical_event():
+    from dcm_gym.sim.monitor import FailureEvent, primary_cause
+
+    tracking = FailureEvent("tracking", 0.5, "", "", 0.06)
+    contact = FailureEvent("unplanned contact", 0.7, "torso", "obstacle0", 300.0)
+    fell = FailureEvent("fell", 0.9, "", "", 0.8)
+    assert primary_cause([]) == ""
+    assert primary_cause([tracking]) == "tracking"
+    assert primary_cause([tracking, fell, contact]) == "unplanned contact"
+    assert primary_cause([fell, tracking]) == "fell"

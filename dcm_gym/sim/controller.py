@@ -64,6 +64,9 @@ class ControllerGains:
         press_depth: the swing target lies this far below the contact surface, m.
         replan_error: a swinging limb further than this from its path gets a new path from
             where it is, m.
+        retreat_distance: a limb that releases its last contact moves this far off the
+            surface along its normal, m.
+        retreat_time: duration of that retreat after the release, s.
         swing_feedforward: share of the path's acceleration times the limb mass added to a
             swinging limb's task force (feedforward of its inertia).
         support_scale: the controller's QP uses contact rectangles shrunk by this factor (the
@@ -89,7 +92,7 @@ class ControllerGains:
     max_integral_rate: float = 0.6
     torso_stiffness: float = 800.0
     torso_damping: float = 100.0
-    max_torso_moment: float = 100.0
+    max_torso_moment: float = 20.0
     swing_stiffness: float = 3000.0
     swing_damping: float = 90.0
     swing_rot_stiffness: float = 60.0
@@ -100,8 +103,10 @@ class ControllerGains:
     blend_time: float = 0.1
     press_depth: float = 0.004
     replan_error: float = 0.1
+    retreat_distance: float = 0.1
+    retreat_time: float = 0.4
     swing_feedforward: float = 1.0
-    support_scale: float = 0.75
+    support_scale: float = 0.85
     friction_scale: float = 0.6
     hand_friction_share: float = 1.0
     hold_stiffness: float = 2000.0
@@ -298,14 +303,14 @@ class WholeBodyController:
         g = self.gains
         hum = self.humanoid
         key = (limb, swing.start)
-        point, rot = hum.end_pose(state, limb)
+        point, _ = hum.end_pose(state, limb)
         path = self.paths.get(key)
         if path is None:
             path = self.planner.plan(
                 limb, state, t, swing.end, swing.target, swing.origin, g.press_depth
             )
             self.paths[key] = path
-        p_des, v_des, r_des = path.pose(t)
+        p_des, _, _ = path.pose(t)
         if (
             float(np.linalg.norm(p_des - point)) > g.replan_error
             and swing.end - t > 0.2
@@ -314,7 +319,49 @@ class WholeBodyController:
             path = self.planner.plan(limb, state, t, swing.end, swing.target, None, g.press_depth)
             self.paths[key] = path
             self.replans += 1
-            p_des, v_des, r_des = path.pose(t)
+        return self._track(state, limb, path, t)
+
+    def _release_share(self, k: int, t: float, contact) -> float:
+        """1, falling linearly to 0 over the blend before a contact is released."""
+        sched = self.schedule
+        blend = self.gains.blend_time
+        if k + 1 >= len(sched.stances) or t <= sched.ends[k] - blend:
+            return 1.0
+        key = self._contact_keys.get(id(contact)) or contact.key
+        if key in self._segment_keys[k + 1]:
+            return 1.0
+        return float(np.clip((sched.ends[k] - t) / blend, 0.0, 1.0))
+
+    def _retreat_task(self, state, limb: str, t: float) -> np.ndarray | None:
+        """Torques moving a limb off the surface it has released for good (else ``None``).
+
+        A limb whose last contact ended less than ``retreat_time`` ago moves
+        ``retreat_distance`` along that contact's normal, so that it does not drag along a
+        wall or a rail while the body moves on; then the posture task holds it.
+        """
+        g = self.gains
+        runs = self.schedule.intervals.get(limb)
+        if not runs:
+            return None
+        last = runs[-1]
+        if not last.end <= t < last.end + g.retreat_time or last.end >= self.schedule.duration:
+            return None
+        key = (limb, -last.end)  # negative: retreats never collide with swing keys
+        path = self.paths.get(key)
+        if path is None:
+            path = self.planner.retreat(
+                limb, state, t, last.end + g.retreat_time, last.contact.normal, g.retreat_distance
+            )
+            self.paths[key] = path
+        self._posture.pop(limb, None)  # the posture is taken where the retreat ends
+        return self._track(state, limb, path, t)
+
+    def _track(self, state, limb: str, path: LimbPath, t: float) -> np.ndarray:
+        """Task-space PD (and inertia feedforward) torques of a limb following a path."""
+        g = self.gains
+        hum = self.humanoid
+        point, rot = hum.end_pose(state, limb)
+        p_des, v_des, r_des = path.pose(t)
         vel, omega = hum.end_velocity(state, limb)
         force = g.swing_stiffness * (p_des - point) + g.swing_damping * (v_des - vel)
         force += g.swing_feedforward * hum.limbs[limb].mass * path.acceleration(t)
@@ -346,7 +393,9 @@ class WholeBodyController:
         # reaction to them is taken out of the wrench the QP distributes
         holds = {}
         reaction = np.zeros(6)
+        k = self.schedule.segment_index(t)
         for limb, contact in holding.items():
+            release = self._release_share(k, t, contact)
             point, rot = hum.end_pose(state, limb)
             vel, omega = hum.end_velocity(state, limb)
             normal = np.asarray(contact.normal)
@@ -370,6 +419,7 @@ class WholeBodyController:
                 + g.hold_tilt_stiffness * (error - along)
                 - g.hold_tilt_damping * (omega - spin_along)
             )
+            hold, spin = release * hold, release * spin  # let go with the force blend
             holds[limb] = (point, hold, spin)
             reaction[:3] -= hold
             reaction[3:] -= cross(point - state.com, hold) + spin
@@ -393,8 +443,9 @@ class WholeBodyController:
             if swing is not None:
                 self._posture.pop(limb, None)
                 tau[idx] += self._swing_task(state, limb, swing, t)
-            else:
-                tau[idx] += self._posture_task(state, limb)
+                continue
+            retreat = self._retreat_task(state, limb, t)
+            tau[idx] += retreat if retreat is not None else self._posture_task(state, limb)
         applied = hum.apply_torques(tau)
         return ControlOutput(
             torques=applied,

@@ -254,13 +254,13 @@ class HumanoidSpec:
     def torso_boxes(self) -> list[tuple[tuple[float, ...], tuple[float, ...]]]:
         """``(centre, half extents)`` of the torso's chest and pelvis boxes in its frame, m.
 
-        The chest spans the upper half of the torso, 0.9 of its width (the shoulders stand out
-        at the arms' attachment points); the pelvis below it is narrower (0.75 of the width,
-        0.8 of the depth), like a humanoid's hips.
+        The chest spans the upper 40 % of the torso, 0.85 of its width (the shoulders stand
+        out at the arms' attachment points); the waist and pelvis below it are narrower (0.6 of
+        the width, 0.8 of the depth), like a humanoid's.
         """
         tx, ty, tz = self.torso_half_extents
-        split = 0.0  # chest from split to +tz, pelvis from -tz to split
-        chest = ((0.0, 0.0, 0.5 * (split + tz)), (tx, 0.9 * ty, 0.5 * (tz - split)))
+        split = 0.2 * tz  # chest from split to +tz, waist and pelvis from -tz to split
+        chest = ((0.0, 0.0, 0.5 * (split + tz)), (tx, 0.85 * ty, 0.5 * (tz - split)))
         pelvis = ((0.0, 0.0, 0.5 * (split - tz)), (0.8 * tx, 0.6 * ty, 0.5 * (tz + split)))
         return [chest, pelvis]
 
@@ -393,7 +393,7 @@ def _limb_xml(limb: LimbSpec) -> list[str]:
     if limb.kind == "foot":
         revolute = [(-0.8, 0.8), (-0.7, 0.7), (-1.6, 1.6), None, (-1.2, 1.2), (-0.8, 0.8)]
     else:
-        revolute = [(-1.5, 1.5), (-1.6, 1.6), (-2.6, 2.6), None, (-2.0, 2.0), (-2.0, 2.0)]
+        revolute = [(-1.5, 1.5), (-2.2, 2.2), (-2.6, 2.6), None, (-2.4, 2.4), (-2.2, 2.2)]
     m = limb.masses
     hx, hy, hz = limb.end_half_extents
     # floor on the end box inertia: keeps the distal joints well conditioned at a 1 kHz step

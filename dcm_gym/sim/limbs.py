@@ -337,6 +337,21 @@ class LimbPlanner:
         aligned = 1.0 - (self.approach + press_depth) / total if total > 1e-9 else 1.0
         return self._path(limb, t0, t1, polyline, r0, r1, margin, self.clearance, aligned)
 
+    def retreat(self, limb: str, state, t0: float, t1: float, normal, distance: float) -> LimbPath:
+        """A straight path moving a released limb ``distance`` (m) off its surface.
+
+        Args:
+            limb: limb name.
+            state: the measured state.
+            t0: start time (the release), s.
+            t1: end time, s.
+            normal: the released contact's normal (3,), pointing out of the surface.
+            distance: how far to move along it, m.
+        """
+        start, rot = self.humanoid.end_pose(state, limb)
+        goal = start + float(distance) * np.asarray(normal, dtype=float)
+        return self._path(limb, t0, t1, np.array([start, goal]), rot, rot, 0.0, 0.0, 1.0)
+
     def _path(self, limb, t0, t1, points, r0, r1, margin, required, aligned) -> LimbPath:
         lengths = np.linalg.norm(np.diff(points, axis=0), axis=1)
         total = float(lengths.sum())

@@ -355,6 +355,9 @@ _IK_STARTS = (
     (0.0, -1.0),
     (1.2, -1.0),
     (-1.2, -1.0),
+    (0.0, -1.6),
+    (0.5, -1.6),
+    (-0.5, -1.6),
 )
 
 
@@ -368,9 +371,14 @@ def _hover_ik(humanoid: Humanoid, limb: str, base, q, hovers, rot) -> np.ndarray
 
 
 def _hover_ik_point(humanoid: Humanoid, limb: str, base, q, hover, rot):
-    """IK of one hover point from several starts: (joint vector, reached within 5 mm)."""
+    """IK of one hover point from several starts: (joint vector, reached within 5 mm).
+
+    Among the starts that reach the point, the solution farthest from the joint limits wins
+    (a limb at its limits cannot follow its path, and flips through odd configurations).
+    """
     idx = humanoid.limb_joints[limb]
-    best, best_error = None, np.inf
+    lower, upper = humanoid.joint_lower[idx], humanoid.joint_upper[idx]
+    best, best_score = None, (False, -np.inf, -np.inf)
     for roll, pitch in _IK_STARTS:
         start = np.array(q, dtype=float)
         start[idx] = 0.0
@@ -381,12 +389,12 @@ def _hover_ik_point(humanoid: Humanoid, limb: str, base, q, hover, rot):
         error = float(np.linalg.norm(point - hover)) + 0.1 * float(
             np.linalg.norm(rotation_error(rot, frame))
         )
-        if error < best_error:
-            best, best_error = trial, error
-        if error < 1e-4:
-            break
+        margin = float(np.min(np.minimum(trial[idx] - lower, upper - trial[idx])))
+        score = (error < 0.005, margin if error < 0.005 else -error, -error)
+        if score > best_score:
+            best, best_score = trial, score
     out = np.array(q, dtype=float)
-    ok = best_error < 0.005
+    ok = best_score[0]
     out[idx] = best[idx] if ok else 0.0
     return out, ok
 
