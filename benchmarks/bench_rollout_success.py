@@ -139,15 +139,16 @@ def main() -> None:
             f"| {wall_s / max(sim_s, 1e-9):.2f} |"
         )
     print()
-    print("Failed rollouts (first failure event):")
+    print("Failed rollouts (the first event of the primary cause):")
     print()
     for row in sorted(rows, key=lambda r: (r["method"], r["scenario"])):
         if not row["success"]:
-            event = row["events"][0] if row["events"] else {}
+            primary = [e for e in row["events"] if e["cause"] == row["cause"]]
+            event = primary[0] if primary else {}
             print(
                 f"- {row['method']} / {row['scenario']}: {row['cause']}"
                 + (
-                    f" ({event.get('detail', '')} at {event.get('time', 0.0):.2f} s)"
+                    f" ({event.get('detail', '')}, {event.get('time', 0.0):.2f} s)"
                     if event
                     else f" ({row['detail']})"
                 )

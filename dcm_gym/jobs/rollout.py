@@ -154,6 +154,11 @@ def format_report(summary: dict) -> str:
         f"{summary['wall_seconds']:.1f} s ({summary['sim_seconds_per_wall_second']:.2f} x real "
         "time)",
     ]
+    failures = summary.get("failures") or []
+    if failures:
+        lines.append(f"  failure cause: {summary.get('failure_cause') or '-'}; events:")
+        for event in failures:
+            lines.append(f"    {event['time']:.2f} s  {event['cause']}: {event['detail']}")
     return "\n".join(lines)
 
 
