@@ -38,7 +38,8 @@ class RolloutVerdict:
         simulated_seconds: simulated time, s.
         wall_seconds: wall time of the simulation loop, s.
         planner_seconds: wall time of the duration planner, s.
-        detail: the planner's message when it failed, else the first event's detail.
+        detail: the planner's message when it failed, else the detail of the first event of
+            the primary cause.
     """
 
     durations_feasible: bool
@@ -96,11 +97,13 @@ def rollout_waypoints(scenario, V, *, seed: int = 0, hold: float = 0.5, **kwargs
         )
     record = rollout_plan(plan, scenario, hold=hold, seed=seed, **kwargs)
     events = [event.to_dict() for event in record.failures]
+    cause = "" if record.success else record.failure_cause
+    primary = [e for e in events if e["cause"] == cause] or events
     return RolloutVerdict(
         durations_feasible=True,
         success=bool(record.success),
         fell=bool(record.fell),
-        cause="" if record.success else record.failure_cause,
+        cause=cause,
         events=events,
         com_error_max=float(record.com_error_max),
         max_slip=float(record.max_slip),
@@ -109,5 +112,5 @@ def rollout_waypoints(scenario, V, *, seed: int = 0, hold: float = 0.5, **kwargs
         simulated_seconds=float(record.simulated_seconds),
         wall_seconds=float(record.wall_seconds),
         planner_seconds=float(plan.planner_seconds),
-        detail=events[0]["detail"] if events else "",
+        detail=primary[0]["detail"] if primary else "",
     )
