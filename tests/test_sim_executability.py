@@ -215,3 +215,17 @@ def test_primary_cause_prefers_the_earliest_physical_event():
     assert primary_cause([tracking]) == "tracking"
     assert primary_cause([tracking, fell, contact]) == "unplanned contact"
     assert primary_cause([fell, tracking]) == "fell"
+
+
+def test_bad_disturbances_are_rejected(plans):
+    from dcm_gym.errors import InvalidArgumentError, NonFiniteError
+
+    scenario, plan = plans["toro_hemisphere"]
+    with pytest.raises(InvalidArgumentError, match="disturbance"):
+        rollout_plan(plan, scenario, disturbance={"push": (20.0, 0.0, 0.0)})
+    with pytest.raises(NonFiniteError, match="push"):
+        Disturbance(push=(float("nan"), 0.0, 0.0))
+    with pytest.raises(InvalidArgumentError, match="torso_mass_offset"):
+        Disturbance(torso_mass_offset=float("inf"))
+    with pytest.raises(InvalidArgumentError, match="push_start"):
+        Disturbance(push_start=2.0, push_end=1.0)

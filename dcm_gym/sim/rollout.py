@@ -557,6 +557,10 @@ def simulate(
     if not np.isfinite(hold) or hold < 0.0:
         raise InvalidArgumentError(f"hold: must be a finite number >= 0, got {hold}")
     time_step = positive_scalar("time_step", time_step)
+    if disturbance is not None and not isinstance(disturbance, Disturbance):
+        raise InvalidArgumentError(
+            f"disturbance: expected a dcm_gym.sim.Disturbance, got {type(disturbance).__name__}"
+        )
     record_every = max(int(record_every), 1)
     robot = scenario.robot
     if abs(robot.b - trajectory.b) > 1e-9:
