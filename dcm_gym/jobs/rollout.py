@@ -95,18 +95,18 @@ def run_rollout(
         feasible durations. InvalidArgumentError: bad V or options.
     """
     from dcm_gym import scenarios
-    from dcm_gym.planning.durations import plan_durations
     from dcm_gym.planning.durations_plan import (
         PAPER_MOTION_SECONDS,
         PAPER_PLANNER_SECONDS,
         plan_report,
     )
+    from dcm_gym.sim.executability import plan_for_rollout
     from dcm_gym.sim.rollout import rollout_plan
 
     run_dir = make_run_dir("rollout", out_dir)
     scenario = scenarios.load(scenario_name)
     V, source = _waypoints(scenario, V, baseline, policy, iterations)
-    plan = plan_durations(V, scenario)
+    plan = plan_for_rollout(V, scenario)
     record = rollout_plan(
         plan, scenario, hold=hold, seed=seed, frame_fps=fps if gif else 0.0, frame_size=(400, 300)
     )

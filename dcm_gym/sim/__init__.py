@@ -7,16 +7,18 @@ Public names: :class:`Simulation` (the simulator wrapper), :class:`Humanoid` and
 (the tracker), :class:`LimbPlanner` and :class:`LimbPath` (collision-free limb paths),
 :class:`LimbSchedule`, :func:`simulate`, :func:`rollout_plan`, :class:`RolloutRecord` and
 :class:`RolloutMonitor` with its :class:`FailureEvent` causes, :class:`Disturbance` (mass
-errors and pushes), and :func:`rollout_waypoints`, the verdict on a VRP placement
-(:class:`RolloutVerdict`).
+errors and pushes), :func:`world_solids` and :class:`TorsoClearance` (the world and the
+torso's clearance from it, :class:`BodyAwareFeasibility` for the duration planner), and
+:func:`rollout_waypoints`, the verdict on a VRP placement (:class:`RolloutVerdict`).
 """
 
 from __future__ import annotations
 
+from dcm_gym.sim.clearance import BodyAwareFeasibility, TorsoClearance, torso_clearance
 from dcm_gym.sim.client import Simulation
 from dcm_gym.sim.controller import ControllerGains, ControlOutput, WholeBodyController
 from dcm_gym.sim.disturbance import Disturbance
-from dcm_gym.sim.executability import RolloutVerdict, rollout_waypoints
+from dcm_gym.sim.executability import RolloutVerdict, plan_for_rollout, rollout_waypoints
 from dcm_gym.sim.humanoid import Humanoid, HumanoidSpec, HumanoidState, LimbSpec
 from dcm_gym.sim.limbs import LimbPath, LimbPlanner
 from dcm_gym.sim.monitor import FailureEvent, RolloutMonitor
@@ -30,8 +32,15 @@ from dcm_gym.sim.rollout import (
     surface_frictions,
 )
 from dcm_gym.sim.schedule import LimbSchedule, schedule_from_switch_times
+from dcm_gym.sim.world import Solid, world_solids
 
 __all__ = [
+    "BodyAwareFeasibility",
+    "Solid",
+    "TorsoClearance",
+    "plan_for_rollout",
+    "torso_clearance",
+    "world_solids",
     "ControlOutput",
     "ControllerGains",
     "Disturbance",

@@ -2,10 +2,12 @@
 
 :func:`rollout_waypoints` is the one path from waypoints V to a verdict that ``dcm-gym rollout``,
 ``dcm-gym evaluate --rollouts`` and ``benchmarks/bench_rollout_success.py`` share: the duration
-planner (:func:`~dcm_gym.planning.durations.plan_durations`) looks for durations whose sampled
-trajectory is feasible; when it finds none, the verdict says so and the failure is the
-planner's. Otherwise the plan is simulated (:func:`~dcm_gym.sim.rollout.rollout_plan`) and a
-failure is the controller's (or the world's), with the cause of :mod:`dcm_gym.sim.monitor`.
+planner (:func:`~dcm_gym.planning.durations.plan_durations`, through :func:`plan_for_rollout`)
+looks for durations whose sampled trajectory is feasible (contact wrenches and reach of
+Section V) and keeps the torso clear of the world's solids; when it finds none, the verdict
+says so and the failure is the planner's. Otherwise the plan is simulated
+(:func:`~dcm_gym.sim.rollout.rollout_plan`) and a failure is the controller's (or the
+world's), with the cause of :mod:`dcm_gym.sim.monitor`.
 """
 
 from __future__ import annotations
@@ -15,8 +17,12 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 
 from dcm_gym.errors import InfeasibleError
+from dcm_gym.sim.clearance import BodyAwareFeasibility, torso_clearance
 
-__all__ = ["RolloutVerdict", "rollout_waypoints", "VERDICT_FIELDS"]
+__all__ = ["RolloutVerdict", "rollout_waypoints", "plan_for_rollout", "VERDICT_FIELDS"]
+
+#: Torso clearance (m) the rollout paths' duration planner keeps from the world's solids.
+TORSO_MARGIN = 0.01
 
 
 @dataclass(frozen=True)
@@ -65,7 +71,35 @@ class RolloutVerdict:
 VERDICT_FIELDS = tuple(RolloutVerdict.__dataclass_fields__)
 
 
-def rollout_waypoints(scenario, V, *, seed: int = 0, hold: float = 0.5, **kwargs) -> RolloutVerdict:
+def plan_for_rollout(V, scenario, *, body_clearance: float | None = TORSO_MARGIN, **kwargs):
+    """Durations for V that the humanoid can execute (the planner of the rollout paths).
+
+    :func:`~dcm_gym.planning.durations.plan_durations` with, unless ``body_clearance`` is
+    ``None``, the torso clearance of :mod:`dcm_gym.sim.clearance` (margin in m) added to its
+    feasibility checks.
+
+    Raises:
+        InfeasibleError: no durations give a feasible motion (with a clear torso).
+    """
+    from dcm_gym.planning.durations import plan_durations
+
+    if body_clearance is not None:
+        kwargs.setdefault(
+            "feasibility",
+            BodyAwareFeasibility(scenario.robot, torso_clearance(scenario, body_clearance)),
+        )
+    return plan_durations(V, scenario, **kwargs)
+
+
+def rollout_waypoints(
+    scenario,
+    V,
+    *,
+    seed: int = 0,
+    hold: float = 0.5,
+    body_clearance: float | None = TORSO_MARGIN,
+    **kwargs,
+) -> RolloutVerdict:
     """Plan durations for the waypoints V on a scenario and simulate the motion.
 
     Args:
@@ -73,6 +107,8 @@ def rollout_waypoints(scenario, V, *, seed: int = 0, hold: float = 0.5, **kwargs
         V: VRP waypoints (n, 3), m.
         seed: seed of the rollout's initial CoM offset.
         hold: simulated time after the motion, s.
+        body_clearance: torso clearance (m) the duration planner keeps from the world's solids
+            (:func:`plan_for_rollout`); ``None`` plans on wrench and reach feasibility alone.
         **kwargs: forwarded to :func:`~dcm_gym.sim.rollout.simulate` (gains, disturbance, ...).
 
     Returns:
@@ -81,12 +117,11 @@ def rollout_waypoints(scenario, V, *, seed: int = 0, hold: float = 0.5, **kwargs
     Raises:
         ShapeError, NonFiniteError, InvalidArgumentError: bad V or settings.
     """
-    from dcm_gym.planning.durations import plan_durations
     from dcm_gym.sim.rollout import rollout_plan
 
     V = np.asarray(V, dtype=float)
     try:
-        plan = plan_durations(V, scenario)
+        plan = plan_for_rollout(V, scenario, body_clearance=body_clearance)
     except InfeasibleError as error:
         return RolloutVerdict(
             durations_feasible=False,

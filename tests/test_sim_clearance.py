@@ -1,0 +1,145 @@
+"""Torso clearance (dcm_gym.sim.clearance) against PyBullet's own collision detection.
+
+The truth is PyBullet: the humanoid's torso link placed at the CoM's standing offset and its
+closest points to the world's bodies, built by ``build_world`` from the same scenario.
+"""
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+pytest.importorskip("pybullet")
+
+from dcm_gym import planning, scenarios  # noqa: E402
+from dcm_gym.errors import InfeasibleError, OutOfRangeError  # noqa: E402
+from dcm_gym.planning.durations import plan_durations  # noqa: E402
+from dcm_gym.sim import (  # noqa: E402
+    Humanoid,
+    Simulation,
+    build_world,
+    plan_for_rollout,
+    torso_clearance,
+    world_solids,
+)
+from dcm_gym.sim.clearance import TorsoClearance  # noqa: E402
+
+
+@pytest.fixture(scope="module")
+def world():
+    """A generated scene with rails/walls and a tilted-hand support plate, in PyBullet."""
+    scenario = scenarios.load("random-1000022")
+    clearance = torso_clearance(scenario, margin=0.0)
+    sim = Simulation()
+    build_world(sim, scenario)
+    humanoid = Humanoid(sim, clearance.spec)
+    yield scenario, clearance, sim, humanoid
+    sim.close()
+
+
+def _pybullet_distance(sim, humanoid, clearance, com) -> float:
+    """Signed distance of the torso link to the world with the robot standing, its CoM at com.
+
+    The CoM is PyBullet's (link masses and positions), not the clearance model's offset.
+    """
+    q = np.zeros(humanoid.n_joints)
+    humanoid.reset_configuration(np.zeros(3), q)
+    base = np.asarray(com) - humanoid.read_state().com  # the standing pose translates rigidly
+    humanoid.reset_configuration(base, q)
+    best = np.inf
+    for name, body in sim.bodies.items():
+        if body == humanoid.body or name == "ground":
+            continue
+        for point in sim.physics.getClosestPoints(humanoid.body, body, 0.3, linkIndexA=-1):
+            best = min(best, point[8])
+    return best
+
+
+def test_world_solids_are_the_bodies_pybullet_gets(world):
+    scenario, _, sim, _ = world
+    names = {s.name for s in world_solids(scenario)}
+    assert names == {n for n in sim.bodies if n not in ("ground", "humanoid")}
+    assert any(n.startswith("support") for n in names)  # a rotated support plate is checked too
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.floats(-0.2, 0.2), st.floats(-0.25, 0.25), st.floats(-0.25, 0.25))
+def test_clear_agrees_with_pybullet(world, dx, dy, dz):
+    """CoM points around the one that puts the torso's CoM on the rail's inner top edge."""
+    scenario, clearance, sim, humanoid = world
+    rail = next(s for s in world_solids(scenario) if s.name == "obstacle0")
+    edge = rail.center + [
+        0.0,
+        -np.sign(rail.center[1]) * rail.half_extents[1],
+        rail.half_extents[2],
+    ]
+    com = edge + np.array([dx, dy, dz]) - [0.0, 0.0, 0.05]
+    distance = _pybullet_distance(sim, humanoid, clearance, com)
+    if abs(distance) < 0.005:
+        return  # on the boundary, within PyBullet's contact margin
+    assert bool(clearance.clear(com)[0]) == (distance > 0.0)
+
+
+def test_points_known_to_collide_and_to_be_clear(world):
+    scenario, clearance, sim, humanoid = world
+    rail = next(s for s in world_solids(scenario) if s.name == "obstacle0")
+    inside = rail.center - clearance.boxes[0][0]  # the chest box centred in the rail
+    assert not clearance.clear(inside)[0]  # the chest centred in the rail
+    assert _pybullet_distance(sim, humanoid, clearance, inside) < 0.0
+    far = np.array([-2.0, 0.0, 0.9])
+    assert clearance.clear(far)[0] and _pybullet_distance(sim, humanoid, clearance, far) > 0.0
+
+
+def test_margin_must_be_nonnegative(world):
+    _, clearance, _, _ = world
+    with pytest.raises(OutOfRangeError, match="margin"):
+        TorsoClearance(clearance.spec, [], margin=-0.01)
+
+
+def test_the_rollout_planner_keeps_the_torso_clear():
+    """A placement whose CoM path puts the chest into the hand rail: plain durations exist, but
+    with the torso check the planner finds durations with a clear torso or reports none."""
+    scenario = scenarios.load("random-1000048")
+    V = planning.nelder_mead(scenario, max_iterations=200).V
+    plain = plan_durations(V, scenario)
+    check = torso_clearance(scenario)
+    samples = plain.trajectory.sample(np.linspace(0.0, plain.trajectory.duration, 400)).com
+    assert not np.all(check.clear(samples))  # the plain plan's torso meets the rail
+    try:
+        plan = plan_for_rollout(V, scenario)
+    except InfeasibleError:
+        return
+    samples = plan.trajectory.sample(np.linspace(0.0, plan.trajectory.duration, 400)).com
+    assert np.all(check.clear(samples))
+
+
+def _flip(predicate, lo: float, hi: float, steps: int = 30) -> float:
+    """Bisection of the value where a boolean predicate changes between lo and hi."""
+    low = predicate(lo)
+    assert predicate(hi) != low
+    for _ in range(steps):
+        mid = 0.5 * (lo + hi)
+        if predicate(mid) == low:
+            lo = mid
+        else:
+            hi = mid
+    return 0.5 * (lo + hi)
+
+
+def test_the_chest_meets_the_rail_at_the_height_pybullet_says(world):
+    """Lowering the CoM beside the rail: the chest (wider than the pelvis) reaches the rail's top
+    at one CoM height; the model and PyBullet must put it at the same height (within 3 mm)."""
+    scenario, clearance, sim, humanoid = world
+    rail = next(s for s in world_solids(scenario) if s.name == "obstacle0")
+    side = -np.sign(rail.center[1])
+    edge = rail.center + [0.0, side * rail.half_extents[1], rail.half_extents[2]]
+    chest, pelvis = clearance.boxes[0][1][1], clearance.boxes[1][1][1]
+    # a lateral offset at which the chest overlaps the rail in y but the pelvis does not
+    y = edge[1] + side * 0.5 * (chest + pelvis)
+
+    def com(dz):
+        return np.array([rail.center[0], y, edge[2] + dz])
+
+    truth = _flip(lambda dz: _pybullet_distance(sim, humanoid, clearance, com(dz)) > 0.0, -0.2, 0.3)
+    model = _flip(lambda dz: bool(clearance.clear(com(dz))[0]), -0.2, 0.3)
+    assert abs(truth - model) < 0.003
