@@ -44,8 +44,9 @@ class RolloutVerdict:
         simulated_seconds: simulated time, s.
         wall_seconds: wall time of the simulation loop, s.
         planner_seconds: wall time of the duration planner, s.
-        detail: the planner's message when it failed, else the detail of the first event of
-            the primary cause.
+        detail: the planner's message when it failed ("no durations keep the torso clear of
+            the world's solids" when durations without the torso check exist), else the detail
+            of the first event of the primary cause.
     """
 
     durations_feasible: bool
@@ -123,12 +124,19 @@ def rollout_waypoints(
     try:
         plan = plan_for_rollout(V, scenario, body_clearance=body_clearance)
     except InfeasibleError as error:
+        detail = str(error).splitlines()[0][:300]
+        if body_clearance is not None:
+            try:  # tell a torso-clearance failure from a wrench/reach one
+                plan_for_rollout(V, scenario, body_clearance=None)
+                detail = "no durations keep the torso clear of the world's solids"
+            except InfeasibleError:
+                pass
         return RolloutVerdict(
             durations_feasible=False,
             success=False,
             fell=False,
             cause="planner",
-            detail=str(error).splitlines()[0][:300],
+            detail=detail,
         )
     record = rollout_plan(plan, scenario, hold=hold, seed=seed, **kwargs)
     events = [event.to_dict() for event in record.failures]
