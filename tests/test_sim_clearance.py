@@ -23,6 +23,7 @@ from dcm_gym.sim import (  # noqa: E402
     world_solids,
 )
 from dcm_gym.sim.clearance import TorsoClearance  # noqa: E402
+from dcm_gym.sim.executability import TORSO_MARGIN  # noqa: E402
 
 
 @pytest.fixture(scope="module")
@@ -102,7 +103,7 @@ def test_the_rollout_planner_keeps_the_torso_clear():
     scenario = scenarios.load("random-1000048")
     V = planning.nelder_mead(scenario, max_iterations=200).V
     plain = plan_durations(V, scenario)
-    check = torso_clearance(scenario)
+    check = torso_clearance(scenario, margin=TORSO_MARGIN)
     samples = plain.trajectory.sample(np.linspace(0.0, plain.trajectory.duration, 400)).com
     assert not np.all(check.clear(samples))  # the plain plan's torso meets the rail
     try:

@@ -21,8 +21,9 @@ from dcm_gym.sim.clearance import BodyAwareFeasibility, torso_clearance
 
 __all__ = ["RolloutVerdict", "rollout_waypoints", "plan_for_rollout", "VERDICT_FIELDS"]
 
-#: Torso clearance (m) the rollout paths' duration planner keeps from the world's solids.
-TORSO_MARGIN = 0.01
+#: Torso clearance (m) the rollout paths' duration planner keeps from the world's solids: the
+#: planned torso must not overlap them; contact from tracking errors is then the controller's.
+TORSO_MARGIN = 0.0
 
 
 @dataclass(frozen=True)
