@@ -3,10 +3,9 @@ shipped scene (scenario friction, every link colliding, fixed success criteria).
 
 The truth is the simulation itself; the waypoints come from the optimizers as a user gets them.
 The one known exception is marked ``xfail(strict=True)``: the policy's toro_hemisphere plan
-crouches the CoM to 0.73 m and leans it towards the hand support, so that no durations keep
-the chest clear of the support (the planner's torso check says so; without it the chest
-presses on the support's edge). When that is fixed the strict xfail fails, and the mark must
-go.
+crouches the CoM to 0.73 m and leans it towards the hand support, and the chest presses on
+the support's edge (or, with a torso margin, no durations keep it clear). When that is fixed
+the strict xfail fails, and the mark must go.
 """
 
 import pytest
@@ -34,7 +33,7 @@ def test_nelder_mead_waypoints_walk(name):
         pytest.param(
             "toro_hemisphere",
             marks=pytest.mark.xfail(
-                strict=True, reason="no durations keep the chest clear of the hand support"
+                strict=True, reason="the plan leans the chest into the hand support"
             ),
         ),
         "wall_support",
