@@ -95,26 +95,7 @@ def _separated(centres: np.ndarray, half: np.ndarray, solid, margin: float) -> n
 
 def torso_clearance(scenario, margin: float = 0.01) -> TorsoClearance:
     """The :class:`TorsoClearance` of the humanoid the rollouts build for a scenario."""
-    robot = scenario.robot
-    hand = next(
-        (
-            c.half_extents
-            for s in scenario.stances
-            for c in s
-            if c.kind == "hand" and not c.is_point
-        ),
-        (0.05, 0.04),
-    )
-    foot = next(
-        (
-            c.half_extents
-            for s in scenario.stances
-            for c in s
-            if c.kind == "foot" and not c.is_point
-        ),
-        (0.11, 0.05),
-    )
-    spec = HumanoidSpec.from_robot(robot.mass, robot.delta_z, foot, hand)
+    spec = HumanoidSpec.for_scenario(scenario)
     return TorsoClearance(spec, world_solids(scenario), margin)
 
 

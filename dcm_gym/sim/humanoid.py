@@ -246,6 +246,19 @@ class HumanoidSpec:
             limbs=tuple(limbs),
         )
 
+    @classmethod
+    def for_scenario(cls, scenario) -> HumanoidSpec:
+        """The humanoid the rollouts build for a scenario.
+
+        Its robot's mass and CoM height; feet and hands of the scenario's first rectangular
+        foot and hand contacts (else 0.22 x 0.10 m and 0.10 x 0.08 m).
+        """
+        contacts = [c for stance in scenario.stances for c in stance if not c.is_point]
+        hand = next((c.half_extents for c in contacts if c.kind == "hand"), (0.05, 0.04))
+        foot = next((c.half_extents for c in contacts if c.kind == "foot"), (0.11, 0.05))
+        robot = scenario.robot
+        return cls.from_robot(robot.mass, robot.delta_z, foot, hand)
+
     @property
     def torso_offset(self) -> float:
         """Torso CoM height above the hips in the standing pose, m."""

@@ -472,25 +472,7 @@ def simulate(
 
     rng = np.random.default_rng(seed)
     offset = rng.normal(0.0, float(initial_offset_std), 3) if initial_offset_std > 0 else 0.0
-    hand = next(
-        (
-            c.half_extents
-            for s in scenario.stances
-            for c in s
-            if c.kind == "hand" and not c.is_point
-        ),
-        (0.05, 0.04),
-    )
-    foot = next(
-        (
-            c.half_extents
-            for s in scenario.stances
-            for c in s
-            if c.kind == "foot" and not c.is_point
-        ),
-        (0.11, 0.05),
-    )
-    spec = HumanoidSpec.from_robot(robot.mass, robot.delta_z, foot, hand)
+    spec = HumanoidSpec.for_scenario(scenario)
 
     sim = Simulation(time_step=time_step, gravity=robot.gravity)
     try:
