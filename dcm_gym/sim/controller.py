@@ -72,8 +72,6 @@ class ControllerGains:
         support_scale: the controller's QP uses contact rectangles shrunk by this factor (the
             commanded centre of pressure keeps away from the edges of the real feet).
         friction_scale: the controller's QP uses the friction coefficients times this factor.
-        hand_friction_share: a further factor on hand contacts' friction in the controller's
-            QP (a hand's realized tangential force follows the whole body's dynamics least).
         hold_stiffness: stiffness keeping a limb in contact where it touched down, N/m (a
             limb with a small commanded wrench would otherwise drift off, e.g. a hand on a wall).
         hold_damping: damping of that hold, N s/m.
@@ -108,7 +106,6 @@ class ControllerGains:
     swing_feedforward: float = 1.0
     support_scale: float = 0.85
     friction_scale: float = 0.6
-    hand_friction_share: float = 1.0
     hold_stiffness: float = 2000.0
     hold_damping: float = 60.0
     hold_depth: float = 0.01
@@ -177,7 +174,8 @@ class WholeBodyController:
         self.replans = 0
         self._posture: dict[str, np.ndarray] = {}
         self._integral = np.zeros(3)
-        self._anchors: dict[tuple[str, bytes], tuple[np.ndarray, np.ndarray]] = {}
+        #: limb -> (contact key, point, rotation) where its current contact was made.
+        self._anchors: dict[str, tuple[bytes, np.ndarray, np.ndarray]] = {}
         self._last_time: float | None = None
         self.torso_rotation = np.eye(3)
         self._generators: dict[bytes, tuple] = {}
@@ -255,9 +253,7 @@ class WholeBodyController:
                     c.position,
                     c.rotation,
                     half_extents=half,
-                    friction=g.friction_scale
-                    * (g.hand_friction_share if c.kind == "hand" else 1.0)
-                    * c.friction,
+                    friction=g.friction_scale * c.friction,
                     max_normal_force=c.max_normal_force,
                     name=c.name,
                     kind=c.kind,
@@ -388,12 +384,12 @@ class WholeBodyController:
         dt = 0.0 if self._last_time is None else max(float(t) - self._last_time, 0.0)
         self._last_time = float(t)
         wrench, v_cmd = self.desired_wrench(state, xi_ref, xi_dot_ref, dt)
-        holding = self.schedule.contacts_at(t)
+        k = self.schedule.segment_index(t)
+        holding = self.schedule.assignment[k]
         # contact holds: small springs keeping limbs on their contacts; the environment's
         # reaction to them is taken out of the wrench the QP distributes
         holds = {}
         reaction = np.zeros(6)
-        k = self.schedule.segment_index(t)
         for limb, contact in holding.items():
             release = self._release_share(k, t, contact)
             point, rot = hum.end_pose(state, limb)
@@ -402,7 +398,11 @@ class WholeBodyController:
             # the hold keeps the limb where it touched down (tangentially) and presses it
             # hold_depth into the contact plane: a touch-down a little off the contact's
             # centre must not load the friction cone with a spring force towards the centre
-            landed, anchor = self._anchors.setdefault((limb, contact.key), (point.copy(), rot))
+            key = self._contact_keys.get(id(contact)) or contact.key
+            made = self._anchors.get(limb)
+            if made is None or made[0] != key:
+                made = self._anchors[limb] = (key, point.copy(), rot)
+            _, landed, anchor = made
             position = np.asarray(contact.position)
             target = landed - ((landed - position) @ normal + g.hold_depth) * normal
             hold = g.hold_stiffness * (target - point) - g.hold_damping * vel
@@ -439,6 +439,7 @@ class WholeBodyController:
                 tau[idx] -= jac.T @ np.concatenate([w[:3] - hold, moment - spin])
                 limb_wrenches[limb] = w
                 continue
+            self._anchors.pop(limb, None)  # a contact made again gets a new anchor
             swing = self.schedule.swing_at(limb, t)
             if swing is not None:
                 self._posture.pop(limb, None)
