@@ -1,4 +1,9 @@
-"""The cached wrench-polytope path against the piqp QP (34), and a flat-ground dynamic truth."""
+"""The wrench-polytope path and the piqp QP (34), each against an independent truth.
+
+- a corner-force LP written from the contact fields alone (tests/_references_lp.py: no
+  generators, polytope or QP code of the package);
+- a flat-ground dynamic truth (line of action through the VRP's projection).
+"""
 
 import warnings
 import zlib
@@ -15,10 +20,9 @@ from dcm_gym.contacts import (
     Stance,
     WrenchFeasibility,
     com_wrench,
-    contact_wrench_generators,
-    grasp_matrix,
     rotation_from_normal,
 )
+from tests._references_lp import classify, wrench_distance
 
 I3 = np.eye(3)
 ROBOT = RobotModel()
@@ -63,47 +67,74 @@ def _random_queries(stance, count, rng):
     return x, w
 
 
+def _corner_force_wrenches(stance, x, rng):
+    """CoM wrenches about x of random corner forces in the (square) friction pyramids.
+
+    Written here from the contact fields: half of the tangential components sit on a pyramid
+    face (|f_x| = mu f_z or |f_y| = mu f_z), some contacts are scaled past their force bound.
+    """
+    w = np.zeros((len(x), 6))
+    for i in range(len(x)):
+        for c in stance:
+            R = np.asarray(c.rotation)
+            if c.half_extents is None:
+                local = np.zeros((1, 3))
+            else:
+                hx, hy = c.half_extents
+                local = np.array([[hx, hy, 0], [-hx, hy, 0], [-hx, -hy, 0], [hx, -hy, 0]])
+            fz = rng.exponential(1.0, len(local)) * (rng.random(len(local)) < 0.7)
+            total = ROBOT.weight * rng.uniform(0.0, 1.0)
+            if np.isfinite(c.max_normal_force):
+                total = c.max_normal_force * rng.uniform(0.5, 1.2)
+            fz *= total / max(fz.sum(), 1e-9)
+            u = rng.uniform(-1.0, 1.0, (len(local), 2))
+            u = np.where(rng.random(u.shape) < 0.5, np.sign(u), u)  # on a face
+            forces = np.column_stack([c.friction * fz[:, None] * u, fz]) @ R.T
+            points = c.position + local @ R.T
+            w[i, :3] += forces.sum(axis=0)
+            w[i, 3:] += np.cross(points - x[i], forces).sum(axis=0)
+    return w
+
+
 def _compare(wf, stance, x, w, name=""):
+    """Both backends against the corner-force LP of tests/_references_lp.py.
+
+    The LP's inf-norm distance t decides: the piqp path must accept t <= tol / sqrt(6) and reject
+    t > tol; the polytope path (facet distance about its reference) must accept
+    t <= tol / (sqrt(6) lever) and reject t > 10 tol lever. Returns the LP's clear verdicts.
+    """
+    tol = wf.absolute_tolerance
+    distance = wrench_distance(stance, x, w, ROBOT.weight, wf.torque_scale)
     fast = wf.dynamically_feasible_batch(x, stance, w)
-    residual = np.array(
-        [wf.distribute(xi, stance, wi).residual_norm for xi, wi in zip(x, w, strict=True)]
+    slow = np.array(
+        [wf.distribute(xi, stance, wi).residual_norm <= tol for xi, wi in zip(x, w, strict=True)]
     )
-    slow = residual <= wf.absolute_tolerance
+    yes, no = classify(distance, tol, band=1.0)
+    assert np.all(slow[yes]) and not np.any(slow[no]), (name, distance[yes & ~slow])
+    assert np.mean(yes | no) > 0.95, "too many queries in the undecided band"
+    lever = 1.0 + np.linalg.norm(x - stance.positions.mean(axis=0), axis=1) / wf.torque_scale
+    yes, no = classify(distance, tol, lever)
+    assert np.all(fast[yes]), (name, distance[yes & ~fast])
+    assert not np.any(fast[no]), (name, distance[no & fast])
     head = slice(0, 20)
     assert np.array_equal(
         slow[head], wf.dynamically_feasible_batch(x[head], stance, w[head], backend="qp")
     )
-    bad = np.flatnonzero(fast != slow)
-    # decisions may differ only inside the tolerance band around the boundary
-    poly = wf.polytope(stance)
-    lever = 1.0 + np.linalg.norm(x - poly.reference, axis=1)
-    band = 10.0 * wf.absolute_tolerance * lever
-    assert np.all(residual[bad] <= band[bad]), (name, residual[bad])
-    return slow
+    return yes
 
 
 @pytest.mark.parametrize("name", sorted(_stances()))
-def test_fast_path_matches_piqp(name):
+def test_fast_path_and_piqp_match_the_corner_force_lp(name):
     stance = _stances()[name]
     rng = np.random.default_rng(zlib.crc32(name.encode()))
     wf = WrenchFeasibility(ROBOT)
     x, w = _random_queries(stance, 200, rng)
     _compare(wf, stance, x, w, name)
     # wrenches made of random corner forces (some scaled past the force bounds), perturbed
-    gens = [contact_wrench_generators(c) for c in stance]
-    w_comb = np.zeros_like(w)
-    for i in range(len(x)):
-        local = []
-        for c, g in zip(stance, gens, strict=True):
-            lam = rng.exponential(1.0, g.shape[1]) * (rng.random(g.shape[1]) < 0.5)
-            total = ROBOT.weight * rng.uniform(0.0, 1.0)
-            if np.isfinite(c.max_normal_force):
-                total = c.max_normal_force * rng.uniform(0.5, 1.2)
-            local.append(g @ (lam * total / max(lam.sum(), 1e-9)))
-        w_comb[i] = grasp_matrix(stance, x[i]) @ np.concatenate(local)
+    w_comb = _corner_force_wrenches(stance, x, rng)
     w_comb += rng.normal(0.0, 0.25 * ROBOT.weight, w_comb.shape) * (rng.random((len(x), 1)) < 0.5)
-    slow = _compare(wf, stance, x, w_comb, name)
-    assert 0.05 < slow.mean() < 0.99
+    feasible = _compare(wf, stance, x, w_comb, name)
+    assert 0.05 < feasible.mean() < 0.99
     # also wrenches of real CoM motions, eq. (37): many feasible points near the stance
     v = x + rng.normal(0.0, 0.03, x.shape)
     wv = com_wrench(x, v, ROBOT)
@@ -112,7 +143,7 @@ def test_fast_path_matches_piqp(name):
 
 @settings(max_examples=10, deadline=None)
 @given(seed=st.integers(0, 2**31 - 1), count=st.integers(1, 3))
-def test_fast_path_matches_piqp_random_stances(seed, count):
+def test_fast_path_and_piqp_match_the_lp_on_random_stances(seed, count):
     rng = np.random.default_rng(seed)
     contacts = []
     for i in range(count):
@@ -162,6 +193,11 @@ def test_four_bounded_contacts_fall_back_to_piqp():
     assert any("piqp" in str(c.message) for c in caught)
     want = np.array([wf.dynamically_feasible(xi, stance, wi) for xi, wi in zip(x, w, strict=True)])
     assert np.array_equal(got, want)
+    w = np.vstack([w, _corner_force_wrenches(stance, x, rng)])
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        feasible = _compare(wf, stance, np.vstack([x, x]), w)
+    assert 0.05 < feasible.mean() < 0.95
 
 
 def _in_rectangle_union_hull(q, feet):
