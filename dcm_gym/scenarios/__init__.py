@@ -5,6 +5,11 @@
   Section VI case), ``flat_walk``, ``stairs_up`` and ``wall_support``.
 - :func:`generate`, :func:`training`, :func:`held_out`: random hand-supported multi-contact
   sequences over uneven terrain, with disjoint training and held-out seed ranges.
+- :func:`family_scene` (in :mod:`dcm_gym.scenarios.families`): seeded scenes of a named
+  family (turning walks, stairs up and down, ramps, table and wall hands, two hands,
+  stepping stones).
+- :func:`suite` (in :mod:`dcm_gym.scenarios.suites`): the shipped benchmark suites ``easy``,
+  ``standard`` and ``hard``.
 - :func:`variants` (in :mod:`dcm_gym.scenarios.variants`): seeded random variants of a
   scenario, its contacts moved and tilted a little.
 - :class:`Scenario` and the YAML schema (:mod:`dcm_gym.scenarios.scenario`).
@@ -16,6 +21,7 @@ from importlib import resources
 from pathlib import Path
 
 from dcm_gym.errors import ScenarioError
+from dcm_gym.scenarios.families import FAMILIES, family_scene, family_scenes
 from dcm_gym.scenarios.generator import (
     HELD_OUT_SEED_START,
     generate,
@@ -34,10 +40,13 @@ from dcm_gym.scenarios.scenario import (
 from dcm_gym.scenarios.variants import VARIANT_HELD_OUT_START, variant, variants
 
 __all__ = [
+    "FAMILIES",
     "HELD_OUT_SEED_START",
     "Scenario",
     "contact_frame",
     "data_dir",
+    "family_scene",
+    "family_scenes",
     "generate",
     "held_out",
     "held_out_seeds",
