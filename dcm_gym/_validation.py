@@ -5,7 +5,9 @@ Each helper names the argument in its error message so that users see which inpu
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -18,6 +20,9 @@ __all__ = [
     "as_times",
     "positive_scalar",
     "finite_scalar",
+    "PhysicalRange",
+    "in_range",
+    "short",
 ]
 
 
@@ -46,7 +51,7 @@ def as_float_array(
     """
     try:
         array = np.asarray(value, dtype=np.float64)
-    except (TypeError, ValueError) as exc:
+    except (TypeError, ValueError, OverflowError) as exc:
         raise InvalidArgumentError(f"{name}: cannot be read as a float array ({exc})") from None
     if shape is not None:
         if array.ndim != len(shape):
@@ -88,6 +93,87 @@ def positive_scalar(name: str, value) -> float:
     if number <= 0.0:
         raise OutOfRangeError(f"{name}: must be > 0, got {number}")
     return number
+
+
+@dataclass(frozen=True)
+class PhysicalRange:
+    """An interval of accepted physical values, printed as ``[1, 1000] kg`` or ``(0, 10]``.
+
+    Attributes:
+        low: lower end.
+        high: upper end (``math.inf`` for no upper bound; ``high_open=False`` then accepts inf).
+        unit: unit appended to the printed interval (``""`` for dimensionless values).
+        low_open: the lower end itself is excluded.
+        high_open: the upper end itself is excluded.
+    """
+
+    low: float
+    high: float
+    unit: str = ""
+    low_open: bool = False
+    high_open: bool = False
+
+    def __contains__(self, value: float) -> bool:
+        if math.isnan(value):
+            return False
+        above = value > self.low if self.low_open else value >= self.low
+        below = value < self.high if self.high_open else value <= self.high
+        return above and below
+
+    def __str__(self) -> str:
+        text = (
+            f"{'(' if self.low_open else '['}{_number(self.low)}, "
+            f"{_number(self.high)}{')' if self.high_open else ']'}"
+        )
+        return f"{text} {self.unit}" if self.unit else text
+
+
+def in_range(name: str, value, accepted: PhysicalRange, error: type | None = None) -> float:
+    """Validate a real scalar inside a :class:`PhysicalRange` and return it as a Python float.
+
+    Args:
+        name: argument or field name used in error messages.
+        value: the number (bools and strings are refused).
+        accepted: the accepted interval; infinity passes only as its closed upper end.
+        error: exception class for every failure; ``None`` (default) picks it by the kind of
+            failure, as listed under Raises.
+
+    Raises:
+        InvalidArgumentError: not a real number.
+        NonFiniteError: NaN, or an infinity outside the range.
+        OutOfRangeError: a finite value outside the range.
+    """
+
+    def fail(kind: type, message: str) -> Exception:
+        return (kind if error is None else error)(f"{name}: {message}")
+
+    if isinstance(value, bool | str | bytes):
+        raise fail(InvalidArgumentError, f"expected a number in {accepted}, got {short(value)}")
+    try:
+        number = float(np.asarray(value, dtype=np.float64).reshape(()))
+    except (TypeError, ValueError, OverflowError):
+        raise fail(
+            InvalidArgumentError, f"expected a number in {accepted}, got {short(value)}"
+        ) from None
+    if number not in accepted:
+        kind = OutOfRangeError if math.isfinite(number) else NonFiniteError
+        raise fail(kind, f"must be in {accepted}, got {number!r}")
+    return number
+
+
+def short(value, limit: int = 80) -> str:
+    """``repr(value)`` cut to ``limit`` characters, for error messages about huge inputs."""
+    try:
+        text = repr(value)
+    except ValueError:  # an int too long for str() (sys.set_int_max_str_digits)
+        return f"<{type(value).__name__} too long to print>"
+    return text if len(text) <= limit else f"{text[: limit - 15]}... ({len(text)} chars)"
+
+
+def _number(value: float) -> str:
+    if math.isinf(value):
+        return "inf" if value > 0 else "-inf"
+    return f"{value:g}"
 
 
 def as_times(name: str, value, end: float) -> np.ndarray:

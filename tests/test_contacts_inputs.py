@@ -121,7 +121,7 @@ def test_com_wrench_definition():
         ({"half_extents": (0.1, 0.0)}, OutOfRangeError),
         ({"half_extents": (0.1,)}, ShapeError),
         ({"max_normal_force": -1.0}, OutOfRangeError),
-        ({"max_normal_force": np.nan}, OutOfRangeError),
+        ({"max_normal_force": np.nan}, NonFiniteError),
         ({"kind": "knee"}, InvalidArgumentError),
     ],
 )

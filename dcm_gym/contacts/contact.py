@@ -7,13 +7,35 @@ from collections.abc import Iterable, Iterator
 
 import numpy as np
 
-from dcm_gym._validation import as_float_array, as_point, positive_scalar
+from dcm_gym._validation import PhysicalRange, as_float_array, as_point, in_range
 from dcm_gym.errors import InvalidArgumentError, OutOfRangeError
 
-__all__ = ["Contact", "Stance", "CONTACT_KINDS", "rotation_from_normal"]
+__all__ = [
+    "Contact",
+    "Stance",
+    "CONTACT_KINDS",
+    "rotation_from_normal",
+    "POSITION_RANGE",
+    "HALF_EXTENTS_RANGE",
+    "FRICTION_RANGE",
+    "MAX_NORMAL_FORCE_RANGE",
+]
 
 #: Contact kinds known to the robot model's reach limits.
 CONTACT_KINDS = ("foot", "hand")
+
+# Accepted physical ranges (the table in :mod:`dcm_gym.scenarios.scenario` lists them all).
+#: Each world coordinate of a contact point, m.
+POSITION_RANGE = PhysicalRange(-1000.0, 1000.0, "m")
+#: Half side lengths of a rectangular contact, m (a point contact has none).
+HALF_EXTENTS_RANGE = PhysicalRange(0.0, 10.0, "m", low_open=True)
+#: Friction coefficient mu of the linearized pyramid. 0 is excluded: at mu = 0 the pyramid
+#: collapses onto the normal ray (its 4 edges coincide) and the rectangle's wrench cone loses
+#: its interior (no tangential force, no yaw torque); model a near-frictionless contact with a
+#: small mu such as 0.01 instead.
+FRICTION_RANGE = PhysicalRange(0.0, 10.0, low_open=True)
+#: Bound on a contact's total normal force, N; inf (the default) means unbounded.
+MAX_NORMAL_FORCE_RANGE = PhysicalRange(0.0, math.inf, "N", low_open=True)
 
 _ORTHONORMAL_TOL = 1e-6
 
@@ -59,14 +81,17 @@ class Contact:
     pyramid and no torque.
 
     Args:
-        position: contact point p_c (centre of the rectangle) in the world frame, in m, (3,).
+        position: contact point p_c (centre of the rectangle) in the world frame, in m, (3,);
+            each coordinate in :data:`POSITION_RANGE` ``[-1000, 1000]`` m.
         rotation: R_c (3, 3), columns are the contact frame's axes in the world frame; z is the
             surface normal pointing from the surface into the robot. Must be orthonormal, det +1.
-        half_extents: ``(hx, hy)`` in m along the contact frame's x and y for a rectangle, or
-            ``None`` for a point contact.
-        friction: friction coefficient mu > 0 of the linearized pyramid.
-        max_normal_force: upper bound on the total normal force of the contact, in N (> 0; inf
-            for unbounded).
+        half_extents: ``(hx, hy)`` in m along the contact frame's x and y for a rectangle, each
+            in :data:`HALF_EXTENTS_RANGE` ``(0, 10]`` m, or ``None`` for a point contact.
+        friction: friction coefficient mu of the linearized pyramid, in :data:`FRICTION_RANGE`
+            ``(0, 10]``; mu = 0 is refused because the pyramid then degenerates to the normal
+            ray (see :data:`FRICTION_RANGE`).
+        max_normal_force: upper bound on the total normal force of the contact, in N, in
+            :data:`MAX_NORMAL_FORCE_RANGE` ``(0, inf]`` (inf: unbounded).
         name: label used in plots and messages.
         kind: ``"foot"`` or ``"hand"``; selects the robot's reach limits.
 
@@ -95,6 +120,8 @@ class Contact:
         kind: str = "foot",
     ) -> None:
         self._position = as_point("position", position).copy()
+        for axis, coordinate in zip("xyz", self._position, strict=True):
+            in_range(f"position.{axis}", coordinate, POSITION_RANGE)
         rot = as_float_array("rotation", rotation, (3, 3)).copy()
         err = float(np.max(np.abs(rot.T @ rot - np.eye(3))))
         if err > _ORTHONORMAL_TOL:
@@ -109,17 +136,13 @@ class Contact:
             self._half_extents = None
         else:
             he = as_float_array("half_extents", half_extents, (2,)).copy()
-            if np.any(he <= 0.0):
-                raise OutOfRangeError(f"half_extents: must be > 0 m, got {he.tolist()}")
+            for axis, half in zip("xy", he, strict=True):
+                in_range(f"half_extents.{axis}", half, HALF_EXTENTS_RANGE)
             self._half_extents = he
-        self._friction = positive_scalar("friction", friction)
-        try:
-            fmax = float(max_normal_force)
-        except (TypeError, ValueError):
-            raise InvalidArgumentError("max_normal_force: must be a number") from None
-        if math.isnan(fmax) or fmax <= 0.0:
-            raise OutOfRangeError(f"max_normal_force: must be > 0 N (inf allowed), got {fmax}")
-        self._max_normal_force = fmax
+        self._friction = in_range("friction", friction, FRICTION_RANGE)
+        self._max_normal_force = in_range(
+            "max_normal_force", max_normal_force, MAX_NORMAL_FORCE_RANGE
+        )
         if not isinstance(name, str):
             raise InvalidArgumentError(f"name: must be a str, got {type(name).__name__}")
         self._name = name

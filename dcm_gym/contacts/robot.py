@@ -7,11 +7,20 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from dcm_gym._validation import finite_scalar, positive_scalar
+from dcm_gym._validation import PhysicalRange, in_range
 from dcm_gym.contacts.contact import CONTACT_KINDS
 from dcm_gym.errors import InvalidArgumentError, OutOfRangeError
 
-__all__ = ["RobotModel", "DEFAULT_REACH", "TORO_MASS", "TORO_DELTA_Z"]
+__all__ = [
+    "RobotModel",
+    "DEFAULT_REACH",
+    "TORO_MASS",
+    "TORO_DELTA_Z",
+    "MASS_RANGE",
+    "DELTA_Z_RANGE",
+    "GRAVITY_RANGE",
+    "REACH_RANGE",
+]
 
 #: Mass of the TORO-like default robot, in kg.
 TORO_MASS = 76.0
@@ -25,18 +34,30 @@ TORO_DELTA_Z = 0.9
 #: reaches 0.85 m from the CoM, and closer than 0.15 m the hand would be inside the torso.
 DEFAULT_REACH: dict[str, tuple[float, float]] = {"foot": (0.55, 1.10), "hand": (0.15, 0.85)}
 
+# Accepted physical ranges (the table in :mod:`dcm_gym.scenarios.scenario` lists them all).
+#: Robot mass, kg: from a small legged toy to a heavy exoskeleton with its wearer.
+MASS_RANGE = PhysicalRange(1.0, 1000.0, "kg")
+#: CoM height above the contacts, m: b = sqrt(delta_z / g) stays a humanoid's time constant.
+DELTA_Z_RANGE = PhysicalRange(0.1, 3.0, "m")
+#: Gravitational acceleration, m/s^2: the Moon (1.62) to well beyond Jupiter (24.8).
+GRAVITY_RANGE = PhysicalRange(0.1, 100.0, "m/s^2")
+#: CoM-to-contact distance bounds of the reach limits, m.
+REACH_RANGE = PhysicalRange(0.0, 10.0, "m")
+
 
 class RobotModel:
     """Lumped-mass robot of the DCM model with kinematic reach limits.
 
     Args:
-        mass: total mass m in kg (> 0). Default: TORO-like 76 kg.
-        delta_z: CoM height Delta z in m, sets the time constant ``b = sqrt(delta_z / gravity)``.
-        gravity: magnitude g of the gravitational acceleration, in m/s^2 (world gravity is
-            ``[0, 0, -g]``).
+        mass: total mass m in kg, in :data:`MASS_RANGE` ``[1, 1000]``. Default: TORO-like 76 kg.
+        delta_z: CoM height Delta z in m, in :data:`DELTA_Z_RANGE` ``[0.1, 3]``; sets the time
+            constant ``b = sqrt(delta_z / gravity)``.
+        gravity: magnitude g of the gravitational acceleration, in m/s^2, in
+            :data:`GRAVITY_RANGE` ``[0.1, 100]`` (world gravity is ``[0, 0, -g]``).
         reach: mapping contact kind -> ``(min_dist, max_dist)`` in m, bounds of the distance
-            between the CoM and the contact point p_c (Section V, kinematic feasibility). Kinds
-            not given keep :data:`DEFAULT_REACH`.
+            between the CoM and the contact point p_c (Section V, kinematic feasibility), with
+            ``0 <= min_dist < max_dist <= 10`` (:data:`REACH_RANGE`). Kinds not given keep
+            :data:`DEFAULT_REACH`.
 
     Raises:
         OutOfRangeError, InvalidArgumentError: invalid arguments.
@@ -51,9 +72,9 @@ class RobotModel:
         gravity: float = 9.81,
         reach: Mapping[str, tuple[float, float]] | None = None,
     ) -> None:
-        self._mass = positive_scalar("mass", mass)
-        self._delta_z = positive_scalar("delta_z", delta_z)
-        self._gravity = positive_scalar("gravity", gravity)
+        self._mass = in_range("mass", mass, MASS_RANGE)
+        self._delta_z = in_range("delta_z", delta_z, DELTA_Z_RANGE)
+        self._gravity = in_range("gravity", gravity, GRAVITY_RANGE)
         limits = dict(DEFAULT_REACH)
         if reach is not None:
             if not isinstance(reach, Mapping):
@@ -69,12 +90,13 @@ class RobotModel:
                     raise InvalidArgumentError(
                         f"reach[{kind!r}]: expected a pair (min, max), got {bounds!r}"
                     ) from None
-                lo = finite_scalar(f"reach[{kind!r}] min", lo)
-                hi = float(hi)
-                if math.isnan(hi):
-                    raise OutOfRangeError(f"reach[{kind!r}] max: must not be NaN")
-                if lo < 0.0 or hi <= lo:
-                    raise OutOfRangeError(f"reach[{kind!r}]: need 0 <= min < max, got ({lo}, {hi})")
+                lo = in_range(f"reach[{kind!r}] min", lo, REACH_RANGE)
+                hi = in_range(f"reach[{kind!r}] max", hi, REACH_RANGE)
+                if hi <= lo:
+                    raise OutOfRangeError(
+                        f"reach[{kind!r}]: need 0 <= min < max <= {REACH_RANGE.high:g} m, "
+                        f"got ({lo}, {hi})"
+                    )
                 limits[kind] = (lo, hi)
         self._reach = limits
 

@@ -1,4 +1,4 @@
-"""Scenario records and their YAML schema.
+"""Scenario records, their YAML schema and the physical ranges every field must lie in.
 
 A scenario is everything the VRP placement problem of Section V needs besides the VRPs
 themselves: the robot model, the contacts, the sequence of stances ``(sigma_i)``, which stance
@@ -7,12 +7,13 @@ each VRP waypoint belongs to, the VRP interpolation function ``f`` of eq. (12) a
 
 YAML schema (every length in m, every mass in kg, every duration in s)::
 
-    name: toro_hemisphere            # optional, defaults to the file stem
-    description: free text           # optional
+    name: toro_hemisphere            # optional, a string; defaults to the file stem
+    description: free text           # optional, a string
+    seed: 7                          # optional, generator seed: an integer >= 0
     robot:
-      mass: 76.0                     # > 0
-      delta_z: 0.9                   # CoM height above the contacts, > 0 (b = sqrt(dz/g))
-      gravity: 9.81                  # optional, > 0
+      mass: 76.0                     # kg
+      delta_z: 0.9                   # CoM height above the contacts (b = sqrt(dz/g))
+      gravity: 9.81                  # optional
       reach:                         # optional, kind -> [min, max] CoM-to-contact distance
         foot: [0.55, 1.15]
         hand: [0.2, 0.9]
@@ -28,17 +29,57 @@ YAML schema (every length in m, every mass in kg, every duration in s)::
         rotation: [[...], ...]       # ... or the full 3x3 contact frame (z = normal)
         yaw: 0.0                     # optional with normal: heading of the x axis, rad
         half_extents: [0.11, 0.05]   # optional; absent or null means a point contact
-        friction: 0.7                # optional, >= 0
-        max_normal_force: 1500.0     # optional, > 0 (default unbounded)
+        friction: 0.7                # optional, > 0 (default 0.7)
+        max_normal_force: 1500.0     # optional (default unbounded)
     stances:                         # list of lists of contact names (sigma_1 ... sigma_k)
       - [c1, c2]
     waypoint_stances: [0, 0, 1]      # stance index of each VRP waypoint, non-decreasing,
                                      # starting at 0, ending at k-1, no stance skipped
-    obstacles:                       # optional, for plotting only
+    obstacles:                       # optional, plotted and simulated as static bodies
       - {type: hemisphere, center: [0.33, -0.1, 0.0], radius: 0.15}
       - {type: box, center: [...], half_extents: [...]}
 
-Errors name the field, for example ``toro.yaml: contacts.c3.friction: must be >= 0``.
+Every other key, at any level, is refused with the list of the accepted ones.
+
+Accepted ranges. Every number must be finite (only ``max_normal_force`` may be ``.inf``). The
+checks run whenever a :class:`Scenario`, :class:`~dcm_gym.contacts.Contact` or
+:class:`~dcm_gym.contacts.RobotModel` is built, so the YAML loader and Python construction
+enforce the same ranges; the constants live next to the class that checks them.
+
+=================================== ============================ ==============================
+field                               accepted                     constant
+=================================== ============================ ==============================
+robot.mass                          [1, 1000] kg                 ``robot.MASS_RANGE``
+robot.delta_z                       [0.1, 3] m                   ``robot.DELTA_Z_RANGE``
+robot.gravity                       [0.1, 100] m/s^2             ``robot.GRAVITY_RANGE``
+robot.reach.<kind>: [min, max]      each in [0, 10] m, min < max ``robot.REACH_RANGE``
+t_min                               [0.01, 60) s, below t_max    ``T_MIN_RANGE``
+t_max                               (0.01, 60] s, above t_min    ``T_MAX_RANGE``
+contacts.<c>.position[k]            [-1000, 1000] m              ``contact.POSITION_RANGE``
+contacts.<c>.normal                 3 numbers, length >= 1e-9    (a direction, any length)
+contacts.<c>.rotation               orthonormal 3x3, det +1      (tolerance 1e-6)
+contacts.<c>.yaw                    [-6.28319, 6.28319] rad      ``YAW_RANGE`` (one turn)
+contacts.<c>.half_extents[k]        (0, 10] m                    ``contact.HALF_EXTENTS_RANGE``
+contacts.<c>.friction               (0, 10]                      ``contact.FRICTION_RANGE``
+contacts.<c>.max_normal_force       (0, inf] N                   ``MAX_NORMAL_FORCE_RANGE``
+obstacles[k].center[j]              [-1000, 1000] m              ``contact.POSITION_RANGE``
+obstacles[k].radius, half_extents   (0, 100] m                   ``OBSTACLE_SIZE_RANGE``
+interpolation.coefficients          2 to 16 numbers              ``MAX_COEFFICIENTS``
+contacts                            1 to 256 contacts            ``MAX_CONTACTS``
+stances[k]                          1 to 16 contacts             ``MAX_STANCE_CONTACTS``
+waypoint_stances                    2 to 64 waypoints            ``MAX_WAYPOINTS``
+seed                                integer, 0 <= seed < 2**63   ``MAX_SEED``
+name / description                  non-empty string / string
+=================================== ============================ ==============================
+
+Friction 0 is refused: at mu = 0 the linearized pyramid collapses onto the normal ray and the
+rectangle's wrench cone loses its interior; use a small mu such as 0.01 for a slippery contact.
+The ranges are wide enough for every shipped and generated scenario and narrow enough that the
+hull bounds of Section IV and the wrench QP (34) stay well conditioned.
+
+Errors are :class:`~dcm_gym.errors.ScenarioError` (a ``DcmGymError`` and ``ValueError``) that
+name the file and the field's YAML path, and the accepted range, for example
+``toro.yaml: contacts.c3.friction: must be in (0, 10], got 0.0``.
 """
 
 from __future__ import annotations
@@ -52,6 +93,23 @@ from typing import Any
 import numpy as np
 import yaml
 
+from dcm_gym._validation import PhysicalRange, in_range, short
+from dcm_gym.contacts.contact import (
+    FRICTION_RANGE,
+    HALF_EXTENTS_RANGE,
+    MAX_NORMAL_FORCE_RANGE,
+    POSITION_RANGE,
+    Contact,
+    Stance,
+)
+from dcm_gym.contacts.robot import (
+    DELTA_Z_RANGE,
+    GRAVITY_RANGE,
+    MASS_RANGE,
+    REACH_RANGE,
+    RobotModel,
+)
+from dcm_gym.dcm.interpolation import PolynomialInterpolation
 from dcm_gym.errors import DcmGymError, ScenarioError
 
 __all__ = [
@@ -62,16 +120,79 @@ __all__ = [
     "contact_frame",
     "CONTACT_KINDS",
     "OBSTACLE_TYPES",
+    "T_MIN_RANGE",
+    "T_MAX_RANGE",
+    "YAW_RANGE",
+    "OBSTACLE_SIZE_RANGE",
+    "MAX_COEFFICIENTS",
+    "MAX_CONTACTS",
+    "MAX_STANCE_CONTACTS",
+    "MAX_WAYPOINTS",
+    "MAX_SEED",
 ]
 
 CONTACT_KINDS = ("foot", "hand")
 OBSTACLE_TYPES = ("hemisphere", "box", "sphere")
 _SMOOTHSTEP_ORDERS = (1, 3, 5, 7)
 
+#: Shortest phase duration t_min, s (below ``t_max``).
+T_MIN_RANGE = PhysicalRange(0.01, 60.0, "s", high_open=True)
+#: Longest phase duration t_max, s (above ``t_min``).
+T_MAX_RANGE = PhysicalRange(0.01, 60.0, "s", low_open=True)
+#: Heading of a contact's x axis given with ``normal``, rad: one turn either way.
+YAW_RANGE = PhysicalRange(-2.0 * math.pi, 2.0 * math.pi, "rad")
+#: Radius or half side length of an obstacle, m.
+OBSTACLE_SIZE_RANGE = PhysicalRange(0.0, 100.0, "m", low_open=True)
+#: Most coefficients of a user interpolation polynomial (degree 15).
+MAX_COEFFICIENTS = 16
+#: Most contacts in a scenario's contact table.
+MAX_CONTACTS = 256
+#: Most contacts in one stance.
+MAX_STANCE_CONTACTS = 16
+#: Most VRP waypoints (and so stances) of a scenario.
+MAX_WAYPOINTS = 64
+#: Largest generator seed (seeds are integers in ``[0, MAX_SEED]``).
+MAX_SEED = 2**63 - 1
+
+_TOP_FIELDS = (
+    "name",
+    "description",
+    "robot",
+    "interpolation",
+    "t_min",
+    "t_max",
+    "contacts",
+    "stances",
+    "waypoint_stances",
+    "obstacles",
+    "seed",
+)
+_ROBOT_FIELDS = ("mass", "delta_z", "gravity", "reach")
+_CONTACT_FIELDS = (
+    "kind",
+    "position",
+    "normal",
+    "rotation",
+    "yaw",
+    "half_extents",
+    "friction",
+    "max_normal_force",
+)
+_INTERPOLATION_FIELDS = ("order", "coefficients")
+_OBSTACLE_FIELDS = {
+    "hemisphere": ("type", "center", "radius"),
+    "sphere": ("type", "center", "radius"),
+    "box": ("type", "center", "half_extents"),
+}
+
 
 @dataclass(frozen=True, eq=False)
 class Scenario:
     """One VRP placement problem: stances, robot, interpolation and duration bounds.
+
+    Every field is validated when the record is built (see the ranges in the module
+    docstring); the arrays and lists are normalized (``waypoint_stances`` to an int64 array,
+    ``stances`` and ``obstacles`` to lists).
 
     Attributes:
         name: scenario name (file stem for shipped scenarios, ``random-<seed>`` for generated).
@@ -81,14 +202,17 @@ class Scenario:
         robot: the ``RobotModel`` (mass, CoM height, reach limits).
         interpolation: VRP interpolation ``f`` of eq. (12) (``Smoothstep`` or
             ``PolynomialInterpolation``).
-        t_min: lower bound of the transition-phase durations, s.
-        t_max: upper bound of the transition-phase durations, s.
-        obstacles: obstacle descriptions for plotting (dicts with ``type`` and geometry).
+        t_min: lower bound of the transition-phase durations, s, in ``[0.01, t_max)``.
+        t_max: upper bound of the transition-phase durations, s, in ``(t_min, 60]``.
+        obstacles: obstacle descriptions (dicts with ``type`` and geometry, as in the YAML).
         description: free text.
         contacts: name -> ``Contact``, every contact used by a stance.
         stance_names: contact names of each stance, same order as ``stances``.
-        seed: generator seed for generated scenarios, else ``None``.
+        seed: generator seed for generated scenarios (an int in ``[0, 2**63)``), else ``None``.
         source: file the scenario was read from, else ``None``.
+
+    Raises:
+        ScenarioError: a field has the wrong type or lies outside its range.
     """
 
     name: str
@@ -104,6 +228,56 @@ class Scenario:
     stance_names: list = field(default_factory=list)
     seed: int | None = None
     source: str | None = None
+
+    def __post_init__(self) -> None:
+        reader = _Reader("Scenario")
+        set_ = object.__setattr__  # frozen dataclass: normalize in place once
+        set_(self, "name", reader.name("name", self.name))
+        if not isinstance(self.description, str):
+            raise reader.fail("description", f"expected a string, got {short(self.description)}")
+        if not isinstance(self.robot, RobotModel):
+            raise reader.fail("robot", f"expected a RobotModel, got {type(self.robot).__name__}")
+        if not isinstance(self.interpolation, PolynomialInterpolation):
+            raise reader.fail(
+                "interpolation",
+                "expected a Smoothstep or PolynomialInterpolation, "
+                f"got {type(self.interpolation).__name__}",
+            )
+        t_min, t_max = reader.durations(self.t_min, self.t_max)
+        set_(self, "t_min", t_min)
+        set_(self, "t_max", t_max)
+        stances = self.stances
+        if not _is_list(stances) or not stances or len(stances) > MAX_WAYPOINTS:
+            raise reader.fail("stances", f"expected a list of 1 to {MAX_WAYPOINTS} Stance objects")
+        for k, stance in enumerate(stances):
+            if not isinstance(stance, Stance):
+                raise reader.fail(f"stances[{k}]", f"expected a Stance, got {short(stance)}")
+            if len(stance) > MAX_STANCE_CONTACTS:
+                raise reader.fail(
+                    f"stances[{k}]", f"has {len(stance)} contacts, at most {MAX_STANCE_CONTACTS}"
+                )
+        set_(self, "stances", list(stances))
+        waypoints = self.waypoint_stances
+        if isinstance(waypoints, np.ndarray):
+            if waypoints.ndim != 1 or not np.issubdtype(waypoints.dtype, np.integer):
+                raise reader.fail("waypoint_stances", "expected a 1-D integer array")
+            waypoints = waypoints.tolist()
+        set_(self, "waypoint_stances", _read_waypoint_stances(reader, waypoints, len(stances)))
+        if not isinstance(self.contacts, Mapping) or len(self.contacts) > MAX_CONTACTS:
+            raise reader.fail("contacts", f"expected a mapping of at most {MAX_CONTACTS} contacts")
+        for key, contact in self.contacts.items():
+            if not isinstance(key, str) or not isinstance(contact, Contact):
+                raise reader.fail(f"contacts.{key}", "expected a str -> Contact entry")
+        names = self.stance_names
+        if not _is_list(names) or (names and len(names) != len(stances)):
+            raise reader.fail("stance_names", "expected one list of contact names per stance")
+        for k, members in enumerate(names):
+            if not _is_list(members) or not all(isinstance(m, str) for m in members):
+                raise reader.fail(f"stance_names[{k}]", "expected a list of contact names")
+        set_(self, "obstacles", _read_obstacles(reader, self.obstacles))
+        set_(self, "seed", reader.seed(self.seed))
+        if self.source is not None and not isinstance(self.source, str):
+            raise reader.fail("source", f"expected a string or None, got {short(self.source)}")
 
     @property
     def n_waypoints(self) -> int:
@@ -142,22 +316,27 @@ def contact_frame(normal, yaw: float = 0.0) -> np.ndarray:
     the plane is used instead.
 
     Args:
-        normal: surface normal in the world frame, (3,), nonzero.
-        yaw: heading of the contact x axis about world z, rad.
+        normal: surface normal in the world frame, (3,), of length >= 1e-9 (any finite size).
+        yaw: heading of the contact x axis about world z, rad, finite.
 
     Returns:
         Rotation matrix (3, 3) whose columns are the contact x, y, z axes in the world frame.
 
     Raises:
-        ScenarioError: the normal is zero or not finite.
+        ScenarioError: the normal is zero or not finite, or the yaw is not finite.
     """
-    n = np.asarray(normal, dtype=np.float64).reshape(-1)
+    try:
+        n = np.asarray(normal, dtype=np.float64).reshape(-1)
+    except (TypeError, ValueError, OverflowError):
+        raise ScenarioError(f"normal: expected 3 finite numbers, got {short(normal)}") from None
     if n.shape != (3,) or not np.all(np.isfinite(n)):
-        raise ScenarioError(f"normal: expected 3 finite numbers, got {normal!r}")
-    norm = np.linalg.norm(n)
-    if norm < 1e-9:
-        raise ScenarioError("normal: must be nonzero")
-    z = n / norm
+        raise ScenarioError(f"normal: expected 3 finite numbers, got {short(normal)}")
+    yaw = in_range("yaw", yaw, PhysicalRange(-math.inf, math.inf, "rad", True, True), ScenarioError)
+    scale = float(np.max(np.abs(n)))
+    if scale == 0.0 or np.linalg.norm(n / scale) * scale < 1e-9:
+        raise ScenarioError(f"normal: must be nonzero (length >= 1e-9), got {n.tolist()}")
+    z = n / scale  # scaled first: the norm of entries near 1e308 would overflow
+    z /= np.linalg.norm(z)
     heading = np.array([math.cos(yaw), math.sin(yaw), 0.0])
     x = heading - z * (heading @ z)
     if np.linalg.norm(x) < 1e-6:
@@ -168,6 +347,11 @@ def contact_frame(normal, yaw: float = 0.0) -> np.ndarray:
     x /= np.linalg.norm(x)
     y = np.cross(z, x)
     return np.column_stack([x, y, z])
+
+
+def _is_list(value) -> bool:
+    """A YAML list (or tuple / numpy array), not a string or mapping."""
+    return isinstance(value, Sequence | np.ndarray) and not isinstance(value, str | bytes)
 
 
 class _Reader:
@@ -184,80 +368,105 @@ class _Reader:
             raise self.fail(path, f"expected a mapping, got {type(value).__name__}")
         return value
 
-    def number(self, path: str, value, *, low=None, low_open=False) -> float:
-        if isinstance(value, bool) or not isinstance(value, int | float):
-            raise self.fail(path, f"expected a number, got {value!r}")
-        number = float(value)
-        if not math.isfinite(number):
-            raise self.fail(path, f"must be finite, got {value!r}")
-        if low is not None and (number <= low if low_open else number < low):
-            raise self.fail(path, f"must be {'>' if low_open else '>='} {low}, got {number}")
-        return number
+    def fields(self, path: str, value, accepted: Sequence[str]) -> Mapping:
+        """A mapping whose keys are all in ``accepted``; ``path`` is the prefix of its keys."""
+        spec = self.mapping(path or "<top level>", value)
+        unknown = sorted(map(str, set(spec) - set(accepted)))
+        if unknown:
+            key = f"{path}.{unknown[0]}" if path else unknown[0]
+            raise self.fail(
+                key,
+                f"unknown field {short(unknown[0], 40)}; accepted fields: {', '.join(accepted)}",
+            )
+        return spec
 
-    def vector(self, path: str, value, length: int) -> np.ndarray:
-        if not isinstance(value, Sequence) or isinstance(value, str) or len(value) != length:
-            raise self.fail(path, f"expected a list of {length} numbers, got {value!r}")
-        return np.array([self.number(f"{path}[{k}]", v) for k, v in enumerate(value)])
+    def require(self, path: str, spec: Mapping, keys: Sequence[str]) -> None:
+        for key in keys:
+            if key not in spec:
+                raise self.fail(f"{path}.{key}" if path else key, "missing")
+
+    def number(self, path: str, value, accepted: PhysicalRange | None = None) -> float:
+        if accepted is None:
+            accepted = PhysicalRange(-math.inf, math.inf, "", True, True)  # any finite number
+        return in_range(f"{self.where}: {path}", value, accepted, ScenarioError)
+
+    def vector(self, path: str, value, length: int, accepted=None) -> np.ndarray:
+        if not _is_list(value) or len(value) != length:
+            raise self.fail(path, f"expected a list of {length} numbers, got {short(value)}")
+        return np.array([self.number(f"{path}[{k}]", v, accepted) for k, v in enumerate(value)])
 
     def matrix(self, path: str, value) -> np.ndarray:
-        if not isinstance(value, Sequence) or len(value) != 3:
-            raise self.fail(path, f"expected a 3x3 list of lists, got {value!r}")
+        if not _is_list(value) or len(value) != 3:
+            raise self.fail(path, f"expected a 3x3 list of lists, got {short(value)}")
         return np.array([self.vector(f"{path}[{r}]", row, 3) for r, row in enumerate(value)])
+
+    def name(self, path: str, value) -> str:
+        if not isinstance(value, str) or not value:
+            raise self.fail(path, f"expected a non-empty string, got {short(value)}")
+        return value
+
+    def seed(self, value) -> int | None:
+        if value is None:
+            return None
+        if isinstance(value, bool) or not isinstance(value, int | np.integer):
+            raise self.fail("seed", f"expected an integer in [0, 2**63), got {short(value)}")
+        if not 0 <= value <= MAX_SEED:
+            raise self.fail("seed", f"must be an integer in [0, 2**63), got {short(value)}")
+        return int(value)
+
+    def durations(self, t_min, t_max) -> tuple[float, float]:
+        t_min = self.number("t_min", t_min, T_MIN_RANGE)
+        t_max = self.number("t_max", t_max, T_MAX_RANGE)
+        if t_max <= t_min:
+            raise self.fail("t_max", f"must be > t_min = {t_min} s, got {t_max}")
+        return t_min, t_max
 
 
 def _build_interpolation(reader: _Reader, value):
-    from dcm_gym.dcm import PolynomialInterpolation, Smoothstep
+    from dcm_gym.dcm import Smoothstep
 
     if isinstance(value, Mapping):
-        if "coefficients" in value:
-            coefficients = value["coefficients"]
-            if not isinstance(coefficients, Sequence) or len(coefficients) < 2:
-                raise reader.fail("interpolation.coefficients", "expected a list of numbers")
-            numbers = [
-                reader.number(f"interpolation.coefficients[{k}]", c)
-                for k, c in enumerate(coefficients)
-            ]
+        spec = reader.fields("interpolation", value, _INTERPOLATION_FIELDS)
+        if len(spec) != 1:
+            raise reader.fail("interpolation", "give exactly one of 'order' and 'coefficients'")
+        if "coefficients" in spec:
+            path = "interpolation.coefficients"
+            coefficients = spec["coefficients"]
+            if not _is_list(coefficients) or not 2 <= len(coefficients) <= MAX_COEFFICIENTS:
+                raise reader.fail(path, f"expected a list of 2 to {MAX_COEFFICIENTS} numbers")
+            numbers = [reader.number(f"{path}[{k}]", c) for k, c in enumerate(coefficients)]
             try:
                 return PolynomialInterpolation(numbers)
             except (ValueError, DcmGymError) as exc:
-                raise reader.fail("interpolation.coefficients", str(exc)) from None
-        if "order" not in value:
-            raise reader.fail("interpolation", "expected 'order' or 'coefficients'")
-        value = value["order"]
+                raise reader.fail(path, str(exc)) from None
+        value = spec["order"]
         path = "interpolation.order"
     else:
         path = "interpolation"
     if isinstance(value, bool) or not isinstance(value, int) or value not in _SMOOTHSTEP_ORDERS:
-        raise reader.fail(path, f"smoothstep order must be one of {_SMOOTHSTEP_ORDERS}")
+        raise reader.fail(
+            path, f"smoothstep order must be one of {_SMOOTHSTEP_ORDERS}, got {short(value)}"
+        )
     return Smoothstep(int(value))
 
 
-def _build_robot(reader: _Reader, value):
-    from dcm_gym.contacts import RobotModel
-
-    robot = reader.mapping("robot", value)
-    unknown = set(robot) - {"mass", "delta_z", "gravity", "reach"}
-    if unknown:
-        raise reader.fail(f"robot.{sorted(unknown)[0]}", "unknown field")
-    for key in ("mass", "delta_z"):
-        if key not in robot:
-            raise reader.fail(f"robot.{key}", "missing")
+def _build_robot(reader: _Reader, value) -> RobotModel:
+    robot = reader.fields("robot", value, _ROBOT_FIELDS)
+    reader.require("robot", robot, ("mass", "delta_z"))
     kwargs: dict[str, Any] = {
-        "mass": reader.number("robot.mass", robot["mass"], low=0.0, low_open=True),
-        "delta_z": reader.number("robot.delta_z", robot["delta_z"], low=0.0, low_open=True),
+        "mass": reader.number("robot.mass", robot["mass"], MASS_RANGE),
+        "delta_z": reader.number("robot.delta_z", robot["delta_z"], DELTA_Z_RANGE),
     }
     if "gravity" in robot:
-        kwargs["gravity"] = reader.number("robot.gravity", robot["gravity"], low=0, low_open=True)
+        kwargs["gravity"] = reader.number("robot.gravity", robot["gravity"], GRAVITY_RANGE)
     if "reach" in robot:
-        reach_in = reader.mapping("robot.reach", robot["reach"])
+        reach_in = reader.fields("robot.reach", robot["reach"], CONTACT_KINDS)
         reach = {}
         for kind, bounds in reach_in.items():
             path = f"robot.reach.{kind}"
-            if kind not in CONTACT_KINDS:
-                raise reader.fail(path, f"kind must be one of {CONTACT_KINDS}")
-            low, high = reader.vector(path, bounds, 2)
-            if low < 0 or high <= low:
-                raise reader.fail(path, f"need 0 <= min < max, got {[low, high]}")
+            low, high = reader.vector(path, bounds, 2, REACH_RANGE)
+            if high <= low:
+                raise reader.fail(path, f"need min < max, got {[low, high]}")
             reach[kind] = (float(low), float(high))
         kwargs["reach"] = reach
     try:
@@ -266,41 +475,26 @@ def _build_robot(reader: _Reader, value):
         raise reader.fail("robot", str(exc)) from None
 
 
-_CONTACT_FIELDS = {
-    "kind",
-    "position",
-    "normal",
-    "rotation",
-    "yaw",
-    "half_extents",
-    "friction",
-    "max_normal_force",
-}
-
-
-def _build_contact(reader: _Reader, name: str, value):
-    from dcm_gym.contacts import Contact
-
+def _build_contact(reader: _Reader, name: str, value) -> Contact:
     path = f"contacts.{name}"
-    spec = reader.mapping(path, value)
-    unknown = set(spec) - _CONTACT_FIELDS
-    if unknown:
-        raise reader.fail(f"{path}.{sorted(unknown)[0]}", "unknown field")
+    spec = reader.fields(path, value, _CONTACT_FIELDS)
     kind = spec.get("kind", "foot")
-    if kind not in CONTACT_KINDS:
-        raise reader.fail(f"{path}.kind", f"must be one of {CONTACT_KINDS}, got {kind!r}")
-    if "position" not in spec:
-        raise reader.fail(f"{path}.position", "missing")
-    position = reader.vector(f"{path}.position", spec["position"], 3)
+    if not isinstance(kind, str) or kind not in CONTACT_KINDS:
+        raise reader.fail(f"{path}.kind", f"must be one of {CONTACT_KINDS}, got {short(kind)}")
+    reader.require(path, spec, ("position",))
+    position = reader.vector(f"{path}.position", spec["position"], 3, POSITION_RANGE)
     if ("normal" in spec) == ("rotation" in spec):
         raise reader.fail(f"{path}.normal", "give exactly one of 'normal' and 'rotation'")
     if "normal" in spec:
         normal = reader.vector(f"{path}.normal", spec["normal"], 3)
-        if np.linalg.norm(normal) < 1e-9:
-            raise reader.fail(f"{path}.normal", "must be nonzero")
-        yaw = reader.number(f"{path}.yaw", spec.get("yaw", 0.0))
-        rotation = contact_frame(normal, yaw)
+        yaw = reader.number(f"{path}.yaw", spec.get("yaw", 0.0), YAW_RANGE)
+        try:
+            rotation = contact_frame(normal, yaw)
+        except ScenarioError as exc:
+            raise reader.fail(f"{path}.normal", str(exc).removeprefix("normal: ")) from None
     else:
+        if "yaw" in spec:
+            raise reader.fail(f"{path}.yaw", "only allowed with 'normal', not with 'rotation'")
         rotation = reader.matrix(f"{path}.rotation", spec["rotation"])
         if not np.allclose(rotation.T @ rotation, np.eye(3), atol=1e-6) or (
             np.linalg.det(rotation) < 0
@@ -308,20 +502,17 @@ def _build_contact(reader: _Reader, name: str, value):
             raise reader.fail(f"{path}.rotation", "must be a rotation matrix (orthonormal, det +1)")
     half_extents = spec.get("half_extents")
     if half_extents is not None:
-        half_extents = reader.vector(f"{path}.half_extents", half_extents, 2)
-        if np.any(half_extents <= 0):
-            raise reader.fail(f"{path}.half_extents", "must be > 0")
-        half_extents = tuple(float(h) for h in half_extents)
-    friction = reader.number(f"{path}.friction", spec.get("friction", 0.7), low=0.0)
+        extents = reader.vector(f"{path}.half_extents", half_extents, 2, HALF_EXTENTS_RANGE)
+        half_extents = tuple(float(h) for h in extents)
     kwargs: dict[str, Any] = {
         "half_extents": half_extents,
-        "friction": friction,
-        "name": str(name),
+        "friction": reader.number(f"{path}.friction", spec.get("friction", 0.7), FRICTION_RANGE),
+        "name": name,
         "kind": kind,
     }
     if spec.get("max_normal_force") is not None:
         kwargs["max_normal_force"] = reader.number(
-            f"{path}.max_normal_force", spec["max_normal_force"], low=0.0, low_open=True
+            f"{path}.max_normal_force", spec["max_normal_force"], MAX_NORMAL_FORCE_RANGE
         )
     try:
         return Contact(position, rotation, **kwargs)
@@ -332,33 +523,30 @@ def _build_contact(reader: _Reader, name: str, value):
 def _read_obstacles(reader: _Reader, value) -> list[dict]:
     if value is None:
         return []
-    if not isinstance(value, Sequence) or isinstance(value, str):
-        raise reader.fail("obstacles", "expected a list")
+    if not _is_list(value):
+        raise reader.fail("obstacles", f"expected a list, got {type(value).__name__}")
+    if len(value) > MAX_CONTACTS:
+        raise reader.fail("obstacles", f"at most {MAX_CONTACTS} obstacles, got {len(value)}")
     obstacles = []
     for k, item in enumerate(value):
         path = f"obstacles[{k}]"
-        spec = reader.mapping(path, item)
-        kind = spec.get("type")
-        if kind not in OBSTACLE_TYPES:
-            raise reader.fail(f"{path}.type", f"must be one of {OBSTACLE_TYPES}, got {kind!r}")
-        if "center" not in spec:
-            raise reader.fail(f"{path}.center", "missing")
+        kind = reader.mapping(path, item).get("type")
+        if not isinstance(kind, str) or kind not in OBSTACLE_TYPES:
+            raise reader.fail(f"{path}.type", f"must be one of {OBSTACLE_TYPES}, got {short(kind)}")
+        spec = reader.fields(path, item, _OBSTACLE_FIELDS[kind])
+        reader.require(path, spec, _OBSTACLE_FIELDS[kind])
         obstacle: dict[str, Any] = {
             "type": kind,
-            "center": reader.vector(f"{path}.center", spec["center"], 3).tolist(),
+            "center": reader.vector(f"{path}.center", spec["center"], 3, POSITION_RANGE).tolist(),
         }
-        if kind in ("hemisphere", "sphere"):
-            if "radius" not in spec:
-                raise reader.fail(f"{path}.radius", "missing")
+        if "radius" in spec:
             obstacle["radius"] = reader.number(
-                f"{path}.radius", spec["radius"], low=0.0, low_open=True
+                f"{path}.radius", spec["radius"], OBSTACLE_SIZE_RANGE
             )
         else:
-            if "half_extents" not in spec:
-                raise reader.fail(f"{path}.half_extents", "missing")
-            extents = reader.vector(f"{path}.half_extents", spec["half_extents"], 3)
-            if np.any(extents <= 0):
-                raise reader.fail(f"{path}.half_extents", "must be > 0")
+            extents = reader.vector(
+                f"{path}.half_extents", spec["half_extents"], 3, OBSTACLE_SIZE_RANGE
+            )
             obstacle["half_extents"] = extents.tolist()
         obstacles.append(obstacle)
     return obstacles
@@ -366,14 +554,16 @@ def _read_obstacles(reader: _Reader, value) -> list[dict]:
 
 def _read_waypoint_stances(reader: _Reader, value, n_stances: int) -> np.ndarray:
     path = "waypoint_stances"
-    if not isinstance(value, Sequence) or isinstance(value, str) or len(value) < 2:
-        raise reader.fail(path, "expected a list of at least 2 stance indices")
+    if not _is_list(value) or not 2 <= len(value) <= MAX_WAYPOINTS:
+        raise reader.fail(path, f"expected a list of 2 to {MAX_WAYPOINTS} stance indices")
     indices = []
     for k, item in enumerate(value):
-        if isinstance(item, bool) or not isinstance(item, int):
-            raise reader.fail(f"{path}[{k}]", f"expected an integer, got {item!r}")
+        if isinstance(item, bool) or not isinstance(item, int | np.integer):
+            raise reader.fail(f"{path}[{k}]", f"expected an integer, got {short(item)}")
         if not 0 <= item < n_stances:
-            raise reader.fail(f"{path}[{k}]", f"stance index {item} outside [0, {n_stances - 1}]")
+            raise reader.fail(
+                f"{path}[{k}]", f"stance index {short(item)} outside [0, {n_stances - 1}]"
+            )
         indices.append(int(item))
     array = np.array(indices, dtype=np.int64)
     if array[0] != 0 or array[-1] != n_stances - 1:
@@ -382,6 +572,34 @@ def _read_waypoint_stances(reader: _Reader, value, n_stances: int) -> np.ndarray
     if np.any((steps != 0) & (steps != 1)):
         raise reader.fail(path, "must be non-decreasing in steps of 0 or 1 (every stance used)")
     return array
+
+
+def _read_stances(reader: _Reader, value, contacts: dict) -> tuple[list, list]:
+    if not _is_list(value) or not 1 <= len(value) <= MAX_WAYPOINTS:
+        raise reader.fail(
+            "stances", f"expected a list of 1 to {MAX_WAYPOINTS} lists of contact names"
+        )
+    stances, stance_names = [], []
+    for k, names in enumerate(value):
+        path = f"stances[{k}]"
+        if not _is_list(names) or not 1 <= len(names) <= MAX_STANCE_CONTACTS:
+            raise reader.fail(path, f"expected a list of 1 to {MAX_STANCE_CONTACTS} contact names")
+        for j, contact_name in enumerate(names):
+            if not isinstance(contact_name, str | int) or isinstance(contact_name, bool):
+                raise reader.fail(
+                    f"{path}[{j}]", f"expected a contact name, got {short(contact_name)}"
+                )
+            if str(contact_name) not in contacts:
+                raise reader.fail(path, f"unknown contact {short(contact_name)}")
+        members = [str(c) for c in names]
+        if len(set(members)) != len(members):
+            raise reader.fail(path, "lists a contact twice")
+        try:
+            stances.append(Stance([contacts[c] for c in members]))
+        except (ValueError, DcmGymError) as exc:
+            raise reader.fail(path, str(exc)) from None
+        stance_names.append(members)
+    return stances, stance_names
 
 
 def scenario_from_dict(data, *, name: str | None = None, where: str = "scenario") -> Scenario:
@@ -396,79 +614,47 @@ def scenario_from_dict(data, *, name: str | None = None, where: str = "scenario"
         The validated scenario.
 
     Raises:
-        ScenarioError: a field is missing, unknown or invalid; the message names it.
+        ScenarioError: a field is missing, unknown, of the wrong type or outside its range
+            (see the module docstring); the message names it by its YAML path.
     """
-    from dcm_gym.contacts import Stance
-
     reader = _Reader(where)
-    data = reader.mapping("<top level>", data)
-    known = {
-        "name",
-        "description",
-        "robot",
-        "interpolation",
-        "t_min",
-        "t_max",
-        "contacts",
-        "stances",
-        "waypoint_stances",
-        "obstacles",
-        "seed",
-    }
-    unknown = set(data) - known
-    if unknown:
-        raise reader.fail(str(sorted(unknown)[0]), "unknown field")
-    for key in ("robot", "contacts", "stances", "waypoint_stances"):
-        if key not in data:
-            raise reader.fail(key, "missing")
-    scenario_name = str(data.get("name", name or "scenario"))
+    data = reader.fields("", data, _TOP_FIELDS)
+    reader.require("", data, ("robot", "contacts", "stances", "waypoint_stances"))
+    scenario_name = reader.name("name", data.get("name", name or "scenario"))
+    description = data.get("description")
+    if description is not None and not isinstance(description, str):
+        raise reader.fail("description", f"expected a string, got {short(description)}")
+    seed = reader.seed(data.get("seed"))
     robot = _build_robot(reader, data["robot"])
     interpolation = _build_interpolation(reader, data.get("interpolation", 5))
-    t_min = reader.number("t_min", data.get("t_min", 0.1), low=0.0, low_open=True)
-    t_max = reader.number("t_max", data.get("t_max", 10.0), low=0.0, low_open=True)
-    if t_max <= t_min:
-        raise reader.fail("t_max", f"must be > t_min = {t_min}, got {t_max}")
+    t_min, t_max = reader.durations(data.get("t_min", 0.1), data.get("t_max", 10.0))
 
     contact_specs = reader.mapping("contacts", data["contacts"])
-    if not contact_specs:
-        raise reader.fail("contacts", "must name at least one contact")
+    if not 1 <= len(contact_specs) <= MAX_CONTACTS:
+        raise reader.fail("contacts", f"must name 1 to {MAX_CONTACTS} contacts")
+    keys = [str(k) for k in contact_specs]
+    if len(set(keys)) != len(keys):
+        raise reader.fail("contacts", "two contact names read as the same string")
     contacts = {str(k): _build_contact(reader, str(k), v) for k, v in contact_specs.items()}
-
-    stance_specs = data["stances"]
-    if not isinstance(stance_specs, Sequence) or isinstance(stance_specs, str) or not stance_specs:
-        raise reader.fail("stances", "expected a non-empty list of lists of contact names")
-    stances, stance_names = [], []
-    for k, names in enumerate(stance_specs):
-        path = f"stances[{k}]"
-        if not isinstance(names, Sequence) or isinstance(names, str) or not names:
-            raise reader.fail(path, "expected a non-empty list of contact names")
-        if len(set(map(str, names))) != len(names):
-            raise reader.fail(path, "lists a contact twice")
-        for contact_name in names:
-            if str(contact_name) not in contacts:
-                raise reader.fail(path, f"unknown contact {contact_name!r}")
-        members = [str(c) for c in names]
-        try:
-            stances.append(Stance([contacts[c] for c in members]))
-        except (ValueError, DcmGymError) as exc:
-            raise reader.fail(path, str(exc)) from None
-        stance_names.append(members)
+    stances, stance_names = _read_stances(reader, data["stances"], contacts)
     waypoint_stances = _read_waypoint_stances(reader, data["waypoint_stances"], len(stances))
-    seed = data.get("seed")
-    return Scenario(
-        name=scenario_name,
-        stances=stances,
-        waypoint_stances=waypoint_stances,
-        robot=robot,
-        interpolation=interpolation,
-        t_min=t_min,
-        t_max=t_max,
-        obstacles=_read_obstacles(reader, data.get("obstacles")),
-        description=str(data.get("description", "")).strip(),
-        contacts=contacts,
-        stance_names=stance_names,
-        seed=None if seed is None else int(seed),
-    )
+    try:
+        return Scenario(
+            name=scenario_name,
+            stances=stances,
+            waypoint_stances=waypoint_stances,
+            robot=robot,
+            interpolation=interpolation,
+            t_min=t_min,
+            t_max=t_max,
+            obstacles=_read_obstacles(reader, data.get("obstacles")),
+            description=(description or "").strip(),
+            contacts=contacts,
+            stance_names=stance_names,
+            seed=seed,
+        )
+    except ScenarioError as exc:  # checked above already; name the file all the same
+        raise reader.fail("<scenario>", str(exc)) from None
 
 
 def scenario_from_yaml(path: str | Path) -> Scenario:
@@ -481,15 +667,17 @@ def scenario_from_yaml(path: str | Path) -> Scenario:
         The scenario; its name defaults to the file stem.
 
     Raises:
-        ScenarioError: the file is missing, is not YAML, or breaks the schema.
+        ScenarioError: the file is missing or unreadable, is not YAML, or breaks the schema.
     """
     path = Path(path)
     if not path.is_file():
         raise ScenarioError(f"scenario file not found: {path}")
     try:
-        data = yaml.safe_load(path.read_text())
-    except yaml.YAMLError as exc:
-        raise ScenarioError(f"{path.name}: not valid YAML ({exc})") from None
+        data = yaml.safe_load(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ScenarioError(f"{path.name}: cannot be read as UTF-8 text ({exc})") from None
+    except (yaml.YAMLError, RecursionError) as exc:
+        raise ScenarioError(f"{path.name}: not valid YAML ({short(str(exc), 300)})") from None
     scenario = scenario_from_dict(data, name=path.stem, where=path.name)
     return _with_source(scenario, str(path))
 
