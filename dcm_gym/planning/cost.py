@@ -17,29 +17,65 @@ removed there), i.e. a point is counted once per vertex of O_i even when two ver
 the same 3-D point (as they do for the repeated waypoints of ``V_ini``). This keeps #Q_i fixed
 and g(V) a plain average over a fixed point set.
 
-Point sets (``points=``): ``"algorithm1"`` (the paper's Q_i), ``"vertices"`` (only the 3-D
-extreme points of each hull, from ``bounded_hull_vertices``, recomputed per evaluation) and
-``"samples"`` (uniform samples of each hull through a Delaunay split, recomputed per
-evaluation with a fixed seed, the alternative the paper mentions and rejects for speed).
+Point sets (``points=``):
+
+- ``"algorithm1"`` (default): the paper's Q_i;
+- ``"vertices"``: only the exact 3-D extreme points ``K_i`` of each hull, from
+  ``bounded_hull_vertices`` (recomputed per evaluation, below 450 up to n = 25), and
+  ``g_vert(V) = sum_i (1 - #F(K_i) / #K_i)``. Its value differs from (38) (another point set,
+  another share), but its zero test means this. For a fixed stance and v_i the wrench (37),
+  moved about q, is affine in q (``q x f = (m/b^2) v_i x q + m g q x e_z``, no quadratic term;
+  see :mod:`dcm_gym.planning.certificate`), so the wrench polytope rows and the upper reach
+  limits (balls) cut out a convex set of CoMs. Every extreme point feasible therefore makes
+  every rows-and-upper-reach test pass on all of ``Conv(Q_i)``, in particular on every
+  Algorithm-1 point; and ``K_i`` is a subset of ``Q_i``, so g = 0 on Q_i gives g_vert = 0.
+  The one constraint that is not convex is the *lower* reach limit (the CoM must stay out of
+  a ball around each contact): the two zero tests can only disagree when such a ball reaches
+  into a hull between its extreme points
+  (which ``tests/test_cost_budget.py`` checks on generated scenes, in both directions). It
+  needs no Algorithm-1 enumeration, so it is the point set for scenes beyond the point
+  budget;
+- ``"samples"``: uniform samples of each hull through a Delaunay split, recomputed per
+  evaluation with a fixed seed, the alternative the paper mentions and rejects for speed.
+
+Point budget: Algorithm 1 has about ``N 2^(N-1)`` candidates for N = n + 2 coefficients
+(1.9x more points per waypoint; 43k at n = 11, 3.6 M at n = 17). ``CostModel`` (and
+:func:`cost`) count the Algorithm-1 points of a scene from the coefficient bounds alone
+(:func:`algorithm1_point_count`, a meet-in-the-middle count of the enumeration, no vertex is
+formed) and raise :class:`PointBudgetError` before enumerating when the scene has more than
+``max_points`` (default :data:`DEFAULT_MAX_POINTS`, 2e6) points.
 
 Backends (``backend=``):
 
-- ``"batch"`` (default): all waypoints' points come from one product, their wrenches (37)
-  are formed once about the world origin, and each stance's points are tested at once against
-  its cached wrench polytope ``{A w <= b, E w = e}`` of ``WrenchFeasibility.polytope``, whose
-  rows absorb the move to the polytope's reference point (same rows, normalization and
-  tolerance as ``feasible_batch``), after a squared-distance reach test; one g(V) is a
-  handful of matrix products (the env needs thousands per second). Stances without a
+- ``"batch"`` (default): for ``points="algorithm1"``, exact pruning first. Each polytope row
+  is an affine function of the hull coefficients (see above), so its largest and smallest
+  values over Q_i are linear programs over the bounded simplex, solved exactly by a greedy
+  fill (the certificate's supports); the hull's bounding box (six more supports) bounds the
+  CoM-to-contact distances. A row whose largest value is below the tolerance (by
+  ``SAFETY``, far above the rounding of the per-point values) holds at every point of Q_i; a
+  row whose smallest value is above it fails at every point; likewise for the reach limits.
+  A waypoint whose rows and limits are all settled counts #Q_i or 0 feasible points without
+  forming a point. For the others only the rows and limits left open are tested per point:
+  the points ``P^T @ O_i^T`` in component-major layout (contiguous, cache-sized products that
+  avoid the OpenBLAS stalls of ``O_i @ P``), the reach test first, then the open rows on the
+  points that passed it. The decision of every point is the one of the fused test
+  (``WrenchFeasibility.feasible_batch(..., backend="polytope")``: the same rows, tolerance
+  and reach limits), so g(V) is unchanged. Other point sets test all points with the
+  cached wrench polytope (rows moved to the polytope's reference point). Stances without a
   polytope (too many bounded-force contacts) fall back to piqp per point;
 - ``"polytope"``: the same decision through ``WrenchFeasibility.feasible_batch(...,
   backend="polytope")``, one call per stance (the reference of the fused path);
 - ``"piqp"``: one piqp QP (34) per point, the paper's way and the reference of both.
+
+:meth:`CostModel.evaluate_many` evaluates k waypoint sets at once (the supports of all k in
+one pass); its values equal k :meth:`CostModel.evaluate` calls (same per-point arithmetic).
 """
 
 from __future__ import annotations
 
 import weakref
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -47,16 +83,44 @@ from dcm_gym._validation import as_float_array
 from dcm_gym.errors import InvalidArgumentError
 from dcm_gym.planning._checks import validate_scenario
 
-__all__ = ["CostModel", "CostBreakdown", "cost", "cost_model", "POINT_SETS", "COST_BACKENDS"]
+__all__ = [
+    "CostModel",
+    "CostBreakdown",
+    "cost",
+    "cost_model",
+    "algorithm1_point_count",
+    "PointBudgetError",
+    "DEFAULT_MAX_POINTS",
+    "POINT_SETS",
+    "COST_BACKENDS",
+]
 
 POINT_SETS = ("algorithm1", "vertices", "samples")
 COST_BACKENDS = ("batch", "polytope", "piqp")
 _FEASIBILITY_BACKEND = {"batch": "polytope", "polytope": "polytope", "piqp": "qp"}
 
+#: Default point budget: the most Algorithm-1 points (summed over the waypoints) a
+#: :class:`CostModel` enumerates (2e6 points: about 0.3 GB of coefficient vertices at n = 16).
+DEFAULT_MAX_POINTS = 2_000_000
+
+#: Margin by which a support (largest or smallest row value over a hull, squared reach
+#: distance over its bounding box) must clear the tolerance to settle a row for the whole hull;
+#: far above the rounding of the per-point values (rows are in units of the weight, O(1)).
+SAFETY = 1e-9
+
 _CHUNK_ENTRIES = 1 << 16  # (points x facets) entries per product in the fused test
+_CHUNK_POINTS = 1 << 14  # points per block of the pruned per-point test
 
 _VERTEX_CACHE: dict[bytes, list[np.ndarray]] = {}
 _VERTEX_CACHE_SIZE = 64
+
+
+class PointBudgetError(InvalidArgumentError):
+    """A scene has more Algorithm-1 points than the cost model's point budget.
+
+    Raised by :class:`CostModel` (and :func:`cost`) before any vertex is enumerated; the
+    message names the count, the budget, the ``max_points`` keyword and ``points="vertices"``.
+    """
 
 
 @dataclass(frozen=True)
@@ -89,20 +153,124 @@ def _coefficient_vertices(lower: np.ndarray, upper: np.ndarray) -> list[np.ndarr
     return vertices
 
 
+def _subset_sums(widths: np.ndarray) -> np.ndarray:
+    sums = np.zeros(1 << widths.size)
+    size = 1
+    for w in widths:
+        np.add(sums[:size], w, out=sums[size : 2 * size])
+        size *= 2
+    return sums
+
+
+def algorithm1_point_count(lower, upper) -> np.ndarray:
+    """Number of Algorithm-1 points (coefficient vertices) per bound row, without forming them.
+
+    Counts what ``bounded_simplex_vertices(lower[i], upper[i])`` keeps, with the same rule:
+    for the m coordinates with ``lower < upper`` and each free index j, the lo/hi patterns of
+    the other m - 1 coordinates whose leftover mass puts ``a_j`` strictly inside its bounds
+    (within its bounds, for the first free index). Each count of subset sums in an interval is
+    a meet-in-the-middle count (two halves of 2^((m-1)/2) sums, one sorted), so a row costs
+    about ``m 2^(m/2) log`` operations instead of ``m 2^(m-1)`` (n = 21: milliseconds).
+
+    Args:
+        lower: lower coefficient bounds, (N,) or (n, N), each >= 0.
+        upper: upper coefficient bounds, same shape, ``lower <= upper``.
+
+    Returns:
+        int64 counts, shape ``lower.shape[:-1]`` (a 0-d array for one row). Equal to the
+        enumeration's counts except for candidates within 1e-12 of a bound (sums formed in
+        another order), which the bounds of :func:`~dcm_gym.hulls.com_coefficient_bounds` do
+        not produce.
+
+    Raises:
+        InvalidArgumentError: bounds of different shapes, negative, ``lower > upper``, or a
+            row whose box misses the plane ``sum(a) = 1``.
+    """
+    from dcm_gym.hulls.algorithm1 import SUM_TOLERANCE, validate_coefficient_bounds
+
+    lower = np.asarray(lower, dtype=np.float64)
+    upper = np.asarray(upper, dtype=np.float64)
+    if lower.shape != upper.shape or lower.ndim not in (1, 2):
+        raise InvalidArgumentError(
+            f"lower, upper: expected equal shapes (N,) or (n, N), got {lower.shape}, {upper.shape}"
+        )
+    rows = lower.reshape(-1, lower.shape[-1])
+    counts = np.empty(rows.shape[0], dtype=np.int64)
+    tol = SUM_TOLERANCE
+    for r, (lo, hi) in enumerate(zip(rows, upper.reshape(rows.shape), strict=True)):
+        lo, hi = validate_coefficient_bounds(lo, hi)
+        width = hi - lo
+        free = np.flatnonzero(width > 0.0)
+        if free.size < 2:
+            counts[r] = 1
+            continue
+        slack = 1.0 - float(lo.sum())
+        total = 0
+        for position, j in enumerate(free):
+            others = width[np.delete(free, position)]
+            half = others.size // 2
+            left = _subset_sums(others[:half])
+            right = np.sort(_subset_sums(others[half:]))
+            # the enumeration keeps a pattern when extra = slack - sum lies in the interval
+            if position == 0:
+                low_sum, high_sum = slack - width[j] - tol, slack + tol  # closed
+                a = np.searchsorted(right, low_sum - left, side="left")
+                b = np.searchsorted(right, high_sum - left, side="right")
+            else:
+                low_sum, high_sum = slack - width[j] + tol, slack - tol  # open
+                a = np.searchsorted(right, low_sum - left, side="right")
+                b = np.searchsorted(right, high_sum - left, side="left")
+            total += int(np.sum(np.maximum(b - a, 0)))
+        counts[r] = total
+    return counts.reshape(lower.shape[:-1])
+
+
+def _greedy_support(c: np.ndarray, lower: np.ndarray, capacity: np.ndarray, slack: np.ndarray):
+    """``max c @ lambda`` over ``{lower <= lambda <= lower + capacity, sum(lambda) = 1}``.
+
+    Rows of ``c`` (m, N) with their bounds (m, N) and leftover mass (m, 1): the greedy fill of
+    :func:`dcm_gym.planning.certificate.bounded_simplex_support` (exact LP value).
+    """
+    order = np.argsort(-c, axis=-1)
+    ranked = np.take_along_axis(c, order, axis=-1)
+    caps = np.take_along_axis(capacity, order, axis=-1)
+    before = np.cumsum(caps, axis=-1) - caps
+    fill = np.clip(slack - before, 0.0, caps)
+    return np.einsum("mk,mk->m", c, lower) + np.einsum("mk,mk->m", ranked, fill)
+
+
+def _check_max_points(max_points) -> float:
+    if max_points is None:
+        return np.inf
+    if isinstance(max_points, bool) or not isinstance(max_points, int | np.integer | float):
+        raise InvalidArgumentError(
+            f"max_points: expected an integer >= 1 or None, got {max_points!r}"
+        )
+    if not max_points >= 1:
+        raise InvalidArgumentError(f"max_points: must be >= 1 (or None), got {max_points}")
+    return float(max_points)
+
+
 class CostModel:
     """g(V) of eq. (38) for one scenario, with the Algorithm-1 vertices precomputed.
 
     Args:
         scenario: the scenario (stances, waypoint map, robot, interpolation, duration bounds).
         points: ``"algorithm1"`` (default, the paper's Q_i), ``"vertices"`` or ``"samples"``.
-        backend: ``"batch"`` (default, fused polytope test), ``"polytope"``
+        backend: ``"batch"`` (default, pruned fused polytope test), ``"polytope"``
             (``feasible_batch`` per stance) or ``"piqp"`` (one QP per point).
         feasibility: a ``WrenchFeasibility`` for the scenario's robot; default a cached one.
         n_samples: points per waypoint for ``points="samples"``.
         seed: seed of the samples (the same samples pattern on every evaluation).
+        max_points: point budget: the most Algorithm-1 points (all waypoints together) that
+            ``points="algorithm1"`` or ``"samples"`` may enumerate; default
+            :data:`DEFAULT_MAX_POINTS`, ``None`` for no limit. ``points="vertices"`` has none.
 
     Raises:
-        InvalidArgumentError: unknown ``points`` or ``backend``.
+        InvalidArgumentError: unknown ``points`` or ``backend``, bad ``n_samples`` or
+            ``max_points``.
+        PointBudgetError: the scene has more Algorithm-1 points than ``max_points`` (raised
+            from the coefficient bounds alone, before any vertex is enumerated).
     """
 
     def __init__(
@@ -114,6 +282,7 @@ class CostModel:
         feasibility=None,
         n_samples: int = 64,
         seed: int = 0,
+        max_points: int | None = DEFAULT_MAX_POINTS,
     ) -> None:
         from dcm_gym.hulls import com_coefficient_bounds
         from dcm_gym.planning.rest import scenario_feasibility
@@ -124,52 +293,88 @@ class CostModel:
             raise InvalidArgumentError(f"backend: must be one of {COST_BACKENDS}, got {backend!r}")
         if isinstance(n_samples, bool) or int(n_samples) < 1:
             raise InvalidArgumentError(f"n_samples: must be >= 1, got {n_samples}")
+        budget = _check_max_points(max_points)
         validate_scenario(scenario)
         self.scenario = scenario
         self.points = points
         self.backend = backend
         self.n_samples = int(n_samples)
         self.seed = int(seed)
-        self.feasibility = scenario_feasibility(scenario) if feasibility is None else feasibility
-        self.robot = self.feasibility.robot
+        self.max_points = max_points
         self.n = int(scenario.n_waypoints)
-        self.waypoint_stances = np.asarray(scenario.waypoint_stances, dtype=np.int64)
         lower, upper = com_coefficient_bounds(
-            self.n, self.robot.b, scenario.interpolation, scenario.t_min, scenario.t_max
+            self.n, scenario.robot.b, scenario.interpolation, scenario.t_min, scenario.t_max
         )
         self.lower = np.asarray(lower, dtype=np.float64)
         self.upper = np.asarray(upper, dtype=np.float64)
-        self.vertices = _coefficient_vertices(self.lower, self.upper)
-        self._n_points = np.array([o.shape[0] for o in self.vertices], dtype=np.int64)
-        # per stance: stacked coefficient vertices O_s, the matrix D_s = O_s - E_s with
-        # (Q - v_i) = D_s @ P, and the local waypoint index of every row.
+        self.waypoint_stances = np.asarray(scenario.waypoint_stances, dtype=np.int64)
+        if points != "vertices":
+            counts = algorithm1_point_count(self.lower, self.upper)
+            total = int(counts.sum())
+            if total > budget:
+                raise PointBudgetError(
+                    f"max_points: scenario {getattr(scenario, 'name', '?')!r} (n = {self.n} "
+                    f"waypoints) has {total:,} Algorithm-1 hull points, above the point budget "
+                    f"max_points = {int(budget):,}; pass CostModel(..., max_points={total}) (or "
+                    "None) to enumerate them anyway (about "
+                    f"{total * (self.n + 2) * 8 * 2 / 2**30:.1f} GiB), or use "
+                    'CostModel(scenario, points="vertices") for the exact extreme points of '
+                    "each hull (same g = 0 decisions, see the cost module docstring)"
+                )
+        self.feasibility = scenario_feasibility(scenario) if feasibility is None else feasibility
+        self.robot = self.feasibility.robot
+        self.vertices = (
+            _coefficient_vertices(self.lower, self.upper) if points != "vertices" else None
+        )
+        if self.vertices is not None:
+            self._n_points = np.array([o.shape[0] for o in self.vertices], dtype=np.int64)
+        # per stance with waypoints: (stance index, its waypoints)
         self._stance_groups = []
         for s in range(len(scenario.stances)):
             waypoints = np.flatnonzero(self.waypoint_stances == s)
-            if waypoints.size == 0:
-                continue
-            blocks = [self.vertices[i] for i in waypoints]
-            stacked = np.vstack(blocks)
-            owner = np.repeat(waypoints, [b.shape[0] for b in blocks])
-            relative = stacked.copy()
-            relative[np.arange(stacked.shape[0]), owner] -= 1.0
-            self._stance_groups.append((s, waypoints, stacked, relative, owner))
+            if waypoints.size:
+                self._stance_groups.append((s, waypoints))
         self._fused = (
             [self._fused_data(group[0]) for group in self._stance_groups]
             if backend == "batch"
             else None
         )
-        # all stances stacked: one product for the points and one for (q - v) per g(V)
-        self._all_points = np.vstack([g[2] for g in self._stance_groups])
-        self._all_relative = np.vstack([g[3] for g in self._stance_groups])
-        self._all_owner = np.concatenate([g[4] for g in self._stance_groups])
-        bounds = np.cumsum([0] + [g[2].shape[0] for g in self._stance_groups])
-        self._slices = [slice(a, b) for a, b in zip(bounds[:-1], bounds[1:], strict=True)]
         self._fused_by_stance = (
             {}
             if self._fused is None
             else {g[0]: d for g, d in zip(self._stance_groups, self._fused, strict=True)}
         )
+        self._pruned = None
+        if backend == "batch" and points == "algorithm1":
+            # O_i^T (N, M_i) contiguous: the points come as P^T @ O_i^T, (3, M_i)
+            self._vertices_T = [np.ascontiguousarray(o.T) for o in self.vertices]
+            self._capacity = np.maximum(self.upper - self.lower, 0.0)
+            self._slack = np.maximum(1.0 - self.lower.sum(axis=1), 0.0)
+
+    # ------------------------------------------------------------------ stacked layouts
+    @cached_property
+    def _all_owner(self) -> np.ndarray:
+        """Waypoint of every stacked point (stance-grouped order), (sum M_i,)."""
+        return np.concatenate([np.repeat(w, self._n_points[w]) for _, w in self._stance_groups])
+
+    @cached_property
+    def _slices(self) -> list[slice]:
+        """Rows of each stance group in the stacked point order."""
+        sizes = [int(self._n_points[w].sum()) for _, w in self._stance_groups]
+        bounds = np.cumsum([0] + sizes)
+        return [slice(a, b) for a, b in zip(bounds[:-1], bounds[1:], strict=True)]
+
+    @cached_property
+    def _all_points(self) -> np.ndarray:
+        """All coefficient vertices stacked in stance-grouped order, (sum M_i, n + 2)."""
+        return np.vstack([self.vertices[i] for _, w in self._stance_groups for i in w])
+
+    @cached_property
+    def _all_relative(self) -> np.ndarray:
+        """``O - E`` with ``(q - v_i) = (O - E) @ P`` for the stacked points, (sum M_i, n + 2)."""
+        relative = self._all_points.copy()
+        relative[np.arange(relative.shape[0]), self._all_owner] -= 1.0
+        return relative
 
     def _fused_data(self, s: int) -> dict | None:
         """Per-stance constants of the fused batch test (polytope rows, reach limits).
@@ -198,12 +403,22 @@ class CostModel:
         A, b = np.asarray(polytope.A, dtype=np.float64), np.asarray(polytope.b, dtype=np.float64)
         E, e = np.asarray(polytope.E, dtype=np.float64), np.asarray(polytope.e, dtype=np.float64)
         reach = stance_reach(stance, self.robot.reach)
+        Ab = np.ascontiguousarray(np.vstack([(A @ T).T, b[None, :]]))
+        Et = np.ascontiguousarray((E @ T).T)
+        # every row as a function of [f; q x f] (normalized): value = w6 @ rows - offsets;
+        # equality rows E w = e count as the two inequalities +-(E w - e) <= tolerance
+        rows = np.hstack([Ab[:6], Et, -Et]).T if e.size else Ab[:6].T
+        offsets = np.concatenate([b, e, -e]) if e.size else b.copy()
         return {
             # augmented rows: [w0, -1] @ [(A T)^T; b] = A w_ref - b in one product
-            "Ab": np.ascontiguousarray(np.vstack([(A @ T).T, b[None, :]])),
+            "Ab": Ab,
             "b": b,
-            "E": np.ascontiguousarray((E @ T).T),
+            "E": Et,
             "e": e,
+            "force_rows": np.ascontiguousarray(rows[:, :3]),
+            "torque_rows": np.ascontiguousarray(rows[:, 3:]),
+            "offsets": offsets,
+            "positions": np.ascontiguousarray(reach["positions_T"].T),
             "positions_T": reach["positions_T"],
             "positions_sq": reach["positions_sq"],
             "low_sq": reach["low"] ** 2,
@@ -254,30 +469,49 @@ class CostModel:
         """
         P = self.stacked_points(V)
         if self.points == "algorithm1":
-            feasible = self._feasible_counts_algorithm1(P)
-            n_points = self._n_points
-        else:
-            points = self.hull_points(P[: self.n])
-            n_points = np.array([q.shape[0] for q in points], dtype=np.int64)
-            feasible = np.zeros(self.n)
-            V = P[: self.n]
-            for s, waypoints, *_ in self._stance_groups:
-                stance = self.scenario.stances[s]
-                q = np.vstack([points[i] for i in waypoints])
-                owner = np.repeat(waypoints, [points[i].shape[0] for i in waypoints])
-                if self._fused is not None and self._fused_by_stance[s] is not None:
-                    ok = self._fused_check(q, q - V[owner], self._fused_by_stance[s])
-                else:
-                    fallback = "qp" if self._fused is not None else None
-                    ok = self._check(q, q - V[owner], stance, fallback)
-                feasible += np.bincount(owner, weights=ok, minlength=self.n)
-        fractions = feasible / n_points
-        fractions = np.clip(fractions, 0.0, 1.0)
-        return CostBreakdown(
-            cost=float(np.sum(1.0 - fractions)),
-            feasible_fractions=fractions,
-            n_points=n_points.copy(),
-        )
+            if self._fused is not None:
+                feasible = self._feasible_counts_pruned(P[None])[0]
+            else:
+                feasible = self._feasible_counts_algorithm1(P)
+            return self._breakdown(feasible, self._n_points)
+        points = self.hull_points(P[: self.n])
+        n_points = np.array([q.shape[0] for q in points], dtype=np.int64)
+        feasible = np.zeros(self.n)
+        V = P[: self.n]
+        for s, waypoints in self._stance_groups:
+            stance = self.scenario.stances[s]
+            q = np.vstack([points[i] for i in waypoints])
+            owner = np.repeat(waypoints, [points[i].shape[0] for i in waypoints])
+            if self._fused is not None and self._fused_by_stance[s] is not None:
+                ok = self._fused_check(q, q - V[owner], self._fused_by_stance[s])
+            else:
+                fallback = "qp" if self._fused is not None else None
+                ok = self._check(q, q - V[owner], stance, fallback)
+            feasible += np.bincount(owner, weights=ok, minlength=self.n)
+        return self._breakdown(feasible, n_points)
+
+    def evaluate_many(self, Vs) -> list[CostBreakdown]:
+        """:meth:`evaluate` for k waypoint sets at once.
+
+        For the default model (Algorithm-1 points, batch backend) the pruning supports of all
+        k sets are computed in one pass; the per-point tests are those of :meth:`evaluate`, so
+        every breakdown equals the one ``evaluate(Vs[j])`` returns. Other models loop.
+
+        Args:
+            Vs: VRP waypoints (k, n, 3), world frame, m (k >= 0).
+
+        Returns:
+            k breakdowns, in order.
+
+        Raises:
+            ShapeError, NonFiniteError: bad Vs.
+        """
+        Vs = as_float_array("Vs", Vs, (None, self.n, 3))
+        if not (self.points == "algorithm1" and self._fused is not None):
+            return [self.evaluate(V) for V in Vs]
+        Ps = np.concatenate([Vs, Vs[:, -1:], Vs[:, :1]], axis=1)
+        feasible = self._feasible_counts_pruned(Ps)
+        return [self._breakdown(f, self._n_points) for f in feasible]
 
     def cost(self, V) -> float:
         """g(V) of eq. (38), in [0, n]."""
@@ -285,28 +519,187 @@ class CostModel:
 
     __call__ = cost
 
-    def _feasible_counts_algorithm1(self, P: np.ndarray) -> np.ndarray:
-        feasible = np.zeros(self.n)
-        if self._fused is not None:
-            q = self._all_points @ P
-            q_minus_v = self._all_relative @ P
-            w = self._origin_wrenches(q, q_minus_v)
-            q_sq = np.einsum("kd,kd->k", q, q)
-            ok = np.empty(q.shape[0])
-            for group, data, rows in zip(
-                self._stance_groups, self._fused, self._slices, strict=True
-            ):
-                if data is None:
-                    ok[rows] = self._check(
-                        q[rows], q_minus_v[rows], self.scenario.stances[group[0]], "qp"
-                    )
+    def cost_many(self, Vs) -> np.ndarray:
+        """g(V) of eq. (38) for k waypoint sets (k, n, 3), (k,); see :meth:`evaluate_many`."""
+        return np.array([b.cost for b in self.evaluate_many(Vs)], dtype=np.float64)
+
+    def _breakdown(self, feasible: np.ndarray, n_points: np.ndarray) -> CostBreakdown:
+        fractions = np.clip(feasible / n_points, 0.0, 1.0)
+        return CostBreakdown(
+            cost=float(np.sum(1.0 - fractions)),
+            feasible_fractions=fractions,
+            n_points=n_points.copy(),
+        )
+
+    # ------------------------------------------------------------------ pruned batch path
+    def _feasible_counts_pruned(self, Ps: np.ndarray) -> np.ndarray:
+        """#F_i for k stacked point sets Ps (k, n + 2, 3): pruning, then open rows per point.
+
+        Returns:
+            Feasible counts (k, n), floats.
+        """
+        k = Ps.shape[0]
+        n = self.n
+        limit = self.feasibility.absolute_tolerance / self.robot.weight
+        feasible = np.zeros((k, n))
+        if k == 0:
+            return feasible
+        # bounding boxes of all hulls: supports of +-x, +-y, +-z over each Lambda_i
+        coords = np.swapaxes(Ps, 1, 2)  # (k, 3, N)
+        c_box = np.concatenate([coords, -coords], axis=1)  # (k, 6, N)
+        c_box = np.broadcast_to(c_box[:, None], (k, n, 6, Ps.shape[1])).reshape(-1, Ps.shape[1])
+        lower = np.broadcast_to(self.lower[None, :, None], (k, n, 6, Ps.shape[1]))
+        capacity = np.broadcast_to(self._capacity[None, :, None], (k, n, 6, Ps.shape[1]))
+        slack = np.broadcast_to(self._slack[None, :, None, None], (k, n, 6, 1))
+        box = _greedy_support(
+            c_box, lower.reshape(c_box.shape), capacity.reshape(c_box.shape), slack.reshape(-1, 1)
+        ).reshape(k, n, 6)
+        box_high, box_low = box[..., :3], -box[..., 3:]
+        robot = self.robot
+        a = robot.mass / robot.b**2 / robot.weight  # f = a (q - v) + c e_z, normalized
+        c = robot.mass * robot.gravity / robot.weight
+        for group, ((s, waypoints), data) in enumerate(
+            zip(self._stance_groups, self._fused, strict=True)
+        ):
+            if data is None:  # no polytope: piqp per point, as the polytope path does
+                rows = self._slices[group]
+                stance = self.scenario.stances[s]
+                for j in range(k):
+                    q = self._all_points[rows] @ Ps[j]
+                    ok = self._check(q, self._all_relative[rows] @ Ps[j], stance, "qp")
+                    feasible[j] += np.bincount(self._all_owner[rows], weights=ok, minlength=n)
+                continue
+            settle = self._settle_stance(Ps, waypoints, data, box_low, box_high, a, c, limit)
+            for j, _col, i, open_rows, rows_G, rows_h, reach_sides in settle:
+                if open_rows is None:  # settled: every point passes (True) or fails (False)
+                    feasible[j, i] = self._n_points[i] if reach_sides else 0.0
+                    continue
+                feasible[j, i] = self._count_points(
+                    Ps[j], i, data, rows_G, rows_h, reach_sides, limit
+                )
+        return feasible
+
+    def _settle_stance(self, Ps, waypoints, data, box_low, box_high, a, c, limit):
+        """Which rows and reach limits each waypoint of a stance leaves open, per V.
+
+        Yields ``(j, col, i, open_rows, G, h, reach)``: for a settled waypoint ``open_rows`` is
+        None and ``reach`` says whether every point passes; otherwise G (r, 3) and h (r,) are
+        the open rows (row value ``G q + h``) and ``reach`` the open limits as
+        ``(contact, check_low, check_high)`` triples.
+        """
+        k = Ps.shape[0]
+        F, T, off = data["force_rows"], data["torque_rows"], data["offsets"]
+        R = F.shape[0]
+        v = Ps[:, waypoints]  # (k, w, 3)
+        # row value at CoM q for fixed v: F.(a (q - v) + c e_z) + T.(a v x q + c q x e_z) - off
+        #   = q . (a F + a T x v + c (-T_y, T_x, 0)) + c F_z - a F.v - off
+        tz = np.stack([-T[:, 1], T[:, 0], np.zeros(R)], axis=1)
+        cross = np.stack(
+            [
+                T[:, 1] * v[..., None, 2] - T[:, 2] * v[..., None, 1],
+                T[:, 2] * v[..., None, 0] - T[:, 0] * v[..., None, 2],
+                T[:, 0] * v[..., None, 1] - T[:, 1] * v[..., None, 0],
+            ],
+            axis=-1,
+        )  # (k, w, R, 3)
+        G = a * F + a * cross + c * tz
+        h = (
+            c * F[:, 2]
+            - a
+            * (F[:, 0] * v[..., None, 0] + F[:, 1] * v[..., None, 1] + F[:, 2] * v[..., None, 2])
+            - off
+        )  # (k, w, R)
+        # row value over Lambda_i: lambda @ (P @ G^T) + h. Relaxation first (lambda >= lower,
+        # sum = 1, capacities dropped): largest <= c.lower + slack max(c), smallest >=
+        # c.lower + slack min(c); the exact greedy support only for rows the relaxation leaves
+        # open (a bound that settles nothing costs only per-point work, never a decision).
+        C = np.einsum("knd,kwrd->kwrn", Ps, G)
+        base = np.einsum("kwrn,wn->kwr", C, self.lower[waypoints]) + h
+        slack = self._slack[waypoints][None, :, None]
+        row_open = base + slack * C.max(axis=3) > limit - SAFETY
+        row_fails = np.any(base + slack * C.min(axis=3) > limit + SAFETY, axis=2)
+        jj, cc, rr = np.nonzero(row_open)
+        if jj.size:
+            exact = _greedy_support(
+                C[jj, cc, rr],
+                self.lower[waypoints][cc],
+                self._capacity[waypoints][cc],
+                self._slack[waypoints][cc][:, None],
+            )
+            row_open[jj, cc, rr] = exact + h[jj, cc, rr] > limit - SAFETY
+        # reach limits against the hull's bounding box
+        pos = data["positions"]  # (contacts, 3)
+        lo_b = box_low[:, waypoints, None, :]  # (k, w, 1, 3)
+        hi_b = box_high[:, waypoints, None, :]
+        far_sq = np.sum(np.maximum((hi_b - pos) ** 2, (lo_b - pos) ** 2), axis=-1)
+        near_sq = np.sum(np.maximum(np.maximum(lo_b - pos, pos - hi_b), 0.0) ** 2, axis=-1)
+        high_open = far_sq > data["high_sq"] - SAFETY
+        low_open = near_sq < data["low_sq"] + SAFETY
+        reach_fails = np.any(
+            (near_sq > data["high_sq"] + SAFETY) | (far_sq < data["low_sq"] - SAFETY), axis=2
+        )
+        for j in range(k):
+            for col, i in enumerate(waypoints):
+                if row_fails[j, col] or reach_fails[j, col]:
+                    yield j, col, i, None, None, None, False
+                    continue
+                rows = np.flatnonzero(row_open[j, col])
+                sides = [
+                    (contact, bool(low_open[j, col, contact]), bool(high_open[j, col, contact]))
+                    for contact in np.flatnonzero(low_open[j, col] | high_open[j, col])
+                ]
+                if rows.size == 0 and not sides:
+                    yield j, col, i, None, None, None, True
+                    continue
+                yield j, col, i, rows, G[j, col, rows], h[j, col, rows], sides
+
+    def _count_points(self, P, i, data, G, h, sides, limit) -> int:
+        """#F_i by the per-point test of the open rows and reach limits (in point blocks)."""
+        OT = self._vertices_T[i]
+        M = OT.shape[1]
+        PT = np.ascontiguousarray(P.T)
+        pos, low_sq, high_sq = data["positions"], data["low_sq"], data["high_sq"]
+        threshold = (limit - h)[:, None]
+        step = max(1024, min(_CHUNK_POINTS, _CHUNK_ENTRIES // max(G.shape[0], 1)))
+        count = 0
+        for start in range(0, M, step):
+            q = PT @ OT[:, start : start + step]  # (3, m)
+            ok = None
+            for contact, check_low, check_high in sides:
+                d = q - pos[contact][:, None]
+                dist_sq = d[0] * d[0] + d[1] * d[1] + d[2] * d[2]
+                good = dist_sq >= low_sq[contact] if check_low else None
+                if check_high:
+                    high = dist_sq <= high_sq[contact]
+                    good = high if good is None else good & high
+                ok = good if ok is None else ok & good
+            if G.shape[0]:
+                if ok is not None:
+                    idx = np.flatnonzero(ok)
+                    if idx.size < 0.9 * ok.size:
+                        q = q[:, idx]
+                    else:
+                        idx = None
+                bad = np.any(G @ q > threshold, axis=0)
+                if ok is None:
+                    count += q.shape[1] - int(np.count_nonzero(bad))
+                elif idx is None:
+                    count += int(np.count_nonzero(ok & ~bad))
                 else:
-                    ok[rows] = self._fused_rows(q[rows], q_sq[rows], w[rows], data)
-            return np.bincount(self._all_owner, weights=ok, minlength=self.n)
-        for s, _waypoints, stacked, relative, owner in self._stance_groups:
-            q = stacked @ P
-            ok = self._check(q, relative @ P, self.scenario.stances[s])
-            feasible += np.bincount(owner, weights=ok, minlength=self.n)
+                    count += idx.size - int(np.count_nonzero(bad))
+            else:
+                count += int(np.count_nonzero(ok))
+        return count
+
+    # ------------------------------------------------------------------ unpruned paths
+    def _feasible_counts_algorithm1(self, P: np.ndarray) -> np.ndarray:
+        """#F_i of the ``"polytope"`` and ``"piqp"`` backends (every point of every Q_i)."""
+        feasible = np.zeros(self.n)
+        for (s, _waypoints), rows in zip(self._stance_groups, self._slices, strict=True):
+            ok = self._check(
+                self._all_points[rows] @ P, self._all_relative[rows] @ P, self.scenario.stances[s]
+            )
+            feasible += np.bincount(self._all_owner[rows], weights=ok, minlength=self.n)
         return feasible
 
     def _origin_wrenches(self, q: np.ndarray, q_minus_v: np.ndarray) -> np.ndarray:
