@@ -18,6 +18,7 @@ from scipy.optimize import linprog
 from dcm_gym import planning, scenarios
 from dcm_gym.errors import NonFiniteError, ShapeError
 from dcm_gym.hulls import com_coefficient_bounds
+from tests._references_lp import cost_bounds
 
 _FOOT = {"kind": "foot", "normal": [0, 0, 1], "half_extents": [0.1, 0.05]}
 SMALL = {
@@ -213,6 +214,42 @@ def test_cost_equals_plain_definition_toro(toro):
     assert ours == pytest.approx(plain_cost(V, toro), abs=1e-12)
 
 
+# stance per waypoint, written out from the scenario files (not read from the model)
+TORO_SCHEDULE = [0, 0, 1, 1, 2, 3, 3]
+SMALL_SCHEDULE = [0, 0, 1, 2]
+
+
+def assert_within_lp(breakdowns, scenario, V, schedule):
+    """g(V) and the fractions of each backend lie in the corner-force LP's intervals (38).
+
+    The LP (tests/_references_lp.py) decides every Algorithm-1 point except those within the
+    feasibility tolerance band; the interval counts those either way. Returns the LP's g_high.
+    """
+    g_low, g_high, f_low, f_high = cost_bounds(scenario, V, schedule)
+    for breakdown in breakdowns:
+        assert g_low - 1e-12 <= breakdown.cost <= g_high + 1e-12, (breakdown.cost, g_low, g_high)
+        assert np.all(breakdown.feasible_fractions >= f_low - 1e-12)
+        assert np.all(breakdown.feasible_fractions <= f_high + 1e-12)
+    assert g_high - g_low <= 0.1, "the LP left too many points undecided"
+    return g_high
+
+
+def test_backends_match_the_corner_force_lp(toro, small):
+    for scenario, schedule, scale, count in (
+        (toro, TORO_SCHEDULE, 0.05, 2),
+        (small, SMALL_SCHEDULE, 0.1, 4),
+    ):
+        rng = np.random.default_rng(0)
+        V0 = planning.initial_waypoints(scenario)
+        models = [planning.CostModel(scenario, backend=b) for b in planning.COST_BACKENDS]
+        costs = []
+        for k in range(count):
+            V = V0 + (0 if k == 0 else rng.normal(scale=scale, size=V0.shape))
+            breakdowns = [model.evaluate(V) for model in models]
+            costs.append(assert_within_lp(breakdowns, scenario, V, schedule))
+        assert max(costs) > 0.3, "the perturbed V must exercise infeasible points"
+
+
 def test_batch_and_piqp_backends_agree(toro, small):
     rng = np.random.default_rng(0)
     for scenario in (toro, small):
@@ -251,11 +288,13 @@ def test_bounded_force_stance_falls_back_to_piqp():
     for contact in data["contacts"].values():
         contact["max_normal_force"] = 500.0
     s = scenarios.scenario_from_dict(data)
-    V = planning.initial_waypoints(s) + np.array([0.02, 0.01, 0.0])
+    # 5 cm forward and left of the rest VRPs: part of the hulls is infeasible (g ~ 0.2)
+    V = planning.initial_waypoints(s) + np.array([0.05, 0.05, 0.0])
     batch = planning.CostModel(s, backend="batch").evaluate(V)
     piqp = planning.CostModel(s, backend="piqp").evaluate(V)
     np.testing.assert_allclose(batch.feasible_fractions, piqp.feasible_fractions, atol=0.02)
-    assert batch.cost == pytest.approx(plain_cost(V, s), abs=0.05)
+    g_high = assert_within_lp([batch, piqp], s, V, SMALL_SCHEDULE)
+    assert batch.cost > 0.1 and g_high > 0.1
 
 
 def test_cost_zero_when_every_point_feasible(small):
