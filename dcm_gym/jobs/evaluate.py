@@ -48,8 +48,28 @@ def command(
             "(default: every scenario).",
         ),
     ] = None,
+    suite: Annotated[
+        list[str] | None,
+        typer.Option(help="Also a shipped suite: easy, standard or hard (repeatable)."),
+    ] = None,
+    scenario: Annotated[
+        list[Path] | None,
+        typer.Option(help="Also a scenario YAML file of yours (repeatable)."),
+    ] = None,
+    workers: Annotated[int, typer.Option(min=1, help="Worker processes (or local Ray CPUs).")] = 1,
+    ray_address: Annotated[
+        str | None,
+        typer.Option(
+            help="Fan the scenes out over Ray: 'auto' (a running cluster), a ray:// address, "
+            "or 'local' (a local Ray of --workers CPUs); needs the ray extra."
+        ),
+    ] = None,
 ) -> None:
-    """Write table.md, results.csv/json and figures comparing the methods."""
+    """Write table.md, results.csv/json and figures comparing the methods.
+
+    Without --suite/--scenario the scenes are toro_hemisphere and N held-out generated ones;
+    each suite and the user scenarios get their own table section.
+    """
     from dcm_gym.errors import DcmGymError
     from dcm_gym.jobs._runs import make_run_dir
     from dcm_gym.training import run_comparison
@@ -66,6 +86,10 @@ def command(
             rollouts=rollouts,
             rollout_seed=rollout_seed,
             rollout_limit=rollout_limit,
+            suites=list(suite or []),
+            scenario_paths=list(scenario or []),
+            workers=workers,
+            ray_address=ray_address,
         )
     except DcmGymError as exc:
         typer.echo(f"error: {exc}", err=True)

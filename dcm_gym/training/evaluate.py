@@ -33,6 +33,7 @@ import csv
 import json
 import time
 from collections.abc import Sequence
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -45,6 +46,7 @@ __all__ = [
     "ROLLOUT_COLUMNS",
     "ROLLOUT_CAUSES",
     "run_comparison",
+    "evaluate_case",
     "summarize",
     "markdown_table",
     "read_monitor_logs",
@@ -90,12 +92,16 @@ def run_comparison(
     cmaes_evaluations: int | None = None,
     include_toro: bool = True,
     held_out_seed: int = 0,
+    suites: Sequence[str] = (),
+    scenario_paths: Sequence[str | Path] = (),
     methods: Sequence[str] = METHODS,
     progress: bool = True,
     figures: bool = True,
     rollouts: bool = False,
     rollout_seed: int = 0,
     rollout_limit: int | None = None,
+    workers: int = 1,
+    ray_address: str | None = None,
 ) -> dict[str, Any]:
     """Run every method on the evaluation scenarios and write a table and figures.
 
@@ -109,6 +115,9 @@ def run_comparison(
             on the same scenario.
         include_toro: evaluate ``toro_hemisphere`` too (reported in its own column).
         held_out_seed: offset into the held-out seed range.
+        suites: names of shipped suites (:func:`dcm_gym.scenarios.suite`) to evaluate too;
+            their rows have ``group`` = the suite name and the table gets one section each.
+        scenario_paths: a user's scenario YAML files (or shipped names), group ``user``.
         methods: subset of :data:`METHODS` to run.
         progress: show a tqdm progress bar (with the rollout count when rolling out).
         figures: write ``g_bar.png``, ``g_vs_time.png`` and ``training_curves.png``, and
@@ -117,24 +126,29 @@ def run_comparison(
             extra) and add :data:`ROLLOUT_COLUMNS` to the rolled-out rows.
         rollout_seed: seed of each rollout's initial CoM offset.
         rollout_limit: roll out on ``toro_hemisphere`` (when included) and the first
-            ``rollout_limit`` held-out scenarios only; default every scenario. Rows of the
+            ``rollout_limit`` other scenarios only; default every scenario. Rows of the
             other scenarios lack the rollout keys in ``rows`` and ``results.json`` and have
             empty rollout cells in ``results.csv`` (whose header is the union of all keys).
+        workers: worker processes (>= 1), or the CPUs of a local Ray with
+            ``ray_address="local"``. Every scenario is evaluated on its own (seeded), so the
+            rows equal a serial run's except for the wall-clock ``seconds``.
+        ray_address: run on Ray: ``"auto"`` (a running cluster), a ``ray://`` address, or
+            ``"local"``; needs the ``ray`` extra.
 
     Returns:
-        ``{"out_dir", "summary" (method -> statistics), "rows" (per scenario and method),
-        "table" (markdown), "figures" (paths), "policy" (its record)}``.
+        ``{"out_dir", "summary" (method -> statistics over the held-out rows, or the first
+        group evaluated), "groups" (group -> such a summary), "rows" (per scenario and
+        method), "table" (markdown), "figures" (paths), "policy" (its record)}``.
 
     Raises:
-        InvalidArgumentError: unknown method, negative counts, no scenario at all, or
-            ``rollouts`` without pybullet installed.
+        InvalidArgumentError: unknown method, negative counts, no scenario at all, bad
+            ``workers`` / ``ray_address``, or ``rollouts`` without pybullet installed.
+        ScenarioError: an unknown suite or an unreadable scenario file.
     """
     from tqdm.auto import tqdm
 
-    from dcm_gym import planning, scenarios
-    from dcm_gym.envs.sources import prepared, scenario_key
     from dcm_gym.jobs._runs import make_run_dir
-    from dcm_gym.planning.certificate import certificate_for
+    from dcm_gym.parallel import check_parallel_arguments, map_ordered
 
     unknown = set(methods) - set(METHODS)
     if unknown:
@@ -146,110 +160,69 @@ def run_comparison(
         )
     if rollout_limit is not None and int(rollout_limit) < 0:
         raise InvalidArgumentError(f"rollout_limit: must be >= 0 or None, got {rollout_limit}")
-    rollout = _rollout_function() if rollouts else None
+    workers, ray_address = check_parallel_arguments(workers, ray_address)
+    if rollouts:
+        _rollout_function()  # a clear error without pybullet, before any work
     chosen = [m for m in METHODS if m in methods]
+    cases = _cases(include_toro, n_scenarios, held_out_seed, suites, scenario_paths)
     out = make_run_dir("evaluate", out_dir)
-    cases: list[tuple[str, Any]] = []
-    if include_toro:
-        cases.append(("toro", scenarios.load("toro_hemisphere")))
-    if int(n_scenarios) > 0:
-        cases += [("held_out", s) for s in scenarios.held_out(int(n_scenarios), seed=held_out_seed)]
-    if not cases:
-        raise InvalidArgumentError("n_scenarios: no scenario to evaluate (0 and no toro)")
 
     policy = None
     if "policy" in chosen or "policy+nm" in chosen:
-        from dcm_gym.training.policy import load_policy, load_shipped_policy
+        policy = _policy(None if policy_path is None else str(policy_path))
 
-        policy = load_shipped_policy() if policy_path is None else load_policy(policy_path)
-        policy_env = policy.make_env(cases[0][1])
+    jobs = []
+    others = 0
+    for group, scenario in cases:
+        roll_here = rollouts and (
+            group == "toro" or rollout_limit is None or others < int(rollout_limit)
+        )
+        others += group != "toro"
+        jobs.append(
+            _Job(
+                group=group,
+                scenario=scenario,
+                methods=tuple(chosen),
+                nm_iterations=int(nm_iterations),
+                refine_iterations=int(refine_iterations),
+                cmaes_evaluations=cmaes_evaluations,
+                policy_path=None if policy_path is None else str(policy_path),
+                rollout=bool(roll_here),
+                rollout_seed=int(rollout_seed),
+            )
+        )
+
+    rolled: list[bool] = []  # rollout successes so far, for the progress bar
+    bar = tqdm(total=len(jobs), desc="evaluate", disable=not progress)
+
+    def advance(index: int, case_rows: list[dict[str, Any]]) -> None:
+        rolled.extend(r["rollout_success"] for r in case_rows if "rollout_success" in r)
+        bar.set_postfix_str(_postfix(jobs[index].scenario.name, rolled))
+        bar.update(1)
 
     rows: list[dict[str, Any]] = []
-    rolled: list[bool] = []  # rollout successes so far, for the progress bar
-    held_index = 0
-    bar = tqdm(cases, desc="evaluate", disable=not progress)
-    for group, scenario in bar:
-        bar.set_postfix_str(_postfix(scenario.name, rolled))
-        start = time.perf_counter()
-        entry = prepared(scenario_key(scenario), lambda s=scenario: s)
-        certificate_for(entry.cost_model)  # shared preparation of the policy's check
-        prep_seconds = time.perf_counter() - start
-        rest = entry.rest.copy()
-        model = entry.cost_model
-        results: dict[str, tuple[float, float, int]] = {}
-        finals: dict[str, np.ndarray] = {}  # each method's waypoints, those of its reported g
-        if "rest" in chosen:
-            results["rest"] = (entry.start_cost, prep_seconds, 1)
-            finals["rest"] = rest
-        nm_evaluations = None
-        if "nelder_mead" in chosen:
-            start = time.perf_counter()
-            nm = planning.nelder_mead(
-                scenario, V0=rest, max_iterations=int(nm_iterations), cost_model=model
-            )
-            results["nelder_mead"] = (float(nm.cost), time.perf_counter() - start, nm.evaluations)
-            nm_evaluations = int(nm.evaluations)
-            finals["nelder_mead"] = nm.V
-        if "cmaes" in chosen:
-            budget = cmaes_evaluations or nm_evaluations or 22 * int(nm_iterations) // 10
-            start = time.perf_counter()
-            cma = planning.cmaes(
-                scenario, V0=rest, max_evaluations=int(budget), seed=0, cost_model=model
-            )
-            results["cmaes"] = (float(cma.cost), time.perf_counter() - start, cma.evaluations)
-            finals["cmaes"] = cma.V
-        if policy is not None:
-            placed = policy.place(scenario, env=policy_env)
-            if "policy" in chosen:
-                results["policy"] = (placed.cost, placed.seconds, placed.evaluations)
-                finals["policy"] = placed.V
-            if "policy+nm" in chosen:
-                start = time.perf_counter()
-                refined_cost, refined_V, evaluations = placed.cost, placed.V, 0
-                if int(refine_iterations) > 0 and placed.cost > 0.0:  # g = 0 is optimal
-                    refined = planning.nelder_mead(
-                        scenario,
-                        V0=placed.V,
-                        max_iterations=int(refine_iterations),
-                        cost_model=model,
-                    )
-                    if float(refined.cost) < placed.cost:
-                        refined_cost, refined_V = float(refined.cost), refined.V
-                    evaluations = int(refined.evaluations)
-                seconds = placed.seconds + time.perf_counter() - start
-                results["policy+nm"] = (refined_cost, seconds, placed.evaluations + evaluations)
-                finals["policy+nm"] = refined_V
-        best = min(cost for cost, _, _ in results.values())
-        roll_here = rollout is not None and (
-            group == "toro" or rollout_limit is None or held_index < int(rollout_limit)
-        )
-        held_index += group == "held_out"
-        for method, (cost, seconds, evaluations) in results.items():
-            row = {
-                "scenario": scenario.name,
-                "group": group,
-                "n_waypoints": int(scenario.n_waypoints),
-                "method": method,
-                "g": float(cost),
-                "g_start": float(entry.start_cost),
-                "seconds": float(seconds),
-                "evaluations": int(evaluations),
-                "best": bool(cost <= best + _TIE),
-            }
-            if roll_here:
-                bar.set_postfix_str(_postfix(f"{scenario.name} rollout {method}", rolled))
-                verdict = rollout(scenario, finals[method], seed=int(rollout_seed))
-                row.update(_rollout_columns(verdict))
-                rolled.append(row["rollout_success"])
-            rows.append(row)
-        bar.set_postfix_str(_postfix(scenario.name, rolled))
+    for case_rows in map_ordered(
+        evaluate_case, jobs, workers=workers, ray_address=ray_address, on_result=advance
+    ):
+        rows += case_rows
+    bar.close()
 
-    summary = summarize(rows, chosen)
+    groups = list(dict.fromkeys(r["group"] for r in rows))
+    group_summaries = {
+        g: summarize(rows, chosen, group=g) for g in groups if g != "toro" or len(groups) == 1
+    }
+    main_group = "held_out" if "held_out" in groups else next(iter(group_summaries), "toro")
+    summary = summarize(rows, chosen, group=main_group)
     table = markdown_table(summary)
+    for g, stats in group_summaries.items():
+        if g != main_group:
+            count = len({r["scenario"] for r in rows if r["group"] == g})
+            table += f"\n\n**{_group_title(g)}** ({count} scenes)\n\n" + markdown_table(stats)
     _write_rows(out, rows)
     (out / "summary.json").write_text(json.dumps(summary, indent=2))
-    header = _table_header(policy, n_scenarios, nm_iterations, refine_iterations)
-    if rollout is not None:
+    (out / "groups.json").write_text(json.dumps(group_summaries, indent=2))
+    header = _table_header(policy, cases, nm_iterations, refine_iterations)
+    if rollouts:
         header += _rollout_header(rollout_limit, rollout_seed, len(rolled), include_toro)
     (out / "table.md").write_text(header + table + "\n")
     written: list[str] = []
@@ -258,6 +231,7 @@ def run_comparison(
     return {
         "out_dir": str(out),
         "summary": summary,
+        "groups": group_summaries,
         "rows": rows,
         "table": table,
         "figures": written,
@@ -265,15 +239,172 @@ def run_comparison(
     }
 
 
-def summarize(rows: list[dict[str, Any]], methods: Sequence[str]) -> dict[str, dict[str, Any]]:
-    """Per-method statistics over the held-out rows, plus the toro_hemisphere result.
+def _cases(include_toro, n_scenarios, held_out_seed, suites, scenario_paths) -> list[tuple]:
+    """(group, scenario) pairs to evaluate, in report order."""
+    from dcm_gym import scenarios
+    from dcm_gym.scenarios.suites import suite
 
-    When rows carry :data:`ROLLOUT_COLUMNS`, the rollout statistics cover every rolled-out row
-    of the method (toro_hemisphere and held-out alike).
+    if isinstance(suites, str) or isinstance(scenario_paths, str | Path):
+        raise InvalidArgumentError("suites and scenario_paths: expected lists, got one string")
+    cases: list[tuple[str, Any]] = []
+    if include_toro:
+        cases.append(("toro", scenarios.load("toro_hemisphere")))
+    if int(n_scenarios) > 0:
+        cases += [("held_out", s) for s in scenarios.held_out(int(n_scenarios), seed=held_out_seed)]
+    for name in suites:
+        cases += [(str(name), s) for s in suite(name)]
+    cases += [("user", scenarios.load(p)) for p in scenario_paths]
+    if not cases:
+        raise InvalidArgumentError(
+            "n_scenarios: no scenario to evaluate (0, no toro, no suite and no scenario file)"
+        )
+    return cases
+
+
+def _group_title(group: str) -> str:
+    if group == "user":
+        return "User scenarios"
+    if group == "held_out":
+        return "Held-out generated scenarios"
+    if group == "toro":
+        return "toro_hemisphere"
+    return f"Suite `{group}`"
+
+
+@dataclass(frozen=True)
+class _Job:
+    """One scenario's evaluation, everything a worker needs (picklable)."""
+
+    group: str
+    scenario: Any
+    methods: tuple[str, ...]
+    nm_iterations: int
+    refine_iterations: int
+    cmaes_evaluations: int | None
+    policy_path: str | None
+    rollout: bool
+    rollout_seed: int
+
+
+_POLICIES: dict[str | None, Any] = {}
+_POLICY_ENVS: dict[str | None, Any] = {}
+
+
+def _policy(path: str | None):
+    """The policy of ``path`` (None: the shipped one), loaded once per process."""
+    if path not in _POLICIES:
+        from dcm_gym.training.policy import load_policy, load_shipped_policy
+
+        _POLICIES[path] = load_shipped_policy() if path is None else load_policy(path)
+    return _POLICIES[path]
+
+
+def evaluate_case(job: _Job) -> list[dict[str, Any]]:
+    """Every method of ``job`` on its scenario: the rows of one scenario, in method order.
+
+    A module-level function of one picklable job, so that :func:`dcm_gym.parallel.map_ordered`
+    can run it in worker processes or Ray tasks; the rows depend only on the job.
+    """
+    from dcm_gym import planning
+    from dcm_gym.envs.sources import prepared, scenario_key
+    from dcm_gym.planning.certificate import certificate_for
+
+    scenario, chosen = job.scenario, job.methods
+    start = time.perf_counter()
+    entry = prepared(scenario_key(scenario), _Constant(scenario))
+    certificate_for(entry.cost_model)  # shared preparation of the policy's check
+    prep_seconds = time.perf_counter() - start
+    rest = entry.rest.copy()
+    model = entry.cost_model
+    results: dict[str, tuple[float, float, int]] = {}
+    finals: dict[str, np.ndarray] = {}  # each method's waypoints, those of its reported g
+    if "rest" in chosen:
+        results["rest"] = (entry.start_cost, prep_seconds, 1)
+        finals["rest"] = rest
+    nm_evaluations = None
+    if "nelder_mead" in chosen:
+        start = time.perf_counter()
+        nm = planning.nelder_mead(
+            scenario, V0=rest, max_iterations=job.nm_iterations, cost_model=model
+        )
+        results["nelder_mead"] = (float(nm.cost), time.perf_counter() - start, nm.evaluations)
+        nm_evaluations = int(nm.evaluations)
+        finals["nelder_mead"] = nm.V
+    if "cmaes" in chosen:
+        budget = job.cmaes_evaluations or nm_evaluations or 22 * job.nm_iterations // 10
+        start = time.perf_counter()
+        cma = planning.cmaes(
+            scenario, V0=rest, max_evaluations=int(budget), seed=0, cost_model=model
+        )
+        results["cmaes"] = (float(cma.cost), time.perf_counter() - start, cma.evaluations)
+        finals["cmaes"] = cma.V
+    if "policy" in chosen or "policy+nm" in chosen:
+        policy = _policy(job.policy_path)
+        if job.policy_path not in _POLICY_ENVS:
+            _POLICY_ENVS[job.policy_path] = policy.make_env(scenario)
+        placed = policy.place(scenario, env=_POLICY_ENVS[job.policy_path])
+        if "policy" in chosen:
+            results["policy"] = (placed.cost, placed.seconds, placed.evaluations)
+            finals["policy"] = placed.V
+        if "policy+nm" in chosen:
+            start = time.perf_counter()
+            refined_cost, refined_V, evaluations = placed.cost, placed.V, 0
+            if job.refine_iterations > 0 and placed.cost > 0.0:  # g = 0 is optimal
+                refined = planning.nelder_mead(
+                    scenario, V0=placed.V, max_iterations=job.refine_iterations, cost_model=model
+                )
+                if float(refined.cost) < placed.cost:
+                    refined_cost, refined_V = float(refined.cost), refined.V
+                evaluations = int(refined.evaluations)
+            seconds = placed.seconds + time.perf_counter() - start
+            results["policy+nm"] = (refined_cost, seconds, placed.evaluations + evaluations)
+            finals["policy+nm"] = refined_V
+    best = min(cost for cost, _, _ in results.values())
+    rollout = _rollout_function() if job.rollout else None
+    rows = []
+    for method, (cost, seconds, evaluations) in results.items():
+        row = {
+            "scenario": scenario.name,
+            "group": job.group,
+            "n_waypoints": int(scenario.n_waypoints),
+            "method": method,
+            "g": float(cost),
+            "g_start": float(entry.start_cost),
+            "seconds": float(seconds),
+            "evaluations": int(evaluations),
+            "best": bool(cost <= best + _TIE),
+        }
+        if rollout is not None:
+            verdict = rollout(scenario, finals[method], seed=job.rollout_seed)
+            row.update(_rollout_columns(verdict))
+        rows.append(row)
+    return rows
+
+
+class _Constant:
+    """A picklable zero-argument callable returning one value (a scene for the cache)."""
+
+    def __init__(self, value: Any) -> None:
+        self.value = value
+
+    def __call__(self) -> Any:
+        return self.value
+
+
+def summarize(
+    rows: list[dict[str, Any]], methods: Sequence[str], group: str = "held_out"
+) -> dict[str, dict[str, Any]]:
+    """Per-method statistics over one group's rows, plus the toro_hemisphere result.
+
+    When rows carry :data:`ROLLOUT_COLUMNS`, the rollout statistics cover the method's
+    rolled-out rows of the group and of toro_hemisphere for ``group="held_out"`` (the
+    default table), else of the group only.
 
     Args:
         rows: per scenario and method, as :func:`run_comparison` writes them.
         methods: the methods to summarize, in order (methods without rows are left out).
+        group: ``"held_out"`` (default), a suite name, ``"user"`` or ``"toro"``; without rows
+            of the group the statistics fall back to toro_hemisphere's.
 
     Returns:
         method -> ``{"mean_g", "median_g", "best_share", "seconds_mean", "seconds_median",
@@ -286,7 +417,7 @@ def summarize(rows: list[dict[str, Any]], methods: Sequence[str]) -> dict[str, d
     """
     summary: dict[str, dict[str, Any]] = {}
     for method in methods:
-        held = [r for r in rows if r["method"] == method and r["group"] == "held_out"]
+        held = [r for r in rows if r["method"] == method and r["group"] == group]
         toro = [r for r in rows if r["method"] == method and r["group"] == "toro"]
         pool = held or toro
         if not pool:
@@ -304,9 +435,14 @@ def summarize(rows: list[dict[str, Any]], methods: Sequence[str]) -> dict[str, d
             "evaluations_mean": float(np.mean([r["evaluations"] for r in pool])),
             "toro_g": toro[0]["g"] if toro else None,
             "toro_seconds": toro[0]["seconds"] if toro else None,
-            "over": "held_out" if held else "toro",
+            "over": group if held else "toro",
         }
-        rolled = [r for r in rows if r["method"] == method and "rollout_success" in r]
+        groups = ("held_out", "toro") if group == "held_out" else (group,)
+        rolled = [
+            r
+            for r in rows
+            if r["method"] == method and "rollout_success" in r and r["group"] in groups
+        ]
         if rolled:
             summary[method].update(_rollout_statistics(rolled))
     reference = summary.get("nelder_mead")
@@ -457,7 +593,7 @@ def _postfix(text: str, rolled: list[bool]) -> str:
 
 
 def _rollout_header(limit: int | None, seed: int, count: int, include_toro: bool) -> str:
-    where = "every scenario" if limit is None else f"the first {int(limit)} held-out scenario(s)"
+    where = "every scenario" if limit is None else f"the first {int(limit)} other scenario(s)"
     if limit is not None and include_toro:
         where = "toro_hemisphere and " + where
     return (
@@ -474,10 +610,16 @@ def _seconds(value: float) -> str:
     return f"{1e6 * value:.0f} us"
 
 
-def _table_header(policy, n_scenarios: int, nm_iterations: int, refine_iterations: int) -> str:
+def _table_header(policy, cases, nm_iterations: int, refine_iterations: int) -> str:
+    counts: dict[str, int] = {}
+    for group, _ in cases:
+        counts[group] = counts.get(group, 0) + 1
+    held = counts.pop("held_out", 0)
+    counts.pop("toro", None)
+    extra = "".join(f"; {_group_title(g).lower()}: {k}" for g, k in counts.items())
     text = (
-        f"Held-out generated scenarios: {n_scenarios}; Nelder-Mead: {nm_iterations} iterations; "
-        f"refinement: {refine_iterations} iterations.\n"
+        f"Held-out generated scenarios: {held}{extra}; Nelder-Mead: {nm_iterations} "
+        f"iterations; refinement: {refine_iterations} iterations.\n"
     )
     if policy is not None:
         record = policy.record
