@@ -2,7 +2,9 @@
 
 Implements Mesesan et al., "Convex Properties of Center-of-Mass Trajectories for Locomotion
 Based on Divergent Component of Motion", IEEE RA-L 2018. Importing the package registers the
-Gymnasium environments (``dcm_gym/VrpPlacement-v0``).
+Gymnasium environments (``dcm_gym/VrpPlacement-v0`` and ``dcm_gym/VrpPlacementOneStep-v0``,
+the shipped policy's setting; see :mod:`dcm_gym.envs`). ``python -m dcm_gym`` runs the
+``dcm-gym`` command line.
 """
 
 from __future__ import annotations

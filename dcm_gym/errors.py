@@ -17,6 +17,7 @@ __all__ = [
     "ConfigError",
     "SolverError",
     "InfeasibleError",
+    "MissingDependencyError",
 ]
 
 
@@ -54,3 +55,7 @@ class SolverError(DcmGymError, RuntimeError):
 
 class InfeasibleError(DcmGymError):
     """A planning problem has no solution within the given bounds."""
+
+
+class MissingDependencyError(DcmGymError, ImportError):
+    """An optional dependency is not installed; the message names the extra to install."""

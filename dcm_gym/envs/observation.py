@@ -22,14 +22,16 @@ Layout (``G`` global entries, then ``max_waypoints`` blocks of ``W`` entries eac
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
 from gymnasium import spaces
 
-from dcm_gym.errors import InvalidArgumentError
+from dcm_gym._validation import as_float_array
+from dcm_gym.errors import InvalidArgumentError, OutOfRangeError, ShapeError
 
-__all__ = ["ObservationLayout", "StanceGeometry", "stance_geometry"]
+__all__ = ["ObservationLayout", "StanceGeometry", "build_observation", "stance_geometry"]
 
 GLOBAL_SIZE = 2
 WAYPOINT_HEAD = 5
@@ -216,3 +218,71 @@ def stance_geometry(scenario, layout: ObservationLayout) -> StanceGeometry:
         flags=flags,
         waypoint_mask=waypoint_mask,
     )
+
+
+def build_observation(
+    scene,
+    V,
+    layout: ObservationLayout | None = None,
+    region_half_extents: float | Sequence[float] = 0.3,
+    *,
+    geometry: StanceGeometry | None = None,
+    cost: float | None = None,
+    feasible_fractions: np.ndarray | None = None,
+) -> np.ndarray:
+    """The VRP placement environment's observation of waypoints ``V`` in a scene.
+
+    This is the function :class:`dcm_gym.envs.VrpPlacementEnv` builds its observations with,
+    so a policy can observe any ``V`` without an environment: the observation of
+    ``env.reset(options={"scenario": s, "V": V})`` equals
+    ``build_observation(s, V, env.unwrapped.layout, env.unwrapped.region_half_extents)``.
+
+    Args:
+        scene: a :class:`dcm_gym.envs.sources.PreparedScenario` (``env.unwrapped.prepared_scenario``
+            or :func:`dcm_gym.envs.prepare_scenario`), or a scenario name, YAML path or Scenario
+            (prepared through the same cache).
+        V: (n, 3) VRP waypoints in the world frame, m.
+        layout: slot counts and position scaling; default ``ObservationLayout(12, 4)``, the
+            environment's defaults.
+        region_half_extents: half extents of the box around each rest VRP, m (scalar or (3,)),
+            as the environment argument; the displacement entries are divided by it.
+        geometry: ``stance_geometry(scene.scenario, layout)`` when already at hand.
+        cost: g(V) of (38) when already computed (with ``feasible_fractions``); by default
+            g is evaluated with the scene's cost model (its cached value at the rest VRPs).
+        feasible_fractions: (n,) per-waypoint feasible fractions of (38), with ``cost``.
+
+    Returns:
+        The float32 observation vector, inside ``layout.space()``.
+
+    Raises:
+        ShapeError, NonFiniteError: ``V`` is not a finite (n, 3) array.
+        InvalidArgumentError: only one of ``cost`` and ``feasible_fractions`` given, or the
+            scene does not fit the layout.
+        OutOfRangeError: a non-positive ``region_half_extents``.
+    """
+    from dcm_gym.envs.sources import prepare_scenario
+
+    scene = prepare_scenario(scene)
+    layout = ObservationLayout(max_waypoints=12, max_contacts=4) if layout is None else layout
+    rest = scene.rest
+    V = as_float_array("V", V, rest.shape)
+    half = as_float_array("region_half_extents", region_half_extents)
+    if half.shape not in ((), (3,)):
+        raise ShapeError(
+            f"region_half_extents: expected a scalar or shape (3,), got shape {half.shape}"
+        )
+    if np.any(half <= 0.0):
+        raise OutOfRangeError(f"region_half_extents: every entry must be > 0 m, got {half}")
+    if geometry is None:
+        geometry = stance_geometry(scene.scenario, layout)
+    if (cost is None) != (feasible_fractions is None):
+        raise InvalidArgumentError("cost, feasible_fractions: give both or neither")
+    if cost is None:
+        if np.array_equal(V, rest):
+            cost, feasible_fractions = scene.start_cost, scene.start_fractions
+        else:
+            breakdown = scene.cost_model.evaluate(V)
+            cost, feasible_fractions = float(breakdown.cost), breakdown.feasible_fractions
+    fractions = np.asarray(feasible_fractions, dtype=float)
+    displacement = (V - rest) / half
+    return layout.build(geometry, V, displacement, fractions, float(cost))

@@ -1,8 +1,10 @@
-"""``rgb_array`` rendering of the VRP placement environment (matplotlib, Agg backend).
+"""Rendering of the VRP placement environment (matplotlib).
 
-Two views of the scene, top (x-y) and side (x-z), in the world frame: contact surfaces (feet as
-rectangles, hands as triangles), obstacles, the rest VRPs (36), the current waypoints V coloured
-by their feasible fraction, and the outlines of the bounded CoM waypoint hulls (Algorithm 1).
+``rgb_array`` frames are drawn off-screen on an Agg canvas (no display needed, and the user's
+pyplot backend is left alone). Two views of the scene, top (x-y) and side (x-z), in the world
+frame: contact surfaces (feet as rectangles, hands as triangles), obstacles, the rest VRPs (36),
+the current waypoints V coloured by their feasible fraction, and the outlines of the bounded
+CoM waypoint hulls (Algorithm 1).
 """
 
 from __future__ import annotations
@@ -19,9 +21,6 @@ class PlacementRenderer:
     """Reusable figure drawing one frame per call (no display needed)."""
 
     def __init__(self) -> None:
-        import matplotlib
-
-        matplotlib.use("Agg")
         from matplotlib.backends.backend_agg import FigureCanvasAgg
         from matplotlib.figure import Figure
 

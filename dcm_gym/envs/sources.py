@@ -12,6 +12,7 @@ keyed by the scenario's identity.
 
 from __future__ import annotations
 
+import functools
 from collections import OrderedDict
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -27,6 +28,7 @@ __all__ = [
     "FixedSource",
     "GeneratedSource",
     "make_source",
+    "prepare_scenario",
     "scenario_key",
     "PreparedScenario",
     "prepared",
@@ -159,6 +161,11 @@ class FixedSource(ScenarioSource):
         """The scenario names."""
         return ", ".join(self._names)
 
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__dict__.update(state)
+        # An unpickled Scenario object is a new object: key it by its own id.
+        self._entries = [(rekeyed(key, build), build) for key, build in self._entries]
+
 
 class GeneratedSource(ScenarioSource):
     """Draws from a finite pool of the seeded generator's training or held-out split.
@@ -203,10 +210,9 @@ class GeneratedSource(ScenarioSource):
 
         seeds = scenarios.training_seeds if self.split == "training" else scenarios.held_out_seeds
         generator_seed = seeds(1, self.seed + int(index))[0]
-        kwargs = self.generator_kwargs
         return (
             f"random-{generator_seed}{self._suffix}",
-            lambda: scenarios.generate(generator_seed, **kwargs),
+            functools.partial(scenarios.generate, generator_seed, **self.generator_kwargs),
         )
 
     def describe(self) -> str:
@@ -245,13 +251,60 @@ def make_source(
     return FixedSource([scenario])
 
 
+def prepare_scenario(scenario: object) -> PreparedScenario:
+    """The prepared form (rest VRPs (36), cost model (38)) of one scenario, from the cache.
+
+    Args:
+        scenario: a scenario name or YAML path, a Scenario, or a :class:`PreparedScenario`
+            (returned unchanged).
+
+    Returns:
+        The :class:`PreparedScenario` the environment uses for that scenario.
+
+    Raises:
+        ScenarioError: unknown name or unreadable file.
+        InvalidArgumentError: a split name, a list or anything else than one scenario.
+    """
+    if isinstance(scenario, PreparedScenario):
+        return scenario
+    if isinstance(scenario, str | ScenarioSource | list | tuple) and (
+        not isinstance(scenario, str) or scenario in SPLITS
+    ):
+        raise InvalidArgumentError(
+            f"scenario: expected one scenario name, path or Scenario, got {scenario!r}"
+        )
+    key, build = FixedSource([scenario]).draw(np.random.default_rng(0))
+    return prepared(key, build)
+
+
 def scenario_key(scenario: object) -> str:
     """Cache key of a Scenario object (its identity; the cache keeps it alive)."""
     return f"object:{id(scenario)}:{getattr(scenario, 'name', '')}"
 
 
+class _Constant:
+    """Picklable zero-argument builder returning a fixed scenario (no lambda: envs pickle)."""
+
+    def __init__(self, value: object) -> None:
+        self.value = value
+
+    def __call__(self) -> object:
+        return self.value
+
+
 def _constant(value: object) -> Callable[[], object]:
-    return lambda: value
+    return _Constant(value)
+
+
+def rekeyed(key: str, build: Callable[[], object]) -> str:
+    """The cache key of a draw after unpickling: object keys follow the (new) object's id.
+
+    Keys of Scenario objects are their ``id`` (see :func:`scenario_key`), which a pickled and
+    unpickled copy does not share; names, paths and generator seeds keep their keys.
+    """
+    if key.startswith("object:"):
+        return scenario_key(build())
+    return key
 
 
 def _load(name: str) -> object:

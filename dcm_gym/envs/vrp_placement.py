@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 import gymnasium as gym
@@ -10,9 +10,10 @@ import numpy as np
 from gymnasium import spaces
 
 from dcm_gym._validation import as_float_array
-from dcm_gym.envs.observation import ObservationLayout, stance_geometry
-from dcm_gym.envs.sources import PreparedScenario, make_source, prepared
-from dcm_gym.errors import InvalidArgumentError, OutOfRangeError, ShapeError
+from dcm_gym.envs.observation import ObservationLayout, build_observation, stance_geometry
+from dcm_gym.envs.sources import PreparedScenario, make_source, prepared, rekeyed
+from dcm_gym.envs.threads import limit_worker_threads
+from dcm_gym.errors import DcmGymError, InvalidArgumentError, OutOfRangeError, ShapeError
 
 __all__ = ["VrpPlacementEnv"]
 
@@ -117,6 +118,18 @@ class VrpPlacementEnv(gym.Env):
     ``max_step`` is the largest waypoint displacement per step and axis; every waypoint stays in
     the box ``r_i +- region_half_extents`` around its stance's rest VRP.
 
+    ``render_mode="rgb_array"`` returns (H, W, 3) frames of a top and a side view (matplotlib,
+    off-screen); ``"rgb_array_list"`` through ``gymnasium.make`` collects them
+    (``RenderCollection``). ``"human"`` is refused with an ``InvalidArgumentError``, also
+    through ``gymnasium.make`` (which would otherwise wrap the env in its pygame
+    ``HumanRendering``).
+
+    The environment pickles (pickle and cloudpickle, before and after reset): the copy
+    continues the episode exactly, with the same random state. The prepared scene is not in
+    the pickle; the copy takes it from the process-wide cache or rebuilds it. Built in a
+    :mod:`multiprocessing` worker (``SubprocVecEnv``, ``AsyncVectorEnv``), the environment
+    limits BLAS to one thread per worker (:mod:`dcm_gym.envs.threads`).
+
     ```python
     >>> import gymnasium as gym, dcm_gym
     >>> env = gym.make("dcm_gym/VrpPlacement-v0", scenario="toro_hemisphere")
@@ -128,6 +141,8 @@ class VrpPlacementEnv(gym.Env):
     ## Version History
 
     * v0: Initial release (reward ``-g(V)``, padded relative observation, 20 steps).
+      ``dcm_gym/VrpPlacementOneStep-v0`` is the same class with the shipped policy's
+      settings: ``max_episode_steps=1``, ``max_step=0.3``, ``n_scenarios=150``.
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 4}
@@ -149,11 +164,18 @@ class VrpPlacementEnv(gym.Env):
         render_mode: str | None = None,
     ) -> None:
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            hint = (
+                "; there is no window rendering: take the rgb_array frames of render() and "
+                "show them yourself (for example with matplotlib's imshow)"
+                if render_mode == "human"
+                else ""
+            )
             raise InvalidArgumentError(
                 f"render_mode: expected one of {self.metadata['render_modes']} or None, "
-                f"got {render_mode!r}"
+                f"got {render_mode!r}{hint}"
             )
         self.render_mode = render_mode
+        limit_worker_threads()
         self.max_waypoints = _positive_int("max_waypoints", max_waypoints)
         self.max_contacts = _positive_int("max_contacts", max_contacts)
         self.max_step = _positive_vector("max_step", max_step)
@@ -176,6 +198,7 @@ class VrpPlacementEnv(gym.Env):
         )
         self._bounds = self.layout.bounds()
         self._current: PreparedScenario | None = None
+        self._draw = None  # (key, builder) of the current scenario, what a pickle keeps
         self._geometry = None
         self._lower = self._upper = None
         self._V: np.ndarray | None = None
@@ -190,22 +213,19 @@ class VrpPlacementEnv(gym.Env):
     ) -> tuple[np.ndarray, dict[str, Any]]:
         """Start an episode at the rest VRPs of a newly drawn scenario (see class docstring)."""
         super().reset(seed=seed)
-        options = {} if options is None else dict(options)
-        unknown = set(options) - {"scenario", "V"}
-        if unknown:
-            raise InvalidArgumentError(
-                f"options: unknown keys {sorted(unknown)}; expected 'scenario' and/or 'V'"
-            )
+        options = _checked_options(options)
         if options.get("scenario") is not None:
-            key, build = make_source(options["scenario"]).draw(self.np_random)
+            try:
+                key, build = make_source(options["scenario"]).draw(self.np_random)
+                entry = prepared(key, build)
+            except DcmGymError as exc:
+                raise type(exc)(f"options['scenario']: {exc}") from None
         else:
             key, build = self.source.draw(self.np_random)
-        entry = prepared(key, build)
+            entry = prepared(key, build)
+        self._draw = (key, build)
         if entry is not self._current:
-            self._geometry = stance_geometry(entry.scenario, self.layout)
-            self._lower = entry.rest - self.region_half_extents
-            self._upper = entry.rest + self.region_half_extents
-            self._current = entry
+            self._use(entry)
         if options.get("V") is not None:
             V = as_float_array("options['V']", options["V"], entry.rest.shape)
             self._set_waypoints(np.clip(V, self._lower, self._upper))
@@ -249,11 +269,35 @@ class VrpPlacementEnv(gym.Env):
             self._renderer.close()
             self._renderer = None
 
+    # ------------------------------------------------------------------ pickling
+    def __getstate__(self) -> dict[str, Any]:
+        """State without the prepared scene (rebuilt from its cache key) and the figures."""
+        state = dict(self.__dict__)
+        state["_current"] = None
+        state["_renderer"] = None
+        return state
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__dict__.update(state)
+        limit_worker_threads()
+        if self._draw is not None:
+            key, build = self._draw
+            self._draw = (rekeyed(key, build), build)
+            self._current = prepared(*self._draw)
+
     # ------------------------------------------------------------------ accessors
     @property
     def scenario(self):
         """The current episode's :class:`dcm_gym.scenarios.Scenario` (None before reset)."""
         return None if self._current is None else self._current.scenario
+
+    @property
+    def prepared_scenario(self) -> PreparedScenario | None:
+        """The current scene with its rest VRPs (36) and cost model (38) (None before reset).
+
+        Pass it to :func:`dcm_gym.envs.build_observation` to observe other waypoints.
+        """
+        return self._current
 
     @property
     def waypoints(self) -> np.ndarray:
@@ -281,6 +325,12 @@ class VrpPlacementEnv(gym.Env):
         return float(self._cost)
 
     # ------------------------------------------------------------------ internals
+    def _use(self, entry: PreparedScenario) -> None:
+        self._geometry = stance_geometry(entry.scenario, self.layout)
+        self._lower = entry.rest - self.region_half_extents
+        self._upper = entry.rest + self.region_half_extents
+        self._current = entry
+
     def _set_waypoints(self, V: np.ndarray) -> None:
         breakdown = self._current.cost_model.evaluate(V)
         cost = float(breakdown.cost)
@@ -292,8 +342,15 @@ class VrpPlacementEnv(gym.Env):
         self._n_points = np.asarray(breakdown.n_points, dtype=int)
 
     def _observation(self) -> np.ndarray:
-        displacement = (self._V - self._current.rest) / self.region_half_extents
-        return self.layout.build(self._geometry, self._V, displacement, self._fractions, self._cost)
+        return build_observation(
+            self._current,
+            self._V,
+            self.layout,
+            self.region_half_extents,
+            geometry=self._geometry,
+            cost=self._cost,
+            feasible_fractions=self._fractions,
+        )
 
     def _info(self) -> dict[str, Any]:
         entry = self._current
@@ -306,6 +363,23 @@ class VrpPlacementEnv(gym.Env):
             "scenario": str(getattr(entry.scenario, "name", entry.key)),
             "V": self._V.copy(),
         }
+
+
+def _checked_options(options) -> dict[str, Any]:
+    """``reset``'s options as a dict with known keys, or an error naming ``options``."""
+    if options is None:
+        return {}
+    if not isinstance(options, Mapping):
+        raise InvalidArgumentError(
+            f"options: expected None or a dict with the keys 'scenario' and/or 'V', got "
+            f"{type(options).__name__} {options!r:.80}"
+        )
+    unknown = [key for key in options if key not in ("scenario", "V")]
+    if unknown:
+        raise InvalidArgumentError(
+            f"options: unknown keys {unknown!r:.200}; expected 'scenario' and/or 'V'"
+        )
+    return dict(options)
 
 
 def _positive_int(name: str, value) -> int:

@@ -18,9 +18,10 @@ from typing import Any
 import numpy as np
 import yaml
 
-from dcm_gym.errors import ConfigError, InvalidArgumentError
+from dcm_gym.errors import ConfigError, InvalidArgumentError, MissingDependencyError
 
 __all__ = [
+    "require_train_extra",
     "export_policy",
     "PlacementResult",
     "TrainedPolicy",
@@ -32,6 +33,31 @@ __all__ = [
 
 #: Folder name of the shipped policy inside ``dcm_gym/policies``.
 SHIPPED_POLICY = "vrp_placement"
+
+_TRAIN_EXTRA = 'pip install "dcm_gym[train]"'
+
+
+def require_train_extra(feature: str) -> tuple[Any, Any]:
+    """Import torch and stable-baselines3, the ``train`` extra, for ``feature``.
+
+    Args:
+        feature: what needs them, named in the error (for example ``"load_shipped_policy"``).
+
+    Returns:
+        The ``torch`` and ``stable_baselines3`` modules.
+
+    Raises:
+        MissingDependencyError: either is not installed; the message names the extra.
+    """
+    try:
+        import stable_baselines3
+        import torch
+    except ImportError as exc:
+        raise MissingDependencyError(
+            f"{feature} needs PyTorch and stable-baselines3, the 'train' extra of dcm_gym, "
+            f"which is not installed ({exc}); install it with: {_TRAIN_EXTRA}"
+        ) from None
+    return torch, stable_baselines3
 
 
 @dataclass(frozen=True)
@@ -166,13 +192,17 @@ class TrainedPolicy:
         )
 
     def _propose(self, env, scenario, check: bool) -> PlacementResult:
+        from dcm_gym.envs import build_observation
         from dcm_gym.planning.certificate import certificate_for
 
         start = time.perf_counter()
-        observation, info = env.reset(options={"scenario": scenario})
+        base = env.unwrapped
+        _, info = env.reset(options={"scenario": scenario})
         initial_cost = float(info["g"])
-        model = env.unwrapped._current.cost_model
-        proposal = env.unwrapped.waypoints_after(self.act(observation))
+        scene = base.prepared_scenario
+        model = scene.cost_model
+        observation = build_observation(scene, scene.rest, base.layout, base.region_half_extents)
+        proposal = base.waypoints_after(self.act(observation))
         V, evaluations = proposal, 0
         certified = bool(check) and certificate_for(model).certify(proposal)
         if certified:
@@ -210,8 +240,9 @@ def load_policy(
 
     Raises:
         ConfigError: the folder lacks ``model.zip`` or ``config.yml``, or names an unknown algo.
+        MissingDependencyError: the ``train`` extra (torch, stable-baselines3) is missing.
     """
-    import torch
+    torch, _ = require_train_extra("load_policy")
     from stable_baselines3 import PPO, SAC
 
     if torch_threads is not None:
@@ -246,7 +277,16 @@ def shipped_policy_path() -> Path:
 
 
 def load_shipped_policy(device: str = "cpu") -> TrainedPolicy:
-    """Load the small policy shipped with dcm_gym (see ``dcm_gym/policies/README.md``)."""
+    """Load the small policy shipped with dcm_gym (see ``dcm_gym/policies/README.md``).
+
+    It was trained on ``dcm_gym/VrpPlacementOneStep-v0`` (one-step episodes, ``max_step``
+    0.3 m, gamma 0); :meth:`TrainedPolicy.make_env` builds an env with those settings.
+
+    Raises:
+        MissingDependencyError: the ``train`` extra (torch, stable-baselines3) is missing;
+            the message says ``pip install "dcm_gym[train]"``.
+    """
+    require_train_extra("load_shipped_policy")
     return load_policy(shipped_policy_path(), device=device)
 
 
