@@ -1,10 +1,14 @@
 """Optimal VRP placement of eq. (39): ``V_opt = argmin_V g(V)``, two black-box optimizers.
 
 - :func:`nelder_mead`: the paper's baseline (Matlab fminsearch, 200 iterations, 27.8 s,
-  g from 0.5 to 0.42 on its TORO case) with ``scipy.optimize.minimize(method="Nelder-Mead")``,
-  started at V_ini (the rest VRPs of eq. (36) repeated by the waypoint map).
+  g from 0.5 to 0.42 on its TORO case): the Nelder-Mead of
+  ``scipy.optimize.minimize(method="Nelder-Mead")`` step for step (:func:`nelder_mead_steps`,
+  the same iterates, evaluations and stop), with the initial simplex and every shrink step
+  evaluated in one :meth:`~dcm_gym.planning.cost.CostModel.evaluate_many` call, started at
+  V_ini (the rest VRPs of eq. (36) repeated by the waypoint map).
 - :func:`cmaes`: a stronger black-box baseline, a small (mu/mu_w, lambda)-CMA-ES written here
-  (Hansen, "The CMA Evolution Strategy: A Tutorial", 2016, default parameters), seeded.
+  (Hansen, "The CMA Evolution Strategy: A Tutorial", 2016, default parameters), seeded; each
+  generation's population is one ``evaluate_many`` call.
 
 g(V) is piecewise constant (a count of feasible points), so both optimizers only see rank
 information; both return the best V they evaluated.
@@ -18,12 +22,24 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.optimize import minimize
 
 from dcm_gym._validation import as_float_array
 from dcm_gym.errors import InvalidArgumentError
 
-__all__ = ["OptimizationResult", "nelder_mead", "cmaes", "fminsearch_simplex"]
+__all__ = [
+    "OptimizationResult",
+    "nelder_mead",
+    "nelder_mead_steps",
+    "cmaes",
+    "fminsearch_simplex",
+]
+
+#: scipy's stop messages (``scipy.optimize._optimize._status_message``), reproduced.
+_MESSAGES = {
+    "success": "Optimization terminated successfully.",
+    "maxfev": "Maximum number of function evaluations has been exceeded.",
+    "maxiter": "Maximum number of iterations has been exceeded.",
+}
 
 
 @dataclass(frozen=True)
@@ -57,22 +73,208 @@ class OptimizationResult:
 
 
 class _Counted:
-    """Wraps g(V) on flat vectors: counts evaluations and tracks the best point."""
+    """Wraps g(V) on flat vectors: counts evaluations and tracks the best point.
 
-    def __init__(self, function: Callable[[np.ndarray], float], shape: tuple[int, int]):
+    ``many`` evaluates rows of a (k, d) array in one batch (``function_many`` on (k, n, 3)
+    when given, else one call each); counts and the best point are updated in row order, so
+    a batch leaves the same state as k single calls.
+    """
+
+    def __init__(
+        self,
+        function: Callable[[np.ndarray], float],
+        shape: tuple[int, int],
+        function_many: Callable[[np.ndarray], np.ndarray] | None = None,
+    ):
         self.function = function
+        self.function_many = function_many
         self.shape = shape
         self.evaluations = 0
         self.best_cost = math.inf
         self.best_x: np.ndarray | None = None
 
-    def __call__(self, x: np.ndarray) -> float:
-        value = float(self.function(np.asarray(x, dtype=np.float64).reshape(self.shape)))
+    def _record(self, x: np.ndarray, value: float) -> float:
         self.evaluations += 1
         if value < self.best_cost:
             self.best_cost = value
             self.best_x = np.array(x, dtype=np.float64)
         return value
+
+    def __call__(self, x: np.ndarray) -> float:
+        value = float(self.function(np.asarray(x, dtype=np.float64).reshape(self.shape)))
+        return self._record(x, value)
+
+    def many(self, X: np.ndarray) -> np.ndarray:
+        X = np.asarray(X, dtype=np.float64)
+        if self.function_many is None or X.shape[0] <= 1:
+            return np.array([self(x) for x in X], dtype=np.float64)
+        values = np.asarray(self.function_many(X.reshape((-1, *self.shape))), dtype=np.float64)
+        for x, value in zip(X, values, strict=True):
+            self._record(x, float(value))
+        return values
+
+
+def _batched(model):
+    """The model's batched cost (k, n, 3) -> (k,), or None for a plain ``.cost`` object."""
+    many = getattr(model, "cost_many", None)
+    return many if callable(many) else None
+
+
+class _Budget(Exception):
+    """No evaluations left (scipy's ``_MaxFuncCallError``)."""
+
+
+def nelder_mead_steps(
+    function: Callable[[np.ndarray], float],
+    initial_simplex: np.ndarray,
+    *,
+    function_many: Callable[[np.ndarray], np.ndarray] | None = None,
+    max_iterations: float = math.inf,
+    max_evaluations: float = math.inf,
+    xatol: float = 1e-4,
+    fatol: float = 1e-4,
+    adaptive: bool = False,
+    callback: Callable[[np.ndarray, float], bool] | None = None,
+) -> dict:
+    """Nelder-Mead of ``scipy.optimize.minimize(method="Nelder-Mead")``, step for step.
+
+    The same expressions, comparisons, sorts and stop tests as scipy 1.17's
+    ``_minimize_neldermead`` (no bounds), so for the same function and initial simplex the
+    evaluated points, their order, the iterates and the result are identical. The difference:
+    the N + 1 points of the initial simplex and the N points of a shrink step, which do not
+    depend on each other's values, go to ``function_many`` as one (k, d) batch.
+
+    Args:
+        function: f(x) for x (d,).
+        initial_simplex: (d + 1, d).
+        function_many: f for the rows of a (k, d) array, returning (k,); default one
+            ``function`` call per row.
+        max_iterations: scipy's ``maxiter`` (iterations start at 1, as there).
+        max_evaluations: scipy's ``maxfev``.
+        xatol: scipy's simplex-size stop tolerance.
+        fatol: scipy's value-spread stop tolerance.
+        adaptive: scipy's dimension-adapted coefficients.
+        callback: ``callback(best_x, best_f)`` after each iteration; True stops (scipy's
+            StopIteration).
+
+    Returns:
+        ``{"x", "fun", "nit", "nfev", "message", "stopped", "simplex", "values"}`` as scipy's
+        result (``stopped``: the callback asked to stop).
+    """
+    sim = np.array(initial_simplex, dtype=np.float64)
+    if sim.ndim != 2 or sim.shape[0] != sim.shape[1] + 1:
+        raise InvalidArgumentError(f"initial_simplex: expected shape (d + 1, d), got {sim.shape}")
+    N = sim.shape[1]
+    if adaptive:
+        dim = float(N)
+        rho, chi, psi, sigma = 1, 1 + 2 / dim, 0.75 - 1 / (2 * dim), 1 - 1 / dim
+    else:
+        rho, chi, psi, sigma = 1, 2, 0.5, 0.5
+    calls = [0]
+
+    def func(x: np.ndarray) -> float:
+        if calls[0] >= max_evaluations:
+            raise _Budget
+        calls[0] += 1
+        return float(function(np.copy(x)))
+
+    def func_many(X: np.ndarray) -> tuple[np.ndarray, bool]:
+        """Values of the first rows the budget allows, and whether it ran out."""
+        allowed = int(min(X.shape[0], max(max_evaluations - calls[0], 0)))
+        calls[0] += allowed
+        if allowed == 0:
+            values = np.zeros(0)
+        elif function_many is None or allowed == 1:
+            values = np.array([float(function(np.copy(x))) for x in X[:allowed]])
+        else:
+            values = np.asarray(function_many(np.copy(X[:allowed])), dtype=np.float64)
+        return values, allowed < X.shape[0]
+
+    fsim = np.full((N + 1,), np.inf, dtype=float)
+    values, _ = func_many(sim)
+    fsim[: values.size] = values
+    ind = np.argsort(fsim)
+    sim = np.take(sim, ind, 0)
+    fsim = np.take(fsim, ind, 0)
+    ind = np.argsort(fsim)
+    fsim = np.take(fsim, ind, 0)
+    sim = np.take(sim, ind, 0)
+    iterations = 1
+    stopped = False
+    while calls[0] < max_evaluations and iterations < max_iterations:
+        try:
+            if (
+                np.max(np.ravel(np.abs(sim[1:] - sim[0]))) <= xatol
+                and np.max(np.abs(fsim[0] - fsim[1:])) <= fatol
+            ):
+                break
+            xbar = np.add.reduce(sim[:-1], 0) / N
+            xr = (1 + rho) * xbar - rho * sim[-1]
+            fxr = func(xr)
+            doshrink = 0
+            if fxr < fsim[0]:
+                xe = (1 + rho * chi) * xbar - rho * chi * sim[-1]
+                fxe = func(xe)
+                if fxe < fxr:
+                    sim[-1] = xe
+                    fsim[-1] = fxe
+                else:
+                    sim[-1] = xr
+                    fsim[-1] = fxr
+            elif fxr < fsim[-2]:
+                sim[-1] = xr
+                fsim[-1] = fxr
+            else:
+                if fxr < fsim[-1]:  # outside contraction
+                    xc = (1 + psi * rho) * xbar - psi * rho * sim[-1]
+                    fxc = func(xc)
+                    if fxc <= fxr:
+                        sim[-1] = xc
+                        fsim[-1] = fxc
+                    else:
+                        doshrink = 1
+                else:  # inside contraction
+                    xcc = (1 - psi) * xbar + psi * sim[-1]
+                    fxcc = func(xcc)
+                    if fxcc < fsim[-1]:
+                        sim[-1] = xcc
+                        fsim[-1] = fxcc
+                    else:
+                        doshrink = 1
+                if doshrink:  # one batch: the new points depend on sim[0] only
+                    shrunk = sim[0] + sigma * (sim[1:] - sim[0])
+                    values, exhausted = func_many(shrunk)
+                    m = values.size
+                    sim[1 : 1 + m] = shrunk[:m]
+                    fsim[1 : 1 + m] = values
+                    if exhausted:  # scipy assigns the next point, then its call fails
+                        sim[1 + m] = shrunk[m]
+                        raise _Budget
+            iterations += 1
+        except _Budget:
+            pass
+        ind = np.argsort(fsim)
+        sim = np.take(sim, ind, 0)
+        fsim = np.take(fsim, ind, 0)
+        if callback is not None and callback(sim[0], float(fsim[0])):
+            stopped = True
+            break
+    if calls[0] >= max_evaluations:
+        message = _MESSAGES["maxfev"]
+    elif iterations >= max_iterations:
+        message = _MESSAGES["maxiter"]
+    else:
+        message = _MESSAGES["success"]
+    return {
+        "x": sim[0],
+        "fun": float(np.min(fsim)),
+        "nit": iterations,
+        "nfev": calls[0],
+        "message": message,
+        "stopped": stopped,
+        "simplex": sim,
+        "values": fsim,
+    }
 
 
 def _setup(scenario, V0, cost_model, max_iterations):
@@ -153,40 +355,35 @@ def nelder_mead(
         raise InvalidArgumentError(f"initial_step: must be > 0 or None, got {initial_step}")
     shape = V0.shape
     start = time.perf_counter()
-    counted = _Counted(model.cost, shape)
+    counted = _Counted(model.cost, shape, _batched(model))
     initial_cost = counted(V0.ravel())
     history = [initial_cost]
 
-    def on_iteration(_xk) -> None:
+    def on_iteration(_x, _f) -> bool:
         history.append(counted.best_cost)
         if callback is not None:
             callback(len(history) - 1, counted.best_cost)
-        if stop_at_zero and counted.best_cost <= 0.0:
-            raise StopIteration  # g(V) = 0 cannot be improved
+        return stop_at_zero and counted.best_cost <= 0.0  # g(V) = 0 cannot be improved
 
     message = "max_iterations = 0"
     iterations = 0
     if stop_at_zero and initial_cost <= 0.0:
         message = "g(V0) = 0"  # the start cannot be improved: no simplex is built
     elif max_iterations > 0:
-        result = minimize(
+        result = nelder_mead_steps(
             counted,
-            V0.ravel(),
-            method="Nelder-Mead",
+            fminsearch_simplex(V0.ravel(), initial_step),
+            function_many=counted.many,
+            max_iterations=int(max_iterations),
+            max_evaluations=1_000_000,
+            xatol=float(xatol),
+            fatol=float(fatol),
             callback=on_iteration,
-            options={
-                "maxiter": int(max_iterations),
-                "maxfev": 1_000_000,
-                "initial_simplex": fminsearch_simplex(V0.ravel(), initial_step),
-                "xatol": float(xatol),
-                "fatol": float(fatol),
-                "adaptive": False,
-            },
         )
-        stopped = stop_at_zero and counted.best_cost <= 0.0
-        message = "g(V) = 0 reached" if stopped else str(result.message)
-        # scipy skips the callback of the iteration that hits maxiter; record it too
-        while not stopped and len(history) - 1 < int(result.nit):
+        stopped = result["stopped"]
+        message = "g(V) = 0 reached" if stopped else result["message"]
+        # the iteration that hits max_iterations has no callback (as in scipy); record it too
+        while not stopped and len(history) - 1 < int(result["nit"]):
             history.append(counted.best_cost)
         iterations = len(history) - 1
     seconds = time.perf_counter() - start
@@ -262,7 +459,7 @@ def cmaes(
 
     shape = V0.shape
     start = time.perf_counter()
-    counted = _Counted(model.cost, shape)
+    counted = _Counted(model.cost, shape, _batched(model))
     initial_cost = counted(V0.ravel())
     history = [initial_cost]
     mean = V0.ravel().copy()
@@ -286,7 +483,7 @@ def cmaes(
         z = rng.standard_normal((lam, d))
         y = (z * D) @ B.T
         x = mean + sigma * y
-        values = np.array([counted(xk) for xk in x])
+        values = counted.many(x)  # the population in one evaluate_many call
         order = np.argsort(values, kind="stable")[:mu]
         y_w = weights @ y[order]
         mean = mean + sigma * y_w
