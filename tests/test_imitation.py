@@ -158,6 +158,30 @@ def test_parallel_collection_equals_the_serial_one():
         collect_demonstrations_parallel([8, 17], ENV, workers=0)
 
 
+@pytest.mark.slow
+def test_ray_collection_equals_the_serial_one():
+    pytest.importorskip("ray")
+    import ray
+
+    from dcm_gym.training.imitation import collect_demonstrations_parallel
+
+    serial = collect_demonstrations([8, 17, 30], ENV, max_evaluations=30, progress=False)
+    try:
+        distributed = collect_demonstrations_parallel(
+            [8, 17, 30],
+            ENV,
+            max_evaluations=30,
+            workers=2,
+            chunk_size=1,
+            progress=False,
+            ray_address="local",
+        )
+    finally:
+        ray.shutdown()
+    for key in serial:
+        np.testing.assert_array_equal(distributed[key], serial[key])
+
+
 def test_demonstrations_from_scenario_variants():
     from dcm_gym.scenarios.variants import VARIANT_HELD_OUT_START, variant
 

@@ -27,7 +27,14 @@ def command(
     max_evaluations: Annotated[
         int, typer.Option(min=1, help="Margin evaluations per scenario (Nelder-Mead).")
     ] = 1000,
-    workers: Annotated[int, typer.Option(min=1, help="Worker processes.")] = 2,
+    workers: Annotated[int, typer.Option(min=1, help="Worker processes (or local Ray CPUs).")] = 2,
+    ray_address: Annotated[
+        str | None,
+        typer.Option(
+            help="Fan out over Ray: 'auto' (a running cluster), a ray:// address, or 'local' "
+            "(a local Ray of --workers CPUs); needs the ray extra."
+        ),
+    ] = None,
     progress: Annotated[bool, typer.Option(help="Show a progress bar.")] = True,
 ) -> None:
     """Collect (observation, margin-optimal action) pairs; see dcm_gym.training.imitation."""
@@ -46,6 +53,7 @@ def command(
             settings.env_kwargs,
             max_evaluations=max_evaluations,
             workers=workers,
+            ray_address=ray_address,
             out=out,
             progress=progress,
         )

@@ -148,49 +148,62 @@ def collect_demonstrations_parallel(
     chunk_size: int = 10,
     out: str | Path | None = None,
     progress: bool = True,
+    ray_address: str | None = None,
 ) -> dict[str, np.ndarray]:
-    """:func:`collect_demonstrations` split over ``workers`` processes (same result, in order).
+    """:func:`collect_demonstrations` split over ``workers`` processes or Ray (same result).
 
-    The seeds are handed out in chunks of ``chunk_size``; the result keeps the seeds' order.
+    The seeds are handed out in chunks of ``chunk_size``
+    (:func:`dcm_gym.parallel.map_ordered`); the result keeps the seeds' order and equals a
+    serial run's, since every demonstration depends only on its seed.
+
+    Args:
+        seeds: as :func:`collect_demonstrations`.
+        env_kwargs: as :func:`collect_demonstrations`.
+        max_evaluations: as :func:`collect_demonstrations`.
+        out: as :func:`collect_demonstrations`.
+        progress: as :func:`collect_demonstrations`.
+        workers: worker processes, or the CPUs of a local Ray (``ray_address="local"``).
+        chunk_size: seeds per job.
+        ray_address: None (local processes), ``"local"``, ``"auto"`` or a ``ray://`` address.
 
     Raises:
-        InvalidArgumentError: as :func:`collect_demonstrations`, ``workers < 1`` or
-            ``chunk_size < 1``.
+        InvalidArgumentError: as :func:`collect_demonstrations`, ``workers < 1``,
+            ``chunk_size < 1`` or a bad ``ray_address``.
     """
-    from concurrent.futures import ProcessPoolExecutor
+    from functools import partial
 
     from tqdm.auto import tqdm
 
+    from dcm_gym.parallel import check_parallel_arguments, map_ordered
     from dcm_gym.scenarios import Scenario
 
     seeds = [s if isinstance(s, Scenario) else int(s) for s in seeds]
-    if int(workers) < 1:
-        raise InvalidArgumentError(f"workers: must be >= 1, got {workers}")
+    workers, ray_address = check_parallel_arguments(workers, ray_address)
     if int(chunk_size) < 1:
         raise InvalidArgumentError(f"chunk_size: must be >= 1, got {chunk_size}")
-    if int(workers) == 1 or len(seeds) < 2:
+    if ray_address is None and (workers == 1 or len(seeds) < 2):
         return collect_demonstrations(
             seeds, env_kwargs, max_evaluations=max_evaluations, out=out, progress=progress
         )
     step = int(chunk_size)
     chunks = [seeds[k : k + step] for k in range(0, len(seeds), step)]
-    parts = []
-    with ProcessPoolExecutor(max_workers=int(workers)) as pool:
-        futures = [
-            pool.submit(
-                collect_demonstrations,
-                chunk,
-                env_kwargs,
-                max_evaluations=max_evaluations,
-                progress=False,
-            )
-            for chunk in chunks
-        ]
-        bar = tqdm(total=len(seeds), desc="demonstrations", disable=not progress)
-        for future, chunk in zip(futures, chunks, strict=True):
-            parts.append(future.result())
-            bar.update(len(chunk))
-        bar.close()
+    job = partial(
+        collect_demonstrations,
+        env_kwargs=env_kwargs,
+        max_evaluations=max_evaluations,
+        progress=False,
+    )
+    bar = tqdm(total=len(seeds), desc="demonstrations", disable=not progress)
+    parts = list(
+        map_ordered(
+            job,
+            chunks,
+            workers=workers,
+            ray_address=ray_address,
+            on_result=lambda index, _: bar.update(len(chunks[index])),
+        )
+    )
+    bar.close()
     data = {key: np.concatenate([p[key] for p in parts]) for key in _ALL_KEYS}
     _save(data, out)
     return data
