@@ -31,3 +31,22 @@ def test_bench_rejects_missing_folder(tmp_path):
     result = runner.invoke(app, ["bench", "--dir", str(tmp_path / "nope")])
     assert result.exit_code != 0
     assert "--dir" in result.output
+
+
+def test_evaluate_user_scenario_with_baselines_only(tmp_path):
+    from dcm_gym import scenarios
+
+    args = ["evaluate", "--no-toro", "--n-scenarios", "0", "--no-progress"]
+    args += ["--scenario", str(scenarios.data_dir() / "wall_support.yaml")]
+    args += ["--method", "rest", "--method", "nelder_mead", "--nm-iterations", "5"]
+    result = runner.invoke(app, [*args, "--out", str(tmp_path / "run")])
+    assert result.exit_code == 0, result.output
+    rows = json.loads((tmp_path / "run" / "results.json").read_text())
+    assert [(r["scenario"], r["group"], r["method"]) for r in rows] == [
+        ("wall_support", "user", "rest"),
+        ("wall_support", "user", "nelder_mead"),
+    ]
+    assert rows[1]["g"] <= rows[0]["g"]
+    bad = runner.invoke(app, [*args, "--method", "gradient", "--out", str(tmp_path / "bad")])
+    assert bad.exit_code == 2
+    assert "methods" in bad.output

@@ -56,6 +56,13 @@ def command(
         list[Path] | None,
         typer.Option(help="Also a scenario YAML file of yours (repeatable)."),
     ] = None,
+    method: Annotated[
+        list[str] | None,
+        typer.Option(
+            help="Run only these methods (repeatable): rest, nelder_mead, cmaes, policy, "
+            "policy+nm; e.g. the baselines alone: --method nelder_mead --method cmaes."
+        ),
+    ] = None,
     workers: Annotated[int, typer.Option(min=1, help="Worker processes (or local Ray CPUs).")] = 1,
     ray_address: Annotated[
         str | None,
@@ -72,7 +79,7 @@ def command(
     """
     from dcm_gym.errors import DcmGymError
     from dcm_gym.jobs._runs import make_run_dir
-    from dcm_gym.training import run_comparison
+    from dcm_gym.training import METHODS, run_comparison
 
     try:
         result = run_comparison(
@@ -90,6 +97,7 @@ def command(
             scenario_paths=list(scenario or []),
             workers=workers,
             ray_address=ray_address,
+            methods=tuple(method) if method else METHODS,
         )
     except DcmGymError as exc:
         typer.echo(f"error: {exc}", err=True)
