@@ -319,7 +319,8 @@ class CostModel:
                     "None) to enumerate them anyway (about "
                     f"{total * (self.n + 2) * 8 * 2 / 2**30:.1f} GiB), or use "
                     'CostModel(scenario, points="vertices") for the exact extreme points of '
-                    "each hull (same g = 0 decisions, see the cost module docstring)"
+                    "each hull (the same g = 0 decisions wherever no lower reach limit cuts "
+                    "into a hull, see the dcm_gym.planning.cost docstring)"
                 )
         self.feasibility = scenario_feasibility(scenario) if feasibility is None else feasibility
         self.robot = self.feasibility.robot
@@ -817,27 +818,39 @@ def _uniform_hull_samples(points: np.ndarray, count: int, rng: np.random.Generat
 _MODELS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
 
-def cost_model(scenario) -> CostModel:
-    """The cached default :class:`CostModel` (Algorithm 1 points, batch backend) of a scenario."""
+def cost_model(scenario, *, max_points: int | None = DEFAULT_MAX_POINTS) -> CostModel:
+    """The cached default :class:`CostModel` (Algorithm 1 points, batch backend) of a scenario.
+
+    Args:
+        scenario: the scenario.
+        max_points: point budget used when the model is built (see :class:`CostModel`).
+
+    Raises:
+        PointBudgetError: the scene has more Algorithm-1 points than ``max_points``.
+    """
     validate_scenario(scenario)
     model = _MODELS.get(scenario)
     if model is None:
-        model = CostModel(scenario)
+        model = CostModel(scenario, max_points=max_points)
         _MODELS[scenario] = model
     return model
 
 
-def cost(V, scenario) -> float:
+def cost(V, scenario, *, max_points: int | None = DEFAULT_MAX_POINTS) -> float:
     """g(V) of eq. (38) for a scenario, in [0, n] (default :class:`CostModel`, cached).
 
     Args:
         V: VRP waypoints (n, 3), world frame, m.
         scenario: the scenario.
+        max_points: point budget used when the cached model is built (see :class:`CostModel`).
 
     Returns:
         The cost.
 
     Raises:
         ShapeError, NonFiniteError: bad V.
+        PointBudgetError: the scene has more Algorithm-1 points than ``max_points`` (raised
+            before anything is enumerated; ``CostModel(scenario, points="vertices")`` has no
+            budget).
     """
-    return cost_model(scenario).cost(V)
+    return cost_model(scenario, max_points=max_points).cost(V)
