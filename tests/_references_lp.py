@@ -164,6 +164,9 @@ def algorithm1_coefficients(lower, upper) -> np.ndarray:
     return np.unique(np.round(np.array(found), 10), axis=0)
 
 
+_COEFFICIENTS: dict[bytes, list[np.ndarray]] = {}
+
+
 def hull_points(scenario, V) -> list[np.ndarray]:
     """Q_i = O_i [V; xi_f = v_n; x_s = v_1] for every waypoint, from the library's bounds."""
     from dcm_gym.hulls import com_coefficient_bounds
@@ -175,7 +178,10 @@ def hull_points(scenario, V) -> list[np.ndarray]:
         n, b, scenario.interpolation, scenario.t_min, scenario.t_max
     )
     P = np.vstack([V, V[-1], V[0]])
-    return [algorithm1_coefficients(lower[i], upper[i]) @ P for i in range(n)]
+    key = lower.tobytes() + upper.tobytes()
+    if key not in _COEFFICIENTS:
+        _COEFFICIENTS[key] = [algorithm1_coefficients(lower[i], upper[i]) for i in range(n)]
+    return [o @ P for o in _COEFFICIENTS[key]]
 
 
 def point_verdicts(scenario, V, schedule, tolerance: float = 1e-3, torque_scale: float = 1.0):

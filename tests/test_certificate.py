@@ -1,7 +1,9 @@
 """The exact g(V) = 0 certificate and the margin-optimal placement, against independent truths.
 
 - ``bounded_simplex_support``: scipy ``linprog`` and brute force over the vertices of Algorithm 1.
-- margins: the worst row and reach violation found by enumerating every Algorithm-1 point.
+- margins: the worst row and reach violation found by enumerating every Algorithm-1 point,
+  with the stance per waypoint written out here and the rows of a fresh stance polytope; their
+  signs against the corner-force LP of tests/_references_lp.py.
 - ``certify``: FEASIBLE per point through piqp QPs (34) (``CostModel(backend="piqp")``).
 """
 
@@ -14,10 +16,12 @@ from hypothesis import strategies as st
 from scipy.optimize import linprog
 
 from dcm_gym import planning, scenarios
+from dcm_gym.contacts import WrenchFeasibility
 from dcm_gym.errors import InvalidArgumentError, ShapeError
 from dcm_gym.hulls import bounded_simplex_vertices
 from dcm_gym.planning.certificate import SAFETY, FeasibilityCertificate, bounded_simplex_support
 from dcm_gym.planning.robust import robust_placement
+from tests._references_lp import hull_points, point_verdicts
 from tests.test_planning import SMALL
 
 
@@ -59,27 +63,52 @@ def test_support_rejects_empty_sets_and_bad_shapes():
         bounded_simplex_support(np.ones((2, 3)), np.zeros(4), np.ones(4))
 
 
-def _brute_force_margins(model, V):
-    """max over every Algorithm-1 point of reach and polytope-row violations, per waypoint."""
-    P = model.stacked_points(V)
-    limit = model.feasibility.absolute_tolerance / model.robot.weight
-    out = np.empty(model.n)
-    for i in range(model.n):
-        q = model.vertices[i] @ P
-        s = int(model.waypoint_stances[i])
-        data = model._fused_by_stance[s]
-        contacts = list(model.scenario.stances[s].contacts)
-        d = np.linalg.norm(q[:, None, :] - np.array([c.position for c in contacts])[None], axis=2)
-        low = np.array([model.robot.reach[c.kind][0] for c in contacts])
-        high = np.array([model.robot.reach[c.kind][1] for c in contacts])
+# stance per waypoint, written out from the scenario files / generator (not read from a model)
+SCHEDULES = {
+    "toro_hemisphere": [0, 0, 1, 1, 2, 3, 3],
+    "3": [0, 0, 1, 1, 2, 3, 3, 4, 4],
+    "8": [0, 0, 1, 1, 2, 3, 3, 4, 4],
+    "17": [0, 0, 1, 1, 2, 3, 3, 4, 4],
+    "small": [0, 0, 1, 2],
+}
+
+
+def _plain_margins(scenario, schedule, V):
+    """The margins' definition point by point, built from the scenario alone.
+
+    For every Algorithm-1 point q of waypoint i (tests/_references_lp.hull_points): the reach
+    violation of every contact of stance ``schedule[i]`` (m), and the rows of that stance's
+    wrench polytope (a fresh ``WrenchFeasibility``, not the model's tables) at the wrench (37)
+    ``[m (q - v_i) / b^2 + m g e_z; 0]`` about q, moved to the polytope's reference and
+    normalized; the worst of all, minus the tolerance for the rows, plus SAFETY.
+    """
+    robot = scenario.robot
+    checker = WrenchFeasibility(robot)
+    weight = robot.mass * robot.gravity
+    limit = checker.tolerance
+    out = np.empty(len(V))
+    for i, Q in enumerate(hull_points(scenario, V)):
+        stance = scenario.stances[schedule[i]]
+        contacts = list(stance.contacts)
+        d = np.linalg.norm(Q[:, None, :] - np.array([c.position for c in contacts])[None], axis=2)
+        low = np.array([robot.reach[c.kind][0] for c in contacts])
+        high = np.array([robot.reach[c.kind][1] for c in contacts])
         worst = np.max(np.maximum(low - d, d - high))
-        w = model._origin_wrenches(q, q - V[i])
-        if data["b"].size:
-            worst = max(worst, np.max(w @ data["Ab"]) - limit)
-        if data["e"].size:
-            worst = max(worst, np.max(np.abs(w[:, :6] @ data["E"] - data["e"])) - limit)
+        polytope = checker.polytope(stance)
+        f = robot.mass * (Q - V[i]) * robot.gravity / robot.delta_z
+        f[:, 2] += weight
+        w_ref = np.hstack([f, np.cross(Q - polytope.reference, f)]) / weight
+        w_ref[:, 3:] /= polytope.torque_scale
+        if polytope.b.size:
+            worst = max(worst, np.max(w_ref @ polytope.A.T - polytope.b) - limit)
+        if polytope.e.size:
+            worst = max(worst, np.max(np.abs(w_ref @ polytope.E.T - polytope.e)) - limit)
         out[i] = worst + SAFETY
     return out
+
+
+def _scenario(name):
+    return scenarios.scenario_from_dict(SMALL) if name == "small" else _prepared(name)[0]
 
 
 @pytest.mark.parametrize("name", ["toro_hemisphere", "3", "17"])
@@ -87,9 +116,31 @@ def test_margins_equal_the_worst_point(name):
     scenario, model, certificate, rest = _prepared(name)
     rng = np.random.default_rng(1)
     for V in [rest] + [rest + rng.normal(0.0, 0.06, rest.shape) for _ in range(5)]:
-        np.testing.assert_allclose(
-            certificate.waypoint_margins(V), _brute_force_margins(model, V), atol=1e-9
-        )
+        plain = _plain_margins(scenario, SCHEDULES[name], V)
+        np.testing.assert_allclose(certificate.waypoint_margins(V), plain, atol=1e-9)
+
+
+@pytest.mark.parametrize("name", ["toro_hemisphere", "small"])
+def test_margin_signs_match_the_corner_force_lp(name):
+    """margin_i <= 0: no point of Q_i is clearly infeasible by the LP (tests/_references_lp.py);
+    margin_i > 0: some point is not clearly feasible. Schedules are written out above."""
+    scenario = _scenario(name)
+    certificate = FeasibilityCertificate(planning.CostModel(scenario))
+    rest = planning.initial_waypoints(scenario)
+    rng = np.random.default_rng(5)
+    signs, decided = set(), 0
+    for V in [rest] + [rest + rng.normal(0.0, s, rest.shape) for s in (0.02, 0.04, 0.08)]:
+        margins = certificate.waypoint_margins(V)
+        verdicts = point_verdicts(scenario, V, SCHEDULES[name])
+        for i, (feasible, infeasible, _) in enumerate(verdicts):
+            if margins[i] <= 0.0:
+                assert not infeasible.any(), (name, i, margins[i])
+            else:
+                assert not feasible.all(), (name, i, margins[i])
+            signs.add(bool(margins[i] <= 0.0))
+            decided += bool(feasible.all() or infeasible.any())
+    assert signs == {True, False}
+    assert decided >= 0.9 * 4 * len(rest), "the LP left too many waypoints undecided"
 
 
 @pytest.mark.parametrize("name", ["8", "17"])
