@@ -286,16 +286,29 @@ def test_sb3_make_vec_env_subproc():
         env_kwargs={"env_id": ENV_ID, "scenario": "toro_hemisphere", "max_episode_steps": 3},
         vec_env_cls=SubprocVecEnv,
     )
-    obs = venv.reset()
-    assert obs.shape == (2, *venv.observation_space.shape)
-    ended = []
-    for _ in range(4):  # crosses the 3-step TimeLimit: auto-reset in the workers
+    start = venv.reset()
+    assert start.shape == (2, *venv.observation_space.shape)
+    steps_since_reset = np.zeros(2, dtype=int)
+    ended = np.zeros(2, dtype=int)
+    for _ in range(7):  # crosses the 3-step TimeLimit twice: auto-reset in the workers
         obs, rewards, dones, infos = venv.step(
             np.stack([venv.action_space.sample() for _ in range(2)])
         )
-        assert np.all(np.isfinite(rewards)) and np.all(np.isfinite(obs))
-        ended += [info for done, info in zip(dones, infos, strict=True) if done]
-    assert len(ended) == 2 and all("terminal_observation" in info for info in ended)
+        steps_since_reset += 1
+        assert np.all(np.isfinite(rewards)) and np.all(rewards <= 0.0)
+        for i, (done, info) in enumerate(zip(dones, infos, strict=True)):
+            if not done:
+                continue
+            # an episode ends by success (g = 0) or by the TimeLimit after exactly 3 steps
+            truncated = info.get("TimeLimit.truncated", False)
+            assert truncated == (steps_since_reset[i] == 3) or rewards[i] == 0.0
+            assert info["terminal_observation"] in venv.observation_space
+            # the worker reset: the returned observation is the start of a new episode
+            np.testing.assert_array_equal(obs[i], start[i])
+            steps_since_reset[i] = 0
+            ended[i] += 1
+        assert np.all(steps_since_reset < 3)
+    assert np.all(ended >= 2)
     venv.close()
 
 
