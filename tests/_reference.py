@@ -55,3 +55,27 @@ def reference_waypoints(V, xi_f, x_s, durations, b, coefficients):
             a * V[i][k] + be * V[i + 1][k] + g * xi[i + 1][k] + d * x[i][k] for k in range(3)
         ]
     return xi, x
+
+
+def reference_xc(durations, b, coefficients):
+    """XC (28) as an (n, n + 2) list of mpf rows, columns ``[V; xi_f; x_s]``, by the recursions
+    ``xi_k = a_k v_k + b_k v_{k+1} + g_k xi_{k+1}`` and
+    ``x_{k+1} = A_k v_k + B_k v_{k+1} + G_k xi_{k+1} + D_k x_k`` with quadrature coefficients."""
+    n = len(durations) + 1
+    unit = [[mp.mpf(int(i == j)) for j in range(n + 2)] for i in range(n + 2)]
+    start = [reference_coefficients(0, T, b, coefficients)[0] for T in durations]
+    end = [reference_coefficients(T, T, b, coefficients)[1] for T in durations]
+    xi = [None] * n
+    xi[-1] = unit[n]
+    for k in range(n - 2, -1, -1):
+        a, be, g = start[k]
+        xi[k] = [a * unit[k][j] + be * unit[k + 1][j] + g * xi[k + 1][j] for j in range(n + 2)]
+    x = [None] * n
+    x[0] = unit[n + 1]
+    for k in range(n - 1):
+        A, B, G, D = end[k]
+        x[k + 1] = [
+            A * unit[k][j] + B * unit[k + 1][j] + G * xi[k + 1][j] + D * x[k][j]
+            for j in range(n + 2)
+        ]
+    return x

@@ -62,6 +62,15 @@ from dcm_gym.errors import InvalidArgumentError, OutOfRangeError
 __all__ = ["com_coefficient_bounds", "BOUND_MARGIN"]
 
 #: Safety margin added to every computed extreme (absolute; coefficients are in [0, 1]).
+#: The extremes are found on double-precision evaluations of the per-phase closed forms, and
+#: every consumer evaluates XC(tau) in double precision too: both are off the exact coefficients
+#: by a few ulps that grow with the number of factors in a row (measured up to 5e-16 for n = 9;
+#: exact mpmath coefficients at the box corners fall outside the unmargined bounds by ~1e-16).
+#: Without it, the bounds are sound only up to rounding, and a CoM waypoint of a real duration
+#: vector can lie (just) outside its hull. 1e-10 covers that for any n with room to spare and
+#: moves a hull point by 1e-10 of |P|, sub-nanometre. tests/test_hulls_bound_margin.py checks
+#: soundness with no tolerance (double XC(tau) on 2e4 samples, mpmath XC at the corners); it
+#: fails with BOUND_MARGIN = 0.
 BOUND_MARGIN = 1e-10
 _GRID_1D = 4097
 _GRID_2D = 513
