@@ -80,7 +80,7 @@ def test_readme_plain_sb3_recipe_gives_g_zero_on_toro(capsys):
     toro = scenarios.load("toro_hemisphere")
     assert planning.cost(info["V"], toro) == 0.0  # recomputed from the scenario
     assert info["g"] == 0.0 and info["g_start"] > 0.4
-    # The recipe's normalization matters: raw observations give the 0.417.
+    # The recipe's normalization matters: raw observations give g of about 0.4.
     model, venv = namespace["model"], namespace["venv"]
     raw_env = gym.make(ONE_STEP_ID, scenario="toro_hemisphere")
     raw_obs, _ = raw_env.reset(seed=0)
@@ -470,4 +470,6 @@ def test_readme_zoo_train_and_enjoy_commands(env_id, tmp_path):
         cwd=tmp_path,
     )  # fmt: skip
     rewards = [float(x) for x in re.findall(r"Episode Reward: (-?[\d.]+)", out)]
-    assert rewards and all(-7.0 <= r <= 0.0 for r in rewards)  # -g(V) of toro's 7 waypoints
+    steps = gym.spec(env_id).max_episode_steps
+    # A sum of -g(V) in [-7, 0] (toro's 7 waypoints) per step; -7.0 is g of the worst V.
+    assert rewards and all(-7.0 * steps <= r <= 0.0 for r in rewards)
