@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test lint bench clean
+.PHONY: demo test test-fast lint bench clean
 
 $(STAMP): pyproject.toml constraints.txt
 	$(PYTHON) -m venv $(VENV)
@@ -16,10 +16,14 @@ $(STAMP): pyproject.toml constraints.txt
 demo: $(STAMP)
 	$(BIN)/dcm-gym demo
 
-## Set up and run the checks: ruff and the pytest suite.
+## Set up and run the checks: ruff and the whole pytest suite, slow tests included (CI).
 test: $(STAMP)
 	$(BIN)/ruff check dcm_gym agents tests benchmarks
 	$(BIN)/ruff format --check dcm_gym agents tests benchmarks
+	$(BIN)/pytest -n 2 -q -m "slow or not slow"
+
+## The quick loop for development: the suite without the slow tests (plain `pytest` does this).
+test-fast: $(STAMP)
 	$(BIN)/pytest -n 2 -q
 
 bench: $(STAMP)
