@@ -139,14 +139,21 @@ class CostBreakdown:
 
 
 def _coefficient_vertices(lower: np.ndarray, upper: np.ndarray) -> list[np.ndarray]:
+    """``O_i^T`` (N, M_i), C-contiguous and read-only, per bound row (cached per bound set).
+
+    Kept transposed, one copy: the batch path forms points as ``P^T @ O_i^T``; ``O_i`` is the
+    view ``O_i^T.T``.
+    """
     from dcm_gym.hulls import bounded_simplex_vertices
 
     key = lower.tobytes() + b"|" + upper.tobytes()
     vertices = _VERTEX_CACHE.get(key)
     if vertices is None:
-        vertices = [bounded_simplex_vertices(lower[i], upper[i]) for i in range(lower.shape[0])]
-        for o in vertices:
+        vertices = []
+        for i in range(lower.shape[0]):
+            o = np.ascontiguousarray(bounded_simplex_vertices(lower[i], upper[i]).T)
             o.setflags(write=False)
+            vertices.append(o)
         if len(_VERTEX_CACHE) >= _VERTEX_CACHE_SIZE:
             _VERTEX_CACHE.pop(next(iter(_VERTEX_CACHE)))
         _VERTEX_CACHE[key] = vertices
@@ -317,16 +324,18 @@ class CostModel:
                     f"waypoints) has {total:,} Algorithm-1 hull points, above the point budget "
                     f"max_points = {int(budget):,}; pass CostModel(..., max_points={total}) (or "
                     "None) to enumerate them anyway (about "
-                    f"{total * (self.n + 2) * 8 * 2 / 2**30:.1f} GiB), or use "
+                    f"{total * (self.n + 2) * 8 / 2**30:.1f} GiB of vertices), or use "
                     'CostModel(scenario, points="vertices") for the exact extreme points of '
                     "each hull (the same g = 0 decisions wherever no lower reach limit cuts "
                     "into a hull, see the dcm_gym.planning.cost docstring)"
                 )
         self.feasibility = scenario_feasibility(scenario) if feasibility is None else feasibility
         self.robot = self.feasibility.robot
-        self.vertices = (
+        self._vertices_T = (
             _coefficient_vertices(self.lower, self.upper) if points != "vertices" else None
         )
+        # O_i (M_i, n + 2) of Algorithm 1 per waypoint, views of the cached O_i^T
+        self.vertices = None if self._vertices_T is None else [o.T for o in self._vertices_T]
         if self.vertices is not None:
             self._n_points = np.array([o.shape[0] for o in self.vertices], dtype=np.int64)
         # per stance with waypoints: (stance index, its waypoints)
@@ -347,8 +356,6 @@ class CostModel:
         )
         self._pruned = None
         if backend == "batch" and points == "algorithm1":
-            # O_i^T (N, M_i) contiguous: the points come as P^T @ O_i^T, (3, M_i)
-            self._vertices_T = [np.ascontiguousarray(o.T) for o in self.vertices]
             self._capacity = np.maximum(self.upper - self.lower, 0.0)
             self._slack = np.maximum(1.0 - self.lower.sum(axis=1), 0.0)
 
