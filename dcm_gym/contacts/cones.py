@@ -10,6 +10,8 @@ the total normal force of a combination ``A @ lam`` is ``sum(lam)``.
 
 from __future__ import annotations
 
+from collections import OrderedDict
+
 import numpy as np
 
 from dcm_gym._validation import as_float_array, positive_scalar
@@ -51,22 +53,59 @@ def friction_pyramid_faces(friction: float) -> np.ndarray:
     return np.array([[1.0, 0.0, -mu], [-1.0, 0.0, -mu], [0.0, 1.0, -mu], [0.0, -1.0, -mu]])
 
 
+_GENERATORS: OrderedDict[bytes, np.ndarray] = OrderedDict()
+_FACES: OrderedDict[bytes, tuple[np.ndarray, np.ndarray]] = OrderedDict()
+_CACHE_SIZE = 4096
+
+
+def _shape_key(contact: Contact) -> bytes:
+    """Key of what the contact-frame cone depends on: friction and rectangle half extents."""
+    he = contact.half_extents
+    values = [contact.friction] + ([] if he is None else [float(he[0]), float(he[1])])
+    return np.array(values, dtype=float).tobytes()
+
+
+def _remember(cache: OrderedDict, key: bytes, value):
+    cache[key] = value
+    if len(cache) > _CACHE_SIZE:
+        cache.popitem(last=False)
+    return value
+
+
+def _local_generators(friction: float, corners: np.ndarray) -> np.ndarray:
+    mu = positive_scalar("friction", friction)
+    # pyramid edges (±mu, ±mu, 1), the same order as friction_pyramid_generators
+    ex = np.array([mu, -mu, -mu, mu])
+    ey = np.array([mu, mu, -mu, -mu])
+    count = corners.shape[0]
+    fx, fy = np.tile(ex, count), np.tile(ey, count)
+    fz = np.ones(4 * count)
+    cx, cy, cz = (np.repeat(corners[:, i], 4) for i in range(3))
+    # corner x edge, written out (np.cross on (4C, 3) arrays is mostly axis bookkeeping)
+    return np.vstack([fx, fy, fz, cy * fz - cz * fy, cz * fx - cx * fz, cx * fy - cy * fx])
+
+
 def contact_wrench_generators(contact: Contact) -> np.ndarray:
     """Generators of the contact wrench cone in the contact frame at p_c.
+
+    They depend only on the contact's friction and shape, so they are built once per shape
+    (cached by friction and half extents) and moved to the world frame with a wrench transform
+    by the callers (:func:`~dcm_gym.contacts.qp.stance_generators`).
 
     Args:
         contact: the contact.
 
     Returns:
         (6, 16) for a rectangle (4 corners x 4 pyramid edges, corner-major) or (6, 4) for a point
-        contact (zero torque); each column has unit normal force.
+        contact (zero torque); each column has unit normal force. Read-only (shared).
     """
-    edges = friction_pyramid_generators(contact.friction)  # (4, 3)
-    corners = contact.local_corners  # (C, 3)
-    forces = np.tile(edges, (corners.shape[0], 1))  # (4C, 3)
-    arms = np.repeat(corners, edges.shape[0], axis=0)  # (4C, 3)
-    torques = np.cross(arms, forces)
-    return np.vstack([forces.T, torques.T])
+    key = _shape_key(contact)
+    gens = _GENERATORS.get(key)
+    if gens is None:
+        gens = _local_generators(contact.friction, np.asarray(contact.local_corners, dtype=float))
+        gens.setflags(write=False)
+        _remember(_GENERATORS, key, gens)
+    return gens
 
 
 def rectangle_wrench_cone_faces(half_extents, friction: float) -> np.ndarray:
@@ -120,6 +159,16 @@ def contact_wrench_faces(contact: Contact) -> tuple[np.ndarray, np.ndarray]:
         4 pyramid faces and ``tau = 0`` as 3 equalities, a rectangle the 16 rows of
         :func:`rectangle_wrench_cone_faces` and no equality.
     """
+    key = _shape_key(contact)
+    cached = _FACES.get(key)
+    if cached is not None:
+        return cached[0].copy(), cached[1].copy()
+    faces = _contact_wrench_faces(contact)
+    _remember(_FACES, key, faces)
+    return faces[0].copy(), faces[1].copy()
+
+
+def _contact_wrench_faces(contact: Contact) -> tuple[np.ndarray, np.ndarray]:
     if contact.is_point:
         h = np.zeros((4, 6))
         h[:, :3] = friction_pyramid_faces(contact.friction)

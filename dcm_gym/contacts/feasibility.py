@@ -29,7 +29,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from dcm_gym._validation import as_float_array, as_point, positive_scalar
-from dcm_gym.contacts.cones import contact_wrench_generators
 from dcm_gym.contacts.contact import Stance
 from dcm_gym.contacts.polytope import PolytopeTooLargeError, WrenchPolytope
 from dcm_gym.contacts.qp import StanceQP
@@ -187,14 +186,9 @@ class WrenchFeasibility:
         xa = as_point("x", x)
         stance = _check_stance(stance)
         wa = as_float_array("wrench", wrench, (6,))
-        sol = self.qp(stance).solve(xa, wa)
-        wrenches = np.zeros((len(stance), 6))
-        start = 0
-        for k, contact in enumerate(stance):
-            gen = contact_wrench_generators(contact)
-            count = gen.shape[1]
-            wrenches[k] = gen @ sol.coefficients[start : start + count]
-            start += count
+        qp = self.qp(stance)
+        sol = qp.solve(xa, wa)
+        wrenches = (qp.contact_map @ sol.coefficients).reshape(len(stance), 6)
         norm = self._residual_norm(sol.residual)
         return WrenchDistribution(
             wrenches=wrenches,

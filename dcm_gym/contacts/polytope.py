@@ -23,11 +23,12 @@ m g.
 from __future__ import annotations
 
 import numpy as np
+import piqp
 from scipy.spatial import ConvexHull, QhullError
 
 from dcm_gym._validation import as_float_array
 from dcm_gym.contacts.contact import Stance
-from dcm_gym.contacts.qp import stance_generators
+from dcm_gym.contacts.qp import effective_normal_force_bounds, stance_generators
 from dcm_gym.errors import ShapeError, SolverError
 
 __all__ = [
@@ -80,11 +81,64 @@ def _unique_rows(rows: np.ndarray, decimals: int = 9) -> np.ndarray:
     return rows[np.sort(idx)]
 
 
+def _pointing_direction(gens: np.ndarray) -> np.ndarray | None:
+    """A unit c with ``gens @ c >= 1e-3`` for all (unit) generators, or None (cone not pointed).
+
+    Tries the generators' mean direction, then the max-margin direction
+    ``argmin ||c||^2 s.t. gens @ c >= 1`` (a small piqp QP).
+    """
+    c = gens.sum(axis=0)
+    norm = float(np.linalg.norm(c))
+    if norm > 0.0:
+        c = c / norm
+        if float(np.min(gens @ c)) >= 0.05:
+            return c
+    dim = gens.shape[1]
+    solver = piqp.DenseSolver()
+    solver.settings.verbose = False
+    solver.settings.max_iter = 100
+    solver.setup(
+        np.asfortranarray(np.eye(dim)),
+        np.zeros(dim),
+        G=np.asfortranarray(-gens),
+        h_u=-np.ones(gens.shape[0]),
+    )
+    if solver.solve() != piqp.PIQP_SOLVED:
+        return None
+    c = np.asarray(solver.result.x, dtype=float)
+    norm = float(np.linalg.norm(c))
+    if norm <= 0.0:
+        return None
+    c = c / norm
+    return c if float(np.min(gens @ c)) >= 1e-3 else None
+
+
+def _pointed_cone_facets(gens: np.ndarray, c: np.ndarray) -> np.ndarray:
+    """Facet normals of the full-dimensional pointed cone spanned by unit generators.
+
+    The cone's cross-section ``{w : c . w = 1}`` is the polytope spanned by the generators
+    scaled onto that plane; its facets ``a . y + off <= 0`` (in an orthonormal basis B of the
+    plane's directions) are the cone's facets ``(B a + off c) . w <= 0``. One convex hull in
+    dimension D - 1 instead of the hull of the origin and the generators in dimension D (whose
+    facets away from the origin are wasted work): 3-10x faster in the 6-D wrench space.
+    """
+    dim = gens.shape[1]
+    q, _ = np.linalg.qr(np.column_stack([c, np.eye(dim)]))
+    basis = q[:, 1:dim]  # orthonormal, orthogonal to c
+    points = (gens @ basis) / (gens @ c)[:, None]
+    eq = _hull(points).equations
+    normals = eq[:, :-1] @ basis.T + eq[:, -1:] * c[None, :]
+    normals /= np.linalg.norm(normals, axis=1, keepdims=True)
+    return _unique_rows(normals)
+
+
 def cone_halfspaces(generators) -> tuple[np.ndarray, np.ndarray]:
     """Halfspace form of the cone spanned by generators: ``{w : A w <= 0, C w = 0}``.
 
     Works for cones of any dimension (lower-dimensional ones get equality rows) and for cones
-    that contain lines (their lineality needs no row).
+    that contain lines (their lineality needs no row). A full-dimensional pointed cone (the
+    usual stance) takes one hull of its cross-section (:func:`_pointed_cone_facets`), any other
+    the hull of the origin and the generators in their span.
 
     Args:
         generators: (m, D) array, one generator per row (zero rows are ignored).
@@ -102,6 +156,10 @@ def cone_halfspaces(generators) -> tuple[np.ndarray, np.ndarray]:
     rank = basis.shape[1]
     if rank == 0:
         return np.zeros((0, dim)), complement
+    if rank == dim and dim >= 3 and gens.shape[0] > dim:
+        c = _pointing_direction(gens)
+        if c is not None:
+            return _pointed_cone_facets(gens, c), complement
     proj = gens @ basis
     if rank == 1:
         h = proj[:, 0]
@@ -138,8 +196,16 @@ def extreme_points(points) -> np.ndarray:
 
 
 def _slice(rows: np.ndarray, budget: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Rows ``[a_w, a_s]`` of the lifted cone at ``s = budget``: unit-norm ``(A, b)``."""
-    a_w, a_s = rows[:, :6], rows[:, 6:]
+    """Rows ``[a_w, a_s]`` of the lifted cone at ``s = budget``: unit-norm ``(A, b)``.
+
+    A budget coefficient ``a_s,k`` is ``<= 0`` and exactly 0 when the facet contains the
+    unused-budget ray ``(0, e_k)``; the hull returns such zeros with rounding errors (1e-17),
+    which the budget would multiply into facet shifts (at 1e17 times the weight, of the order
+    of m g). Coefficients within ``_ORIGIN_TOL`` of 0 are therefore set to 0 (the facet is one
+    of the unbounded cone's and does not move with the budget).
+    """
+    a_w, a_s = rows[:, :6], rows[:, 6:].copy()
+    a_s[np.abs(a_s) <= _ORIGIN_TOL] = 0.0
     nrm = np.linalg.norm(a_w, axis=1)
     keep = nrm > 1e-9  # rows on the budget alone (s_k >= 0) hold for every w
     return a_w[keep] / nrm[keep, None], -(a_s[keep] @ budget) / nrm[keep]
@@ -184,7 +250,7 @@ class WrenchPolytope:
         forces, torques, owner = stance_generators(stance)
         torques = (torques - np.cross(self.reference, forces.T).T) / self.torque_scale
         columns = np.vstack([forces, torques]).T  # (n, 6) normalized wrench per unit lam_n
-        fmax = np.array([c.max_normal_force for c in stance]) / self.weight
+        fmax = effective_normal_force_bounds(stance, self.weight)
         bounded = np.flatnonzero(np.isfinite(fmax))
         if bounded.size > max_bounded_contacts:
             raise PolytopeTooLargeError(

@@ -15,6 +15,7 @@ torque length scale), so the objective's weight ``Q_w`` of (34) is
 
 from __future__ import annotations
 
+from collections import OrderedDict
 from dataclasses import dataclass
 
 import numpy as np
@@ -24,28 +25,85 @@ from dcm_gym.contacts.cones import contact_wrench_generators
 from dcm_gym.contacts.contact import Stance
 from dcm_gym.errors import SolverError
 
-__all__ = ["StanceQP", "QPSolution", "stance_generators"]
+__all__ = [
+    "StanceQP",
+    "QPSolution",
+    "stance_generators",
+    "effective_normal_force_bounds",
+    "FORCE_BOUND_CAP",
+]
+
+#: Normal-force bounds above this multiple of the robot weight m g are treated as unbounded
+#: (see :func:`effective_normal_force_bounds`).
+FORCE_BOUND_CAP = 1e6
+
+
+def effective_normal_force_bounds(stance: Stance, weight: float) -> np.ndarray:
+    """Each contact's normal-force bound divided by the weight m g, inf where it cannot bind.
+
+    A bound above ``FORCE_BOUND_CAP * m g`` (a million body weights) is treated as unbounded.
+
+    Why such a bound cannot bind: the CoM wrenches the checks ask for are the gravity
+    compensation wrench (rest VRPs (36)) and ``[m (q - v_i) / b^2 - m g; 0]`` of (37), whose
+    force is at most ``(1 + D / delta_z) m g`` when the waypoints V spread over D metres
+    (``b^2 = delta_z / g``, and every hull point q is a convex combination of V's rows). A
+    contact realizes a force F with a normal force of about ``F / mu``, so for V within
+    D = 100 m, ``delta_z >= 0.1`` m (the robot's range) and ``mu >= 0.01`` the need stays below
+    about 1e5 m g, a tenth of the cap. Why the cap is needed: the bounds enter piqp's QP (34) and
+    the wrench polytope as ``f_max / (m g)``; at 1e20 N on a 76 kg robot (1.3e17) piqp stops at
+    its iteration limit, and the polytope's budget rows multiplied rounding errors of 1e-17 into
+    facet shifts of the order of m g (g(V_ini) of toro_hemisphere went from 0.46 to 4.46).
+
+    Returns:
+        (K,) normalized bounds ``f_max,k / (m g)``, inf for unbounded contacts.
+    """
+    fmax = np.array([c.max_normal_force for c in stance], dtype=float) / float(weight)
+    fmax[fmax > FORCE_BOUND_CAP] = np.inf
+    return fmax
+
+
+def _skew(v: np.ndarray) -> np.ndarray:
+    return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
+
+
+_STANCE_GENERATORS: OrderedDict[bytes, tuple[np.ndarray, np.ndarray, np.ndarray]] = OrderedDict()
+_STANCE_CACHE_SIZE = 1024
 
 
 def stance_generators(stance: Stance) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """World-frame generators of a stance's wrenches about the world origin.
 
+    Each contact's cone generators are built once in its contact frame
+    (:func:`~dcm_gym.contacts.cones.contact_wrench_generators`) and moved with the wrench
+    transform ``[[R, 0], [skew(p) R, R]]``; the result is cached per stance content.
+
     Returns:
         ``(forces, torques, owner)``: forces (3, n) and torques about the origin (3, n) of each
         generator, in world axes (unit normal force each), and ``owner`` (n,) the index of the
         contact each generator belongs to. About a point x the torques are
-        ``torques - x x forces``.
+        ``torques - x x forces``. Read-only (shared).
     """
+    key = stance.key
+    cached = _STANCE_GENERATORS.get(key)
+    if cached is not None:
+        _STANCE_GENERATORS.move_to_end(key)
+        return cached
     forces, torques, owner = [], [], []
     for k, contact in enumerate(stance):
         gen = contact_wrench_generators(contact)
         rot = contact.rotation
         f = rot @ gen[:3]
-        t = rot @ gen[3:] + np.cross(contact.position, f.T).T
+        t = rot @ gen[3:] + _skew(contact.position) @ f
         forces.append(f)
         torques.append(t)
         owner.append(np.full(gen.shape[1], k))
-    return np.hstack(forces), np.hstack(torques), np.concatenate(owner)
+    result = (np.hstack(forces), np.hstack(torques), np.concatenate(owner))
+    for array in result:
+        array.setflags(write=False)
+    _STANCE_GENERATORS[key] = result
+    if len(_STANCE_GENERATORS) > _STANCE_CACHE_SIZE:
+        _STANCE_GENERATORS.popitem(last=False)
+    return result
 
 
 @dataclass(frozen=True)
@@ -99,7 +157,8 @@ class StanceQP:
         self.owner = owner
         self.n = forces.shape[1]
         self._row_scale = np.array([1.0, 1.0, 1.0] + [1.0 / self.torque_scale] * 3)
-        fmax = np.array([c.max_normal_force for c in stance])
+        self._contact_map = None
+        fmax = effective_normal_force_bounds(stance, self.weight)
         finite = np.flatnonzero(np.isfinite(fmax))
         solver = piqp.DenseSolver()
         solver.settings.verbose = False
@@ -114,7 +173,7 @@ class StanceQP:
             g = np.zeros((finite.size, self.n))
             for row, k in enumerate(finite):
                 g[row, owner == k] = 1.0
-            h_u = fmax[finite] / self.weight
+            h_u = fmax[finite]
             solver.setup(p0, c0, G=np.asfortranarray(g), h_u=h_u, x_l=x_l, x_u=x_u)
         else:
             solver.setup(p0, c0, x_l=x_l, x_u=x_u)
@@ -122,8 +181,26 @@ class StanceQP:
 
     def matrix(self, x: np.ndarray) -> np.ndarray:
         """Normalized ``M(x) = G_sigma(x) A`` (6, n): generator wrenches about x."""
-        torques = self._torques - np.cross(x, self._forces.T).T
-        return np.vstack([self._forces, torques]) * self._row_scale[:, None]
+        m = np.empty((6, self.n))
+        m[:3] = self._forces
+        m[3:] = (self._torques - _skew(np.asarray(x, dtype=float)) @ self._forces) / (
+            self.torque_scale
+        )
+        return m
+
+    @property
+    def contact_map(self) -> np.ndarray:
+        """(6K, n) map from coefficients to the stacked contact wrenches (contact frames)."""
+        if self._contact_map is None:
+            cmap = np.zeros((6 * len(self.stance), self.n))
+            start = 0
+            for k, contact in enumerate(self.stance):
+                gen = contact_wrench_generators(contact)
+                cmap[6 * k : 6 * k + 6, start : start + gen.shape[1]] = gen
+                start += gen.shape[1]
+            cmap.setflags(write=False)
+            self._contact_map = cmap
+        return self._contact_map
 
     def solve(self, x: np.ndarray, wrench: np.ndarray) -> QPSolution:
         """Solve QP (34) for CoM ``x`` (3,) and desired CoM wrench ``wrench`` (6,) in N, N m.
@@ -134,7 +211,7 @@ class StanceQP:
         m = self.matrix(x)
         target = wrench * self._row_scale / self.weight
         p = m.T @ m
-        p[np.diag_indices_from(p)] += self.regularization
+        p.flat[:: self.n + 1] += self.regularization
         c = -(m.T @ target)
         self._solver.update(P=np.asfortranarray(p), c=c)
         status = self._solver.solve()

@@ -19,7 +19,8 @@ Weights (diagonal, on dimensionless quantities; see :class:`RestWeights`):
 - ``Q_sigma`` weighs what the paper says the term is for: tangential forces (``tangential = 1``)
   and contact torques (``torque = 1``, which centres each contact's centre of pressure); the
   normal forces, which must carry the weight anyway, get a small weight (``normal = 1e-3``)
-  that only keeps ``Q_sigma`` positive definite.
+  that keeps ``Q_sigma`` positive definite and, among the distributions without tangential
+  force or torque, shares the weight evenly (two flat feet: the CoM above their midpoint).
 - ``Q_z`` (``height = 1``): a 10 cm height error costs as much as a 10 % of weight tangential
   force. ``dz`` is measured from the stance's mean foot height (from all contacts when the
   stance has no foot), which equals the paper's ``x_z - dz`` on flat ground at z = 0 and keeps
@@ -31,22 +32,30 @@ Weights (diagonal, on dimensionless quantities; see :class:`RestWeights`):
   the reach. It vanishes for every stance where the three paper terms already place v_i
   within reach (all shipped scenarios), so it changes nothing there.
 
-The problem is solved per stance with ``scipy.optimize.minimize(method="Nelder-Mead")``, the
-counterpart of Matlab's fminsearch that the paper used (0.43 s for its four stances), started at
-the stance's mean foot position raised by dz.
+The distribution ``w_sigma(x)`` in (36) is the unique minimizer of the first two terms
+themselves, QP (34') of :mod:`dcm_gym.planning.rest_problem` (QP (34) with ``Q_w = Q_d`` and the
+strictly convex regularization ``Q_sigma``). QP (34) alone is not strictly convex: with its
+regularization of 1e-9 the force term depended on which of many optimal distributions piqp
+returned, so a bound that never binds moved the rest VRPs by centimetres (1e6 N on a TORO
+foot: 3.9 cm). With (34') the distribution is unique and (36) is one smooth problem in the CoM
+and the distribution, solved per stance by a few Gauss-Newton steps, each one piqp QP (about 5
+QPs per stance instead of the 100-200 objective evaluations, each a QP, of the Nelder-Mead
+search used before, the counterpart of Matlab's fminsearch that the paper used: 0.43 s for its
+four stances). The search starts at the stance's mean foot position raised by dz.
 """
 
 from __future__ import annotations
 
 import time
 import weakref
+from collections import OrderedDict
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import minimize
 
 from dcm_gym.errors import InvalidArgumentError
 from dcm_gym.planning._checks import validate_scenario
+from dcm_gym.planning.rest_problem import RestProblem
 
 __all__ = [
     "RestWeights",
@@ -107,7 +116,7 @@ class RestVrps:
         objective: value of eq. (36) (plus the reach term) at each v_i, (n_stances,).
         feasible: whether each v_i is a feasible rest CoM (kinematic and dynamic FEASIBLE
             with the gravity compensation wrench), bool (n_stances,).
-        evaluations: objective evaluations per stance, int (n_stances,).
+        evaluations: piqp QPs solved per stance, int (n_stances,).
         seconds: wall-clock time of the whole solve, s (paper: 0.43 s with fminsearch).
     """
 
@@ -132,8 +141,29 @@ def _start_point(stance, delta_z: float) -> np.ndarray:
     return start
 
 
+_PROBLEMS: OrderedDict[tuple, RestProblem] = OrderedDict()
+_PROBLEMS_SIZE = 64
+
+
+def _problem(stance, robot, weights: RestWeights) -> RestProblem:
+    """A RestProblem for (stance, robot, weights), cached for :func:`rest_objective`."""
+    key = (stance.key, robot.mass, robot.delta_z, robot.gravity, repr(robot.reach), weights)
+    problem = _PROBLEMS.get(key)
+    if problem is None:
+        problem = RestProblem(stance, robot, weights, _reference_height(stance, robot.delta_z))
+        _PROBLEMS[key] = problem
+        if len(_PROBLEMS) > _PROBLEMS_SIZE:
+            _PROBLEMS.popitem(last=False)
+    else:
+        _PROBLEMS.move_to_end(key)
+    return problem
+
+
 def rest_objective(x, stance, feasibility, weights: RestWeights | None = None) -> float:
     """Objective of eq. (36) (plus the reach term) at a CoM candidate x.
+
+    The contact wrenches are the unique distribution (34') at x (see the module docstring), so
+    this is ``min_w`` of the objective at x.
 
     Args:
         x: CoM candidate (3,), world frame, m.
@@ -144,34 +174,12 @@ def rest_objective(x, stance, feasibility, weights: RestWeights | None = None) -
     Returns:
         The objective value (dimensionless, >= 0).
     """
+    from dcm_gym._validation import as_point
+
     weights = RestWeights() if weights is None else weights
-    robot = feasibility.robot
-    x = np.asarray(x, dtype=np.float64)
-    weight = robot.weight
-    scale_t = weight * weights.torque_length
-    dist = feasibility.distribute(x, stance, robot.weight_wrench)
-    residual = dist.residual
-    value = weights.residual * (
-        float(residual[:3] @ residual[:3]) / weight**2
-        + float(residual[3:] @ residual[3:]) / scale_t**2
-    )
-    w = dist.wrenches
-    value += weights.tangential * float(np.sum(w[:, :2] ** 2)) / weight**2
-    value += weights.normal * float(np.sum(w[:, 2] ** 2)) / weight**2
-    value += weights.torque * float(np.sum(w[:, 3:] ** 2)) / scale_t**2
-    z_ref = _reference_height(stance, robot.delta_z)
-    value += weights.height * ((x[2] - z_ref) / weights.height_length) ** 2
-    if weights.reach > 0:
-        reach = robot.reach
-        excess = 0.0
-        for contact in stance.contacts:
-            low, high = reach[contact.kind]
-            d = float(np.linalg.norm(x - contact.position))
-            low_m = low + weights.reach_margin
-            high_m = high - weights.reach_margin
-            excess += max(0.0, low_m - d) ** 2 + max(0.0, d - high_m) ** 2
-        value += weights.reach * excess / weights.height_length**2
-    return value
+    xa = as_point("x", x)
+    problem = _problem(stance, feasibility.robot, weights)
+    return problem.objective(xa, problem.distribution(xa))
 
 
 _FEASIBILITY: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
@@ -195,15 +203,15 @@ def solve_rest_vrps(
     weights: RestWeights | None = None,
     *,
     feasibility=None,
-    max_evaluations: int = 600,
+    max_evaluations: int = 60,
 ) -> RestVrps:
-    """Solve eq. (36) for every stance of a scenario with Nelder-Mead.
+    """Solve eq. (36) for every stance of a scenario (Gauss-Newton, one QP per step).
 
     Args:
         scenario: a :class:`~dcm_gym.scenarios.Scenario` (``.stances``, ``.robot``).
         weights: term weights; default :class:`RestWeights`.
         feasibility: a ``WrenchFeasibility``; default one cached per scenario.
-        max_evaluations: objective evaluations allowed per stance.
+        max_evaluations: Gauss-Newton steps (one piqp QP each) allowed per stance.
 
     Returns:
         The rest VRPs, their objective values, feasibility flags and the solve time.
@@ -211,8 +219,9 @@ def solve_rest_vrps(
     weights = RestWeights() if weights is None else weights
     if not isinstance(weights, RestWeights):
         raise InvalidArgumentError(f"weights: expected RestWeights, got {type(weights).__name__}")
-    if isinstance(max_evaluations, bool) or int(max_evaluations) < 10:
-        raise InvalidArgumentError(f"max_evaluations: must be >= 10, got {max_evaluations}")
+    if isinstance(max_evaluations, bool) or int(max_evaluations) < 1:
+        raise InvalidArgumentError(f"max_evaluations: must be >= 1, got {max_evaluations}")
+    max_evaluations = int(max_evaluations)
     feasibility = scenario_feasibility(scenario) if feasibility is None else feasibility
     robot = feasibility.robot
     start_time = time.perf_counter()
@@ -222,26 +231,30 @@ def solve_rest_vrps(
     evaluations = np.zeros(count, dtype=np.int64)
     feasible = np.zeros(count, dtype=bool)
     for k, stance in enumerate(scenario.stances):
-        x0 = _start_point(stance, robot.delta_z)
-        simplex = np.vstack([x0, x0 + 0.05 * np.eye(3)])
-        result = minimize(
-            rest_objective,
-            x0,
-            args=(stance, feasibility, weights),
-            method="Nelder-Mead",
-            options={
-                "initial_simplex": simplex,
-                "xatol": 1e-4,
-                "fatol": 1e-7,
-                "maxfev": int(max_evaluations),
-            },
-        )
-        vrps[k] = result.x
-        objective[k] = float(result.fun)
-        evaluations[k] = int(result.nfev)
-        feasible[k] = feasibility.feasible(result.x, stance, robot.weight_wrench)
+        problem = RestProblem(stance, robot, weights, _reference_height(stance, robot.delta_z))
+        x, w = problem.solve(_start_point(stance, robot.delta_z), max_iterations=max_evaluations)
+        vrps[k] = x
+        objective[k] = problem.objective(x, w)
+        evaluations[k] = problem.solves
+        feasible[k] = _feasible(x, w, problem, stance, feasibility)
     seconds = time.perf_counter() - start_time
     return RestVrps(vrps, objective, feasible, evaluations, seconds)
+
+
+def _feasible(x, w, problem: RestProblem, stance, feasibility) -> bool:
+    """FEASIBLE(x, sigma, w_d) for the rest VRP x, with w the distribution (34') found there.
+
+    w satisfies the contact constraints, so its residual bounds QP (34)'s from above: within
+    the tolerance it settles the answer without a QP (34) solve; otherwise piqp decides.
+    """
+    if not feasibility.kinematically_feasible(x, stance):
+        return False
+    weight = feasibility.robot.weight
+    residual = problem.residual(x, w) * weight
+    residual[3:] *= problem.length / feasibility.torque_scale
+    if float(np.linalg.norm(residual)) <= 0.5 * feasibility.absolute_tolerance:
+        return True
+    return feasibility.feasible(x, stance, feasibility.robot.weight_wrench)
 
 
 def rest_vrps(scenario, weights: RestWeights | None = None) -> np.ndarray:
