@@ -138,6 +138,17 @@ def test_missing_train_extra_is_a_clear_error(monkeypatch):
                 policy_module.load_policy(SHIPPED)
 
 
+def test_training_entry_points_name_the_train_extra(monkeypatch, tmp_path):
+    from dcm_gym.training.imitation import pretrain_policy
+    from dcm_gym.training.train import train
+
+    monkeypatch.setitem(sys.modules, "torch", None)
+    with pytest.raises(MissingDependencyError, match=r'pip install "dcm_gym\[train\]"'):
+        train("ppo", ROOT / "configs" / "ppo.yml", timesteps=8, out=tmp_path)
+    with pytest.raises(MissingDependencyError, match=r"pretrain_policy.*dcm_gym\[train\]"):
+        pretrain_policy(None, {})
+
+
 def test_missing_train_extra_via_import_hook(monkeypatch):
     import builtins
 
@@ -424,14 +435,18 @@ def test_async_vector_env_workers_use_one_blas_thread(two_threads_per_pool):
         envs.close()
 
 
-def test_worker_limit_is_not_applied_in_the_main_process():
-    from threadpoolctl import threadpool_info
+def test_worker_limit_is_not_applied_in_the_main_process(monkeypatch):
+    import threadpoolctl
 
-    before = [(info["filepath"], info["num_threads"]) for info in threadpool_info()]
+    from dcm_gym.envs import limit_worker_threads
+
+    calls = []
+    monkeypatch.setattr(threadpoolctl, "threadpool_limits", lambda **kw: calls.append(kw))
     env = gym.make(ENV_ID, scenario="toro_hemisphere")
     env.reset(seed=0)
     pickle.loads(pickle.dumps(env))
-    assert [(info["filepath"], info["num_threads"]) for info in threadpool_info()] == before
+    assert calls == []  # the user's own process keeps its thread settings
+    assert limit_worker_threads(force=True) and calls == [{"limits": 1}]
 
 
 # ----------------------------------------------------------------------------- rl-zoo3

@@ -14,6 +14,8 @@ from __future__ import annotations
 import multiprocessing
 import os
 
+from dcm_gym.errors import InvalidArgumentError
+
 __all__ = ["WORKER_THREADS_VARIABLE", "in_worker_process", "limit_worker_threads"]
 
 #: Environment variable overriding the per-worker thread count ("0" leaves workers alone).
@@ -42,7 +44,14 @@ def limit_worker_threads(limit: int | None = None, *, force: bool = False) -> bo
     if not force and not in_worker_process():
         return False
     if limit is None:
-        limit = int(os.environ.get(WORKER_THREADS_VARIABLE, "1") or 1)
+        text = os.environ.get(WORKER_THREADS_VARIABLE, "").strip() or "1"
+        try:
+            limit = int(text)
+        except ValueError:
+            raise InvalidArgumentError(
+                f"{WORKER_THREADS_VARIABLE}: expected an integer >= 0 (threads per worker, 0 for "
+                f"no limit), got {text!r}"
+            ) from None
     if limit <= 0:
         return False
     from threadpoolctl import threadpool_limits

@@ -298,6 +298,9 @@ def pretrain_policy(
         InvalidArgumentError: bad schedule, an algorithm other than SAC/PPO, or demonstrations
             whose shapes do not match the model's spaces.
     """
+    from dcm_gym.training.policy import require_train_extra
+
+    require_train_extra("dcm_gym.training.imitation.pretrain_policy")
     import torch
     from tqdm.auto import tqdm
 

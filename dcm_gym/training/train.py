@@ -107,6 +107,9 @@ def train(
         InvalidArgumentError: unknown algo, non-positive timesteps or n_envs.
         ConfigError: malformed config or experiment file.
     """
+    from dcm_gym.training.policy import require_train_extra
+
+    require_train_extra("dcm_gym.training.train")  # a clear error naming the train extra
     from stable_baselines3 import PPO, SAC
     from stable_baselines3.common.callbacks import CheckpointCallback, EvalCallback
     from stable_baselines3.common.env_util import make_vec_env
