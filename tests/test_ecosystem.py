@@ -57,7 +57,7 @@ def test_one_step_id_has_the_shipped_policys_env_settings():
 def test_zoo_config_of_the_one_step_id_is_the_shipped_runs_hyperparameters():
     record = _shipped_record()
     shipped = record["hyperparams"][record["env_id"]]
-    zoo = yaml.safe_load((ROOT / "configs" / "ppo.yml").read_text())[ONE_STEP_ID]
+    zoo = yaml.safe_load((ROOT / "configs" / "ppo_one_step.yml").read_text())[ONE_STEP_ID]
     for key in ("n_timesteps",):  # the budget is the zoo's own
         shipped.pop(key), zoo.pop(key)
     assert zoo == shipped
@@ -472,8 +472,9 @@ def test_readme_zoo_train_and_enjoy_commands(env_id, tmp_path):
     logs = tmp_path / "logs"
     kwargs = ["--env-kwargs", "scenario:'toro_hemisphere'"]
     common = ["--algo", "ppo", "--env", env_id, "--gym-packages", "dcm_gym"]
+    config = "ppo_one_step.yml" if env_id == ONE_STEP_ID else "ppo.yml"
     _zoo(
-        "rl_zoo3.train", *common, "-conf", str(ROOT / "configs" / "ppo.yml"),
+        "rl_zoo3.train", *common, "-conf", str(ROOT / "configs" / config),
         "-f", str(logs), "-n", "512", "--eval-freq", "-1", *kwargs, cwd=tmp_path,
     )  # fmt: skip
     folder = logs / "ppo" / f"{env_id.replace('/', '-')}_1"
