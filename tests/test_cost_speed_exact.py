@@ -45,17 +45,17 @@ class _Outcomes:
 
     def __init__(self, monkeypatch):
         self.counts = {"all pass": 0, "all fail": 0, "per point": 0}
-        original = CostModel._settle_stance
+        original = CostModel._prune
 
-        def settle(model, *args):
-            for item in original(model, *args):
-                key = (
-                    "per point" if item[3] is not None else ("all pass" if item[6] else "all fail")
-                )
-                self.counts[key] += 1
-                yield item
+        def prune(model, Ps):
+            pruned = original(model, Ps)
+            status = pruned["status"]
+            self.counts["all pass"] += int(np.sum(status == 1))
+            self.counts["all fail"] += int(np.sum(status == 0))
+            self.counts["per point"] += int(np.sum(status == -1))
+            return pruned
 
-        monkeypatch.setattr(CostModel, "_settle_stance", settle)
+        monkeypatch.setattr(CostModel, "_prune", prune)
 
 
 @pytest.mark.parametrize("name", SHIPPED + [f"random-{s}" for s in range(8)])

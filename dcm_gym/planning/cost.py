@@ -540,33 +540,179 @@ class CostModel:
         )
 
     # ------------------------------------------------------------------ pruned batch path
+    def _row_table(self) -> dict:
+        """Rows of every waypoint with a polytope, stacked in waypoint order (built on demand).
+
+        Rebuilt when the set of stances with a polytope changes (``_fused`` entries set to
+        None fall back to piqp per point).
+        """
+        key = tuple(d is None for d in self._fused)
+        if self._pruned is not None and self._pruned["key"] == key:
+            return self._pruned
+        parts = {"F": [], "T": [], "off": [], "row_wp": [], "pos": [], "low": [], "high": []}
+        parts["pair_wp"], parts["pair_contact"] = [], []
+        waypoints_with_rows, row_starts, waypoints_fused, pair_starts = [], [], [], []
+        data_of = {}
+        rows_so_far = pairs_so_far = 0
+        for (_s, waypoints), data in zip(self._stance_groups, self._fused, strict=True):
+            if data is None:
+                continue
+            R = data["force_rows"].shape[0]
+            contacts = data["positions"].shape[0]
+            for i in waypoints:
+                data_of[int(i)] = data
+                waypoints_fused.append(int(i))
+                pair_starts.append(pairs_so_far)
+                parts["pair_wp"].append(np.full(contacts, i))
+                parts["pair_contact"].append(np.arange(contacts))
+                parts["pos"].append(data["positions"])
+                parts["low"].append(data["low_sq"])
+                parts["high"].append(data["high_sq"])
+                pairs_so_far += contacts
+                if R == 0:
+                    continue
+                waypoints_with_rows.append(int(i))
+                row_starts.append(rows_so_far)
+                parts["F"].append(data["force_rows"])
+                parts["T"].append(data["torque_rows"])
+                parts["off"].append(data["offsets"])
+                parts["row_wp"].append(np.full(R, i))
+                rows_so_far += R
+        cat = {k: (np.concatenate(v) if v else None) for k, v in parts.items()}
+        T = cat["T"] if cat["T"] is not None else np.zeros((0, 3))
+        row_wp = cat["row_wp"] if cat["row_wp"] is not None else np.zeros(0, dtype=np.int64)
+        table = {
+            "key": key,
+            "F": cat["F"] if cat["F"] is not None else np.zeros((0, 3)),
+            "T": T,
+            "tz": np.stack([-T[:, 1], T[:, 0], np.zeros(T.shape[0])], axis=1),
+            "off": cat["off"] if cat["off"] is not None else np.zeros(0),
+            "row_wp": row_wp,
+            "row_lower": self.lower[row_wp],
+            "row_capacity": self._capacity[row_wp],
+            "row_slack": self._slack[row_wp],
+            "row_starts": np.array(row_starts, dtype=np.int64),
+            "waypoints_with_rows": np.array(waypoints_with_rows, dtype=np.int64),
+            "waypoints": np.array(waypoints_fused, dtype=np.int64),
+            "pair_starts": np.array(pair_starts, dtype=np.int64),
+            "pair_wp": cat["pair_wp"],
+            "pair_contact": cat["pair_contact"],
+            "pos": cat["pos"],
+            "low_sq": cat["low"],
+            "high_sq": cat["high"],
+            "data_of": data_of,
+        }
+        self._pruned = table
+        return table
+
+    def _prune(self, Ps: np.ndarray) -> dict:
+        """Settle what the supports settle, for k stacked point sets Ps (k, n + 2, 3).
+
+        Returns ``status`` (k, n) int8: 1 every point of Q_i passes, 0 every point fails, -1
+        per-point test needed (also for waypoints of stances without a polytope, which the
+        caller sends to piqp), with the row values ``G`` (k, rows, 3), ``h`` (k, rows), the
+        open rows ``row_open`` (k, rows) and the open reach sides ``low_open``, ``high_open``
+        (k, pairs) of the stacked row and (waypoint, contact) tables.
+        """
+        table = self._row_table()
+        k, N = Ps.shape[0], Ps.shape[1]
+        n = self.n
+        limit = self.feasibility.absolute_tolerance / self.robot.weight
+        robot = self.robot
+        a = robot.mass / robot.b**2 / robot.weight  # f = a (q - v) + c e_z, normalized
+        c = robot.mass * robot.gravity / robot.weight
+        status = np.full((k, n), -1, dtype=np.int8)
+        fused = table["waypoints"]
+        if fused.size == 0:
+            return {"status": status, "table": table}
+        # bounding boxes of all hulls: supports of +-x, +-y, +-z over each Lambda_i
+        coords = np.swapaxes(Ps, 1, 2)  # (k, 3, N)
+        c_box = np.concatenate([coords, -coords], axis=1)  # (k, 6, N)
+        c_box = np.broadcast_to(c_box[:, None], (k, n, 6, N)).reshape(-1, N)
+        shape = (k, n, 6, N)
+        box = _greedy_support(
+            c_box,
+            np.broadcast_to(self.lower[None, :, None], shape).reshape(c_box.shape),
+            np.broadcast_to(self._capacity[None, :, None], shape).reshape(c_box.shape),
+            np.broadcast_to(self._slack[None, :, None, None], (k, n, 6, 1)).reshape(-1, 1),
+        ).reshape(k, n, 6)
+        # reach limits of every (waypoint, contact) pair against the hull's bounding box
+        pair_wp, pos = table["pair_wp"], table["pos"]
+        hi_b, lo_b = box[:, pair_wp, :3], -box[:, pair_wp, 3:]  # (k, pairs, 3)
+        far_sq = np.sum(np.maximum((hi_b - pos) ** 2, (lo_b - pos) ** 2), axis=-1)
+        near_sq = np.sum(np.maximum(np.maximum(lo_b - pos, pos - hi_b), 0.0) ** 2, axis=-1)
+        high_open = far_sq > table["high_sq"] - SAFETY
+        low_open = near_sq < table["low_sq"] + SAFETY
+        reach_fails = (near_sq > table["high_sq"] + SAFETY) | (far_sq < table["low_sq"] - SAFETY)
+        starts = table["pair_starts"]
+        wp_fail = np.logical_or.reduceat(reach_fails, starts, axis=1)  # (k, fused)
+        wp_open = np.logical_or.reduceat(high_open | low_open, starts, axis=1)
+        # rows: value at CoM q for fixed v = F.(a (q - v) + c e_z) + T.(a v x q + c q x e_z) - off
+        #   = q . (a F + a T x v + c (-T_y, T_x, 0)) + c F_z - a F.v - off
+        F, T = table["F"], table["T"]
+        G = h = row_open = None
+        with_rows = table["waypoints_with_rows"]
+        if with_rows.size:
+            v = Ps[:, table["row_wp"]]  # (k, rows, 3)
+            cross = np.stack(
+                [
+                    T[:, 1] * v[..., 2] - T[:, 2] * v[..., 1],
+                    T[:, 2] * v[..., 0] - T[:, 0] * v[..., 2],
+                    T[:, 0] * v[..., 1] - T[:, 1] * v[..., 0],
+                ],
+                axis=-1,
+            )
+            G = a * F + a * cross + c * table["tz"]  # (k, rows, 3)
+            h = c * F[:, 2] - a * (F[:, 0] * v[..., 0] + F[:, 1] * v[..., 1] + F[:, 2] * v[..., 2])
+            h -= table["off"]
+            # over Lambda_i the row is lambda @ (P @ G^T) + h. Relaxation first (lambda >=
+            # lower, sum = 1, capacities dropped): largest <= c.lower + slack max(c), smallest
+            # >= c.lower + slack min(c); the exact greedy support only where it stays open
+            C = np.einsum("krd,knd->krn", G, Ps)
+            base = np.einsum("krn,rn->kr", C, table["row_lower"]) + h
+            slack = table["row_slack"]
+            row_open = base + slack * C.max(axis=2) > limit - SAFETY
+            row_fails = base + slack * C.min(axis=2) > limit + SAFETY
+            jj, rr = np.nonzero(row_open)
+            if jj.size:
+                exact = _greedy_support(
+                    C[jj, rr],
+                    table["row_lower"][rr],
+                    table["row_capacity"][rr],
+                    slack[rr][:, None],
+                )
+                row_open[jj, rr] = exact + h[jj, rr] > limit - SAFETY
+            column = np.searchsorted(fused, with_rows)
+            rows_fail = np.logical_or.reduceat(row_fails, table["row_starts"], axis=1)
+            rows_open = np.logical_or.reduceat(row_open, table["row_starts"], axis=1)
+            wp_fail[:, column] |= rows_fail
+            wp_open[:, column] |= rows_open
+        status[:, fused] = np.where(wp_fail, 0, np.where(wp_open, -1, 1))
+        return {
+            "status": status,
+            "table": table,
+            "G": G,
+            "h": h,
+            "row_open": row_open,
+            "low_open": low_open,
+            "high_open": high_open,
+        }
+
     def _feasible_counts_pruned(self, Ps: np.ndarray) -> np.ndarray:
         """#F_i for k stacked point sets Ps (k, n + 2, 3): pruning, then open rows per point.
 
         Returns:
             Feasible counts (k, n), floats.
         """
-        k = Ps.shape[0]
-        n = self.n
-        limit = self.feasibility.absolute_tolerance / self.robot.weight
+        k, n = Ps.shape[0], self.n
         feasible = np.zeros((k, n))
         if k == 0:
             return feasible
-        # bounding boxes of all hulls: supports of +-x, +-y, +-z over each Lambda_i
-        coords = np.swapaxes(Ps, 1, 2)  # (k, 3, N)
-        c_box = np.concatenate([coords, -coords], axis=1)  # (k, 6, N)
-        c_box = np.broadcast_to(c_box[:, None], (k, n, 6, Ps.shape[1])).reshape(-1, Ps.shape[1])
-        lower = np.broadcast_to(self.lower[None, :, None], (k, n, 6, Ps.shape[1]))
-        capacity = np.broadcast_to(self._capacity[None, :, None], (k, n, 6, Ps.shape[1]))
-        slack = np.broadcast_to(self._slack[None, :, None, None], (k, n, 6, 1))
-        box = _greedy_support(
-            c_box, lower.reshape(c_box.shape), capacity.reshape(c_box.shape), slack.reshape(-1, 1)
-        ).reshape(k, n, 6)
-        box_high, box_low = box[..., :3], -box[..., 3:]
-        robot = self.robot
-        a = robot.mass / robot.b**2 / robot.weight  # f = a (q - v) + c e_z, normalized
-        c = robot.mass * robot.gravity / robot.weight
-        for group, ((s, waypoints), data) in enumerate(
+        limit = self.feasibility.absolute_tolerance / self.robot.weight
+        pruned = self._prune(Ps)
+        status, table = pruned["status"], pruned["table"]
+        feasible[status == 1] = np.broadcast_to(self._n_points, (k, n))[status == 1]
+        for group, ((s, _waypoints), data) in enumerate(
             zip(self._stance_groups, self._fused, strict=True)
         ):
             if data is None:  # no polytope: piqp per point, as the polytope path does
@@ -576,90 +722,32 @@ class CostModel:
                     q = self._all_points[rows] @ Ps[j]
                     ok = self._check(q, self._all_relative[rows] @ Ps[j], stance, "qp")
                     feasible[j] += np.bincount(self._all_owner[rows], weights=ok, minlength=n)
-                continue
-            settle = self._settle_stance(Ps, waypoints, data, box_low, box_high, a, c, limit)
-            for j, _col, i, open_rows, rows_G, rows_h, reach_sides in settle:
-                if open_rows is None:  # settled: every point passes (True) or fails (False)
-                    feasible[j, i] = self._n_points[i] if reach_sides else 0.0
-                    continue
-                feasible[j, i] = self._count_points(
-                    Ps[j], i, data, rows_G, rows_h, reach_sides, limit
-                )
+        fused = table["waypoints"]
+        with_rows = table["waypoints_with_rows"]
+        row_starts = table["row_starts"]
+        row_ends = np.append(row_starts[1:], table["row_wp"].size)
+        pair_starts = table["pair_starts"]
+        pair_ends = np.append(pair_starts[1:], table["pair_wp"].size)
+        for j, i in zip(*np.nonzero(status == -1), strict=True):
+            col = int(np.searchsorted(fused, i))
+            if col >= fused.size or fused[col] != i:
+                continue  # a stance without a polytope: counted above
+            data = table["data_of"][int(i)]
+            pairs = slice(pair_starts[col], pair_ends[col])
+            low, high = pruned["low_open"][j, pairs], pruned["high_open"][j, pairs]
+            sides = [
+                (int(contact), bool(low[contact]), bool(high[contact]))
+                for contact in np.flatnonzero(low | high)
+            ]
+            r = int(np.searchsorted(with_rows, i))
+            if r < with_rows.size and with_rows[r] == i:
+                block = slice(row_starts[r], row_ends[r])
+                rows = np.flatnonzero(pruned["row_open"][j, block]) + row_starts[r]
+                G, h = pruned["G"][j, rows], pruned["h"][j, rows]
+            else:
+                G, h = np.zeros((0, 3)), np.zeros(0)
+            feasible[j, i] = self._count_points(Ps[j], i, data, G, h, sides, limit)
         return feasible
-
-    def _settle_stance(self, Ps, waypoints, data, box_low, box_high, a, c, limit):
-        """Which rows and reach limits each waypoint of a stance leaves open, per V.
-
-        Yields ``(j, col, i, open_rows, G, h, reach)``: for a settled waypoint ``open_rows`` is
-        None and ``reach`` says whether every point passes; otherwise G (r, 3) and h (r,) are
-        the open rows (row value ``G q + h``) and ``reach`` the open limits as
-        ``(contact, check_low, check_high)`` triples.
-        """
-        k = Ps.shape[0]
-        F, T, off = data["force_rows"], data["torque_rows"], data["offsets"]
-        R = F.shape[0]
-        v = Ps[:, waypoints]  # (k, w, 3)
-        # row value at CoM q for fixed v: F.(a (q - v) + c e_z) + T.(a v x q + c q x e_z) - off
-        #   = q . (a F + a T x v + c (-T_y, T_x, 0)) + c F_z - a F.v - off
-        tz = np.stack([-T[:, 1], T[:, 0], np.zeros(R)], axis=1)
-        cross = np.stack(
-            [
-                T[:, 1] * v[..., None, 2] - T[:, 2] * v[..., None, 1],
-                T[:, 2] * v[..., None, 0] - T[:, 0] * v[..., None, 2],
-                T[:, 0] * v[..., None, 1] - T[:, 1] * v[..., None, 0],
-            ],
-            axis=-1,
-        )  # (k, w, R, 3)
-        G = a * F + a * cross + c * tz
-        h = (
-            c * F[:, 2]
-            - a
-            * (F[:, 0] * v[..., None, 0] + F[:, 1] * v[..., None, 1] + F[:, 2] * v[..., None, 2])
-            - off
-        )  # (k, w, R)
-        # row value over Lambda_i: lambda @ (P @ G^T) + h. Relaxation first (lambda >= lower,
-        # sum = 1, capacities dropped): largest <= c.lower + slack max(c), smallest >=
-        # c.lower + slack min(c); the exact greedy support only for rows the relaxation leaves
-        # open (a bound that settles nothing costs only per-point work, never a decision).
-        C = np.einsum("knd,kwrd->kwrn", Ps, G)
-        base = np.einsum("kwrn,wn->kwr", C, self.lower[waypoints]) + h
-        slack = self._slack[waypoints][None, :, None]
-        row_open = base + slack * C.max(axis=3) > limit - SAFETY
-        row_fails = np.any(base + slack * C.min(axis=3) > limit + SAFETY, axis=2)
-        jj, cc, rr = np.nonzero(row_open)
-        if jj.size:
-            exact = _greedy_support(
-                C[jj, cc, rr],
-                self.lower[waypoints][cc],
-                self._capacity[waypoints][cc],
-                self._slack[waypoints][cc][:, None],
-            )
-            row_open[jj, cc, rr] = exact + h[jj, cc, rr] > limit - SAFETY
-        # reach limits against the hull's bounding box
-        pos = data["positions"]  # (contacts, 3)
-        lo_b = box_low[:, waypoints, None, :]  # (k, w, 1, 3)
-        hi_b = box_high[:, waypoints, None, :]
-        far_sq = np.sum(np.maximum((hi_b - pos) ** 2, (lo_b - pos) ** 2), axis=-1)
-        near_sq = np.sum(np.maximum(np.maximum(lo_b - pos, pos - hi_b), 0.0) ** 2, axis=-1)
-        high_open = far_sq > data["high_sq"] - SAFETY
-        low_open = near_sq < data["low_sq"] + SAFETY
-        reach_fails = np.any(
-            (near_sq > data["high_sq"] + SAFETY) | (far_sq < data["low_sq"] - SAFETY), axis=2
-        )
-        for j in range(k):
-            for col, i in enumerate(waypoints):
-                if row_fails[j, col] or reach_fails[j, col]:
-                    yield j, col, i, None, None, None, False
-                    continue
-                rows = np.flatnonzero(row_open[j, col])
-                sides = [
-                    (contact, bool(low_open[j, col, contact]), bool(high_open[j, col, contact]))
-                    for contact in np.flatnonzero(low_open[j, col] | high_open[j, col])
-                ]
-                if rows.size == 0 and not sides:
-                    yield j, col, i, None, None, None, True
-                    continue
-                yield j, col, i, rows, G[j, col, rows], h[j, col, rows], sides
 
     def _count_points(self, P, i, data, G, h, sides, limit) -> int:
         """#F_i by the per-point test of the open rows and reach limits (in point blocks)."""
