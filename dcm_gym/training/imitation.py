@@ -103,7 +103,7 @@ def collect_demonstrations(
         else:
             scenario = item
         observation, _ = env.reset(options={"scenario": scenario})
-        entry = env._current
+        entry = env.prepared_scenario
         placement = robust_placement(
             scenario,
             entry.rest,
