@@ -37,11 +37,13 @@ from dcm_gym.scenarios.scenario import (
     scenario_from_yaml,
     scenario_to_dict,
 )
+from dcm_gym.scenarios.suites import SUITES, suite
 from dcm_gym.scenarios.variants import VARIANT_HELD_OUT_START, variant, variants
 
 __all__ = [
     "FAMILIES",
     "HELD_OUT_SEED_START",
+    "SUITES",
     "Scenario",
     "contact_frame",
     "data_dir",
@@ -53,6 +55,7 @@ __all__ = [
     "load",
     "names",
     "save",
+    "suite",
     "scenario_from_dict",
     "scenario_from_yaml",
     "scenario_to_dict",
