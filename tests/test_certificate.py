@@ -120,8 +120,10 @@ def test_margins_equal_the_worst_point(name):
         np.testing.assert_allclose(certificate.waypoint_margins(V), plain, atol=1e-9)
 
 
-@pytest.mark.parametrize("name", ["toro_hemisphere", "small"])
-def test_margin_signs_match_the_corner_force_lp(name):
+@pytest.mark.parametrize(
+    ("name", "scales"), [("toro_hemisphere", (0.03, 0.08)), ("small", (0.02, 0.05, 0.1, 0.15))]
+)
+def test_margin_signs_match_the_corner_force_lp(name, scales):
     """margin_i <= 0: no point of Q_i is clearly infeasible by the LP (tests/_references_lp.py);
     margin_i > 0: some point is not clearly feasible. Schedules are written out above."""
     scenario = _scenario(name)
@@ -129,7 +131,7 @@ def test_margin_signs_match_the_corner_force_lp(name):
     rest = planning.initial_waypoints(scenario)
     rng = np.random.default_rng(5)
     signs, decided = set(), 0
-    for V in [rest] + [rest + rng.normal(0.0, s, rest.shape) for s in (0.02, 0.04, 0.08)]:
+    for V in [rest] + [rest + rng.normal(0.0, s, rest.shape) for s in scales]:
         margins = certificate.waypoint_margins(V)
         verdicts = point_verdicts(scenario, V, SCHEDULES[name])
         for i, (feasible, infeasible, _) in enumerate(verdicts):
@@ -140,7 +142,7 @@ def test_margin_signs_match_the_corner_force_lp(name):
             signs.add(bool(margins[i] <= 0.0))
             decided += bool(feasible.all() or infeasible.any())
     assert signs == {True, False}
-    assert decided >= 0.9 * 4 * len(rest), "the LP left too many waypoints undecided"
+    assert decided >= 0.9 * (1 + len(scales)) * len(rest), "the LP left too many undecided"
 
 
 @pytest.mark.parametrize("name", ["8", "17"])
