@@ -161,8 +161,7 @@ class FeasibilityCertificate:
         """
         model = self.model
         P = model.stacked_points(V)
-        q = model._all_points @ P
-        q_sq = np.einsum("kd,kd->k", q, q)
+        PT = np.ascontiguousarray(P.T)
         reach = np.full(self.n, -np.inf)
         wrench = np.full(self.n, -np.inf)
         basis = np.vstack([np.zeros(3), np.eye(3)])  # q = 0, e_x, e_y, e_z
@@ -170,20 +169,22 @@ class FeasibilityCertificate:
         offsets: list[np.ndarray] = []
         for group in self._groups:
             rows = group["rows"]
-            dist_sq = (
-                q_sq[rows, None] - 2.0 * (q[rows] @ group["positions_T"]) + group["positions_sq"]
-            )
-            # nearest and farthest point of each waypoint's Q_i, per contact
-            starts = group["starts"]
-            near = np.sqrt(np.maximum(np.minimum.reduceat(dist_sq, starts, axis=0), 0.0))
-            far = np.sqrt(np.maximum(np.maximum.reduceat(dist_sq, starts, axis=0), 0.0))
-            worst = np.maximum(group["low"] - near, far - group["high"])
-            reach[group["waypoints"]] = np.max(worst, axis=1)
+            # nearest and farthest point of each waypoint's Q_i, per contact; the points in
+            # component-major layout P^T @ O_i^T (the cost model's, no BLAS stalls)
+            positions = group["positions_T"].T
+            for i in group["waypoints"]:
+                q = PT @ model._vertices_T[i]  # (3, M_i)
+                d = q[None, :, :] - positions[:, :, None]  # (contacts, 3, M_i)
+                dist_sq = np.einsum("cdm,cdm->cm", d, d)
+                near = np.sqrt(np.maximum(dist_sq.min(axis=1), 0.0))
+                far = np.sqrt(np.maximum(dist_sq.max(axis=1), 0.0))
+                worst = np.maximum(group["low"] - near, far - group["high"])
+                reach[i] = np.max(worst)
             waypoints = group["waypoints"]
             if group["table"] is None:
                 stance = model.scenario.stances[group["stance"]]
                 relative = model._all_relative[rows] @ P
-                ok = model._check(q[rows], relative, stance, "qp")
+                ok = model._check(model._all_points[rows] @ P, relative, stance, "qp")
                 owner = model._all_owner[rows]
                 failed = np.bincount(owner, weights=1.0 - ok, minlength=self.n)[waypoints]
                 wrench[waypoints] = np.where(failed > 0, 1.0, -np.inf)
