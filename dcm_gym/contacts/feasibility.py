@@ -295,6 +295,29 @@ class WrenchFeasibility:
         stance = _check_stance(stance)
         return self._cached(self._polytopes, stance, self._build_polytope)
 
+    def set_polytope(self, stance: Stance, polytope: WrenchPolytope) -> None:
+        """Put a ready polytope of the stance into the cache (e.g. from a scene cache on disk).
+
+        Raises:
+            InvalidArgumentError: the polytope belongs to another weight or torque scale.
+        """
+        stance = _check_stance(stance)
+        if not isinstance(polytope, WrenchPolytope):
+            raise InvalidArgumentError(
+                f"polytope: expected a WrenchPolytope, got {type(polytope).__name__}"
+            )
+        if polytope.weight != self.robot.weight or polytope.torque_scale != self.torque_scale:
+            raise InvalidArgumentError(
+                "polytope: weight and torque_scale must match this WrenchFeasibility "
+                f"({self.robot.weight}, {self.torque_scale}), got "
+                f"({polytope.weight}, {polytope.torque_scale})"
+            )
+        self._cached(self._polytopes, stance, lambda s: polytope)
+
+    def cached_polytope(self, stance: Stance) -> WrenchPolytope | None:
+        """The stance's polytope if it is already built (never builds one), else None."""
+        return self._polytopes.get(_check_stance(stance).key)
+
     def _build_polytope(self, stance: Stance) -> WrenchPolytope | None:
         try:
             return WrenchPolytope(stance, self.robot.weight, torque_scale=self.torque_scale)

@@ -275,6 +275,34 @@ class WrenchPolytope:
         self.A, self.b = _slice(ineq, budget)
         self.E, self.e = _slice(eq, budget)
 
+    @classmethod
+    def from_arrays(
+        cls,
+        stance: Stance,
+        weight: float,
+        torque_scale: float,
+        reference,
+        A,
+        b,
+        E,
+        e,
+    ) -> WrenchPolytope:
+        """A polytope from stored rows (a scene cache), without the double description.
+
+        Raises:
+            ShapeError: rows of inconsistent shapes.
+        """
+        self = cls.__new__(cls)
+        self.stance = stance
+        self.weight = float(weight)
+        self.torque_scale = float(torque_scale)
+        self.reference = as_float_array("reference", reference, (3,)).copy()
+        self.A = as_float_array("A", A, (None, 6)).copy()
+        self.b = as_float_array("b", b, (self.A.shape[0],)).copy()
+        self.E = as_float_array("E", E, (None, 6)).copy()
+        self.e = as_float_array("e", e, (self.E.shape[0],)).copy()
+        return self
+
     @property
     def n_facets(self) -> int:
         """Number of inequality rows."""

@@ -38,7 +38,8 @@ __all__ = [
 #: Names of the seeded generator's splits accepted as a ``scenario`` argument.
 SPLITS = ("training", "held_out")
 
-_CACHE_SIZE = 512
+#: Prepared scenes kept in memory: the whole default pool (1000 generated scenes) and more.
+_CACHE_SIZE = 2048
 _CACHE: OrderedDict[str, PreparedScenario] = OrderedDict()
 
 
@@ -68,6 +69,12 @@ class PreparedScenario:
 def prepared(key: str, build: Callable[[], object]) -> PreparedScenario:
     """Return the cached preparation of a scenario, building it on first use.
 
+    Two levels: a process-wide LRU of :data:`_CACHE_SIZE` entries (the whole default pool),
+    then the per-user disk cache of :mod:`dcm_gym.envs.scene_cache` (rest VRPs (36), wrench
+    polytopes and g at the rest VRPs, keyed by the scene's content and the package version;
+    ``DCM_GYM_CACHE_DIR`` moves it, ``DCM_GYM_DISK_CACHE=0`` disables it). A miss on both
+    prepares the scene (about 20 ms) and writes it to disk.
+
     Args:
         key: identity of the scenario (same key, same scenario).
         build: zero-argument callable returning the scenario (called only on a cache miss).
@@ -80,22 +87,31 @@ def prepared(key: str, build: Callable[[], object]) -> PreparedScenario:
         _CACHE.move_to_end(key)
         return entry
     from dcm_gym import planning
+    from dcm_gym.envs import scene_cache
 
     scenario = build()
+    stored = scene_cache.load(scenario)  # installs rest VRPs and polytopes on a hit
     cost_model = planning.cost_model(scenario)  # shared with planning.cost / the optimizers
     rest = np.array(planning.initial_waypoints(scenario), dtype=float)
     rest.setflags(write=False)
-    breakdown = cost_model.evaluate(rest)
-    fractions = np.array(breakdown.feasible_fractions, dtype=float)
+    if stored is None:
+        breakdown = cost_model.evaluate(rest)
+        stored = {
+            "start_cost": float(breakdown.cost),
+            "start_fractions": np.array(breakdown.feasible_fractions, dtype=float),
+            "start_n_points": np.array(breakdown.n_points, dtype=int),
+        }
+        scene_cache.save(scenario, **stored)
+    fractions = np.array(stored["start_fractions"], dtype=float)
     fractions.setflags(write=False)
-    n_points = np.array(breakdown.n_points, dtype=int)
+    n_points = np.array(stored["start_n_points"], dtype=int)
     n_points.setflags(write=False)
     entry = PreparedScenario(
         key=key,
         scenario=scenario,
         cost_model=cost_model,
         rest=rest,
-        start_cost=float(breakdown.cost),
+        start_cost=float(stored["start_cost"]),
         start_fractions=fractions,
         start_n_points=n_points,
     )

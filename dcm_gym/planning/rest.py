@@ -64,6 +64,8 @@ __all__ = [
     "rest_vrps",
     "rest_objective",
     "scenario_feasibility",
+    "cached_rest_vrps",
+    "remember_rest_vrps",
 ]
 
 
@@ -255,6 +257,28 @@ def _feasible(x, w, problem: RestProblem, stance, feasibility) -> bool:
     if float(np.linalg.norm(residual)) <= 0.5 * feasibility.absolute_tolerance:
         return True
     return feasibility.feasible(x, stance, feasibility.robot.weight_wrench)
+
+
+def cached_rest_vrps(scenario) -> RestVrps | None:
+    """The default-weight rest VRPs of a scenario object if already solved, else None."""
+    return _REST.get(scenario)
+
+
+def remember_rest_vrps(scenario, result: RestVrps) -> None:
+    """Use ``result`` as the default-weight rest VRPs of this scenario object (scene caches).
+
+    Raises:
+        InvalidArgumentError: not a RestVrps or the wrong number of stances.
+    """
+    validate_scenario(scenario)
+    if not isinstance(result, RestVrps):
+        raise InvalidArgumentError(f"result: expected RestVrps, got {type(result).__name__}")
+    if np.shape(result.vrps) != (len(scenario.stances), 3):
+        raise InvalidArgumentError(
+            f"result: expected vrps of shape ({len(scenario.stances)}, 3), "
+            f"got {np.shape(result.vrps)}"
+        )
+    _REST[scenario] = result
 
 
 def rest_vrps(scenario, weights: RestWeights | None = None) -> np.ndarray:
