@@ -638,6 +638,7 @@ def scenario_from_dict(data, *, name: str | None = None, where: str = "scenario"
     contacts = {str(k): _build_contact(reader, str(k), v) for k, v in contact_specs.items()}
     stances, stance_names = _read_stances(reader, data["stances"], contacts)
     waypoint_stances = _read_waypoint_stances(reader, data["waypoint_stances"], len(stances))
+    obstacles = _read_obstacles(reader, data.get("obstacles"))
     try:
         return Scenario(
             name=scenario_name,
@@ -647,7 +648,7 @@ def scenario_from_dict(data, *, name: str | None = None, where: str = "scenario"
             interpolation=interpolation,
             t_min=t_min,
             t_max=t_max,
-            obstacles=_read_obstacles(reader, data.get("obstacles")),
+            obstacles=obstacles,
             description=(description or "").strip(),
             contacts=contacts,
             stance_names=stance_names,

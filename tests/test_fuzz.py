@@ -1,0 +1,360 @@
+"""Fuzz tests (issue 13): malformed scenes and random, extreme env actions.
+
+- Malformed scenes: valid scenario dicts (the shipped YAMLs and a small two-stance scene) are
+  mutated (keys dropped or added, values replaced by wrong types, NaN, inf, 1e308, 1e-308, 0,
+  negative numbers, huge lists, strings, nested junk) and loaded. Only a ``DcmGymError`` may
+  escape; a scene that loads must give finite rest VRPs (36) and a finite g(V_ini) in [0, n].
+- Env: random scenes (shipped and generated) with uniform, out-of-space and non-finite
+  actions. Only ``DcmGymError`` may escape, NaN/inf actions must raise it, every observation
+  lies in the observation space, rewards are finite, and each step moves the waypoints by the
+  plain definition ``clip(V + clip(a, -1, 1) max_step, V_ini - h, V_ini + h)``.
+
+The default suite runs a short version of each (derandomized, so it is reproducible); the
+``slow`` marker runs the long versions (1e5 env steps) with fresh random draws.
+"""
+
+import copy
+import math
+import tempfile
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from dcm_gym import planning, scenarios
+from dcm_gym.envs import VrpPlacementEnv
+from dcm_gym.errors import DcmGymError
+
+SMALL = yaml.safe_load(
+    """
+name: small
+robot: {mass: 76.0, delta_z: 0.9, reach: {foot: [0.55, 1.1], hand: [0.15, 0.85]}}
+interpolation: {order: 3}
+t_min: 0.1
+t_max: 10.0
+seed: 1
+contacts:
+  a: {kind: foot, position: [0, -0.1, 0], normal: [0, 0, 1], half_extents: [0.11, 0.05],
+      friction: 0.7}
+  b: {kind: foot, position: [0, 0.1, 0], rotation: [[1, 0, 0], [0, 1, 0], [0, 0, 1]],
+      half_extents: [0.11, 0.05], max_normal_force: 1500.0}
+  h: {kind: hand, position: [0.25, 0.4, 0.9], normal: [0, 0, 1], yaw: 0.3}
+stances: [[a, b], [a, b, h], [b, h]]
+waypoint_stances: [0, 0, 1, 2]
+obstacles:
+  - {type: sphere, center: [0.3, -0.1, 0.0], radius: 0.15}
+  - {type: box, center: [0.25, 0.4, 0.85], half_extents: [0.15, 0.06, 0.05]}
+"""
+)
+BASES = {"small": SMALL} | {
+    name: yaml.safe_load((scenarios.data_dir() / f"{name}.yaml").read_text())
+    for name in scenarios.names()
+}
+SPECIAL = [
+    math.nan,
+    math.inf,
+    -math.inf,
+    1e308,
+    -1e308,
+    1e-308,
+    -1e-308,
+    5e-324,
+    0.0,
+    -0.0,
+    -1.0,
+    1.0,
+    2**63,
+    10**400,
+    -(2**70),
+]
+KEYS = ["mass", "radius", "friction", "type", "kind", "order", "foot", "colour", "", "0"]
+MAX_COSTED_WAYPOINTS = 12  # g(V_ini) of larger scenes is too slow for a fuzz example
+
+leaves = st.one_of(
+    st.sampled_from(SPECIAL),
+    st.floats(),
+    st.integers(),
+    st.booleans(),
+    st.none(),
+    st.text(max_size=8),
+    st.sampled_from(KEYS),
+)
+junk = st.recursive(
+    leaves,
+    lambda children: st.one_of(
+        st.lists(children, max_size=4),
+        st.dictionaries(
+            st.one_of(st.sampled_from(KEYS), st.text(max_size=4)), children, max_size=3
+        ),
+    ),
+    max_leaves=8,
+)
+HUGE = {
+    "zeros": lambda: [0] * 100_000,
+    "floats": lambda: [1.0] * 10_000,
+    "stances": lambda: [["a", "b"]] * 10_000,
+    "string": lambda: "x" * 1_000_000,
+    "mapping": lambda: {str(k): k for k in range(10_000)},
+    "nested": lambda: [[[[[[[[0]]]]]]]] * 1000,
+}
+#: Values on or near the edges of the accepted ranges: scenes that still load, but are extreme.
+EDGES = [1e-3, 1e-2, 0.1, 3.0, 10.0, 60.0, 100.0, 999.0, 1000.0, -1000.0, 1e6, 1e-9, 1e308]
+OPERATIONS = ["drop", "replace", "scale", "special", "add_key", "huge", "repeat", "retype"]
+OPERATIONS += ["nudge"] * 4  # most nudged scenes load: they test the computations
+
+
+def _paths(node, prefix=()):
+    """Every path (tuple of keys / indices) into a nested dict/list, the root included."""
+    yield prefix
+    if isinstance(node, dict):
+        for key, value in node.items():
+            yield from _paths(value, (*prefix, key))
+    elif isinstance(node, list):
+        for index, value in enumerate(node):
+            yield from _paths(value, (*prefix, index))
+
+
+def _is_number(value) -> bool:
+    return isinstance(value, int | float) and not isinstance(value, bool)
+
+
+def _get(node, path):
+    for key in path:
+        node = node[key]
+    return node
+
+
+def _set(data, path, value):
+    if not path:
+        return value
+    _get(data, path[:-1])[path[-1]] = value
+    return data
+
+
+def _mutate(data, draw):
+    """Apply one random mutation to ``data`` (a deep copy) and return the result."""
+    paths = list(_paths(data))
+    operation = draw(st.sampled_from(OPERATIONS))
+    if operation == "nudge":  # a number of the scene, so that most nudged scenes still load
+        paths = [p for p in paths if _is_number(_get(data, p))] or paths
+    path = draw(st.sampled_from(paths))
+    target = _get(data, path)
+    if operation == "drop" and path:
+        parent = _get(data, path[:-1])
+        del parent[path[-1]]
+        return data
+    if operation == "scale" and _is_number(target):
+        factor = draw(st.sampled_from([0.0, -1.0, 1e-6, 1e6, 1e308, -1e308, math.nan]))
+        return _set(data, path, target * factor)
+    if operation == "nudge" and _is_number(target):
+        if draw(st.booleans()):
+            return _set(data, path, target * draw(st.floats(0.5, 2.0)))
+        return _set(data, path, draw(st.sampled_from(EDGES)))
+    if operation == "special":
+        return _set(data, path, draw(st.sampled_from(SPECIAL)))
+    if operation == "add_key" and isinstance(target, dict):
+        key = draw(st.one_of(st.sampled_from(KEYS), st.integers(-3, 3), st.text(max_size=4)))
+        target[key] = draw(junk)
+        return data
+    if operation == "huge":
+        return _set(data, path, HUGE[draw(st.sampled_from(sorted(HUGE)))]())
+    if operation == "repeat" and isinstance(target, list):
+        return _set(data, path, target * draw(st.integers(0, 30)))
+    if operation == "retype":
+        if isinstance(target, dict):
+            return _set(data, path, list(target.values()))
+        if isinstance(target, list):
+            return _set(data, path, {str(k): v for k, v in enumerate(target)})
+        return _set(data, path, str(target))
+    return _set(data, path, draw(junk))
+
+
+@st.composite
+def malformed_scenes(draw):
+    """A shipped or small scenario dict with 1 to 3 random mutations."""
+    data = copy.deepcopy(BASES[draw(st.sampled_from(sorted(BASES)))])
+    for _ in range(draw(st.integers(1, 3))):
+        data = _mutate(data, draw)
+    return data
+
+
+def _check_loaded(scenario):
+    """A scene that loads gives finite rest VRPs and a finite g(V_ini) in [0, n]."""
+    assert isinstance(scenario, scenarios.Scenario)
+    if scenario.n_waypoints > MAX_COSTED_WAYPOINTS:
+        return
+    try:
+        rest = planning.rest_vrps(scenario)
+    except DcmGymError:
+        return  # e.g. a stance with no rest CoM: a clear error, not a NaN
+    assert rest.shape == (scenario.n_stances, 3) and np.all(np.isfinite(rest))
+    V = planning.initial_waypoints(scenario)
+    assert V.shape == (scenario.n_waypoints, 3) and np.all(np.isfinite(V))
+    try:
+        g = planning.cost(V, scenario)
+    except DcmGymError:
+        return
+    assert isinstance(g, float) and math.isfinite(g) and 0.0 <= g <= scenario.n_waypoints
+
+
+def _load_then_check(data, via_yaml: bool):
+    try:
+        if via_yaml:
+            with tempfile.TemporaryDirectory() as folder:
+                path = Path(folder) / "fuzz.yaml"
+                path.write_text(yaml.safe_dump(data, sort_keys=False))
+                scenario = scenarios.scenario_from_yaml(path)
+        else:
+            scenario = scenarios.scenario_from_dict(data, where="fuzz")
+    except DcmGymError as exc:
+        assert isinstance(exc, ValueError), "bad input is a ValueError subclass"
+        assert len(str(exc)) < 2000, "the message stays short even for huge inputs"
+        return
+    _check_loaded(scenario)
+
+
+FUZZ_SETTINGS = {
+    "deadline": None,
+    "suppress_health_check": [HealthCheck.too_slow, HealthCheck.data_too_large],
+}
+
+
+@settings(max_examples=150, derandomize=True, **FUZZ_SETTINGS)
+@given(malformed_scenes(), st.booleans())
+def test_malformed_scenes_raise_only_dcm_gym_errors(data, via_yaml):
+    _load_then_check(data, via_yaml)
+
+
+@pytest.mark.slow
+@settings(max_examples=1000, **FUZZ_SETTINGS)
+@given(malformed_scenes(), st.booleans())
+def test_malformed_scenes_raise_only_dcm_gym_errors_long(data, via_yaml):
+    _load_then_check(data, via_yaml)
+
+
+@st.composite
+def mangled_yaml_text(draw):
+    """A shipped YAML file's bytes with a slice cut out and random bytes put in."""
+    text = (scenarios.data_dir() / f"{draw(st.sampled_from(scenarios.names()))}.yaml").read_bytes()
+    start = draw(st.integers(0, len(text)))
+    stop = draw(st.integers(start, min(len(text), start + 40)))
+    insert = draw(
+        st.one_of(st.binary(max_size=12), st.sampled_from([b": ", b"[", b"\n  - ", b"&a *a"]))
+    )
+    return text[:start] + insert + text[stop:]
+
+
+def _load_text_then_check(raw: bytes):
+    with tempfile.TemporaryDirectory() as folder:
+        path = Path(folder) / "mangled.yaml"
+        path.write_bytes(raw)
+        try:
+            scenario = scenarios.scenario_from_yaml(path)
+        except DcmGymError:
+            return
+    _check_loaded(scenario)
+
+
+@settings(max_examples=40, derandomize=True, **FUZZ_SETTINGS)
+@given(mangled_yaml_text())
+def test_mangled_yaml_files_raise_only_dcm_gym_errors(raw):
+    _load_text_then_check(raw)
+
+
+@pytest.mark.slow
+@settings(max_examples=1000, **FUZZ_SETTINGS)
+@given(mangled_yaml_text())
+def test_mangled_yaml_files_raise_only_dcm_gym_errors_long(raw):
+    _load_text_then_check(raw)
+
+
+# ----------------------------------------------------------------------------- env fuzz
+
+EXTREMES = np.array([1e6, -1e6, 1e30, -1e30, 3.4e38, -3.4e38, 1.0000001, -1.0000001, 1e308])
+
+
+def _random_action(rng, env, kind: str):
+    shape = env.action_space.shape
+    if kind == "uniform":
+        return rng.uniform(-1.0, 1.0, shape).astype(np.float32)
+    if kind == "extreme":  # finite but outside the Box: clipped to [-1, 1]
+        action = rng.uniform(-1.0, 1.0, shape)
+        mask = rng.random(shape) < 0.5
+        action[mask] = rng.choice(EXTREMES, mask.sum())
+        return action if rng.random() < 0.5 else action.tolist()
+    if kind == "corner":
+        return rng.choice([-1.0, 1.0], shape).astype(np.float32)
+    action = rng.uniform(-1.0, 1.0, shape)
+    action[rng.integers(shape[0])] = rng.choice([np.nan, np.inf, -np.inf])
+    return action.astype(rng.choice([np.float32, np.float64]))
+
+
+def _env_fuzz(n_steps: int, pool: list, seed: int) -> dict:
+    """Run ``n_steps`` random steps; return counts of what happened (for the asserts)."""
+    rng = np.random.default_rng(seed)
+    env = VrpPlacementEnv(scenario=pool)
+    space = env.observation_space
+    h = env.region_half_extents
+    counts = {"steps": 0, "refused": 0, "clipped": 0, "episodes": 0}
+    kinds = ["uniform"] * 6 + ["extreme"] * 2 + ["corner", "nonfinite"]
+    V0 = V = None
+    t = 0
+    while counts["steps"] < n_steps:
+        if V is None or t >= 20:
+            options = None
+            if rng.random() < 0.2:
+                options = {"scenario": pool[int(rng.integers(len(pool)))]}
+            obs, info = env.reset(seed=int(rng.integers(2**31)), options=options)
+            assert space.contains(obs) and np.all(np.isfinite(obs))
+            V0 = info["V"].copy()
+            np.testing.assert_allclose(
+                V0, planning.initial_waypoints(env.scenario), atol=1e-12, err_msg="V_ini"
+            )
+            V, t = V0.copy(), 0
+            counts["episodes"] += 1
+        kind = kinds[int(rng.integers(len(kinds)))]
+        action = _random_action(rng, env, kind)
+        if kind == "nonfinite":
+            with pytest.raises(DcmGymError, match="action"):
+                env.step(action)
+            counts["refused"] += 1
+            np.testing.assert_array_equal(env.waypoints, V)  # a refused step changes nothing
+            continue
+        obs, reward, terminated, truncated, info = env.step(action)
+        counts["steps"] += 1
+        t += 1
+        a = np.clip(np.asarray(action, dtype=np.float64).reshape(-1, 3)[: V.shape[0]], -1, 1)
+        counts["clipped"] += int(kind == "extreme")
+        V = np.clip(V + a * env.max_step, V0 - h, V0 + h)
+        np.testing.assert_allclose(info["V"], V, rtol=0, atol=1e-9)
+        assert obs.dtype == np.float32 and space.contains(obs), f"obs outside space: {kind}"
+        assert np.all(np.isfinite(obs))
+        assert type(reward) is float and math.isfinite(reward)
+        assert reward == -info["g"] and -V.shape[0] <= reward <= 0.0
+        assert type(terminated) is bool and type(truncated) is bool
+        if terminated:
+            V = None
+    env.close()
+    return counts
+
+
+def test_env_fuzz_short():
+    """2e3 random steps over the shipped scenes and a few generated ones."""
+    pool = scenarios.names() + ["random-3", scenarios.held_out(1)[0]]
+    counts = _env_fuzz(2_000, pool, seed=0)
+    assert counts["refused"] > 100 and counts["clipped"] > 200 and counts["episodes"] > 50
+
+
+@pytest.mark.slow
+def test_env_fuzz_long():
+    """1e5 random steps over every shipped scene and 30 generated ones (training, held out)."""
+    pool = (
+        scenarios.names()
+        + [f"random-{seed}" for seed in scenarios.training_seeds(15, seed=int(1e5))]
+        + scenarios.held_out(15, seed=3)
+    )
+    counts = _env_fuzz(100_000, pool, seed=int(np.random.SeedSequence().entropy % 2**32))
+    assert counts["refused"] > 5_000 and counts["episodes"] > 3_000
