@@ -38,8 +38,9 @@ __all__ = [
 #: Names of the seeded generator's splits accepted as a ``scenario`` argument.
 SPLITS = ("training", "held_out")
 
-#: Prepared scenes kept in memory: the whole default pool (1000 generated scenes) and more.
-_CACHE_SIZE = 2048
+#: Prepared scenes kept in memory: the whole default pool of 1000 generated scenes (about
+#: 0.5 MB each, mostly the cost model's point data; larger pools fall back to the disk cache).
+_CACHE_SIZE = 1024
 _CACHE: OrderedDict[str, PreparedScenario] = OrderedDict()
 
 
