@@ -450,9 +450,9 @@ def test_worker_limit_is_not_applied_in_the_main_process(monkeypatch):
 
 
 # ----------------------------------------------------------------------------- rl-zoo3
-def _zoo(*args: str, cwd: Path) -> str:
+def _python(*args: str, cwd: Path) -> str:
     done = subprocess.run(
-        [sys.executable, "-m", *args],
+        [sys.executable, *args],
         capture_output=True,
         text=True,
         timeout=600,
@@ -473,19 +473,28 @@ def test_readme_zoo_train_and_enjoy_commands(env_id, tmp_path):
     kwargs = ["--env-kwargs", "scenario:'toro_hemisphere'"]
     common = ["--algo", "ppo", "--env", env_id, "--gym-packages", "dcm_gym"]
     config = "ppo_one_step.yml" if env_id == ONE_STEP_ID else "ppo.yml"
-    _zoo(
-        "rl_zoo3.train", *common, "-conf", str(ROOT / "configs" / config),
+    _python(
+        "-m", "rl_zoo3.train", *common, "-conf", str(ROOT / "configs" / config),
         "-f", str(logs), "-n", "512", "--eval-freq", "-1", *kwargs, cwd=tmp_path,
     )  # fmt: skip
     folder = logs / "ppo" / f"{env_id.replace('/', '-')}_1"
     model = PPO.load(folder / f"{env_id.replace('/', '-')}.zip", device="cpu")
     assert model.gamma == (0.0 if env_id == ONE_STEP_ID else 0.9)
     assert (folder / env_id.replace("/", "-") / "vecnormalize.pkl").is_file()
-    out = _zoo(
-        "rl_zoo3.enjoy", *common, "-f", str(logs), "--no-render", "-n", "20", *kwargs,
+    out = _python(
+        "-m", "rl_zoo3.enjoy", *common, "-f", str(logs), "--no-render", "-n", "20", *kwargs,
         cwd=tmp_path,
     )  # fmt: skip
     rewards = [float(x) for x in re.findall(r"Episode Reward: (-?[\d.]+)", out)]
     steps = gym.spec(env_id).max_episode_steps
     # A sum of -g(V) in [-7, 0] (toro's 7 waypoints) per step; -7.0 is g of the worst V.
     assert rewards and all(-7.0 * steps <= r <= 0.0 for r in rewards)
+
+
+@pytest.mark.slow
+def test_readme_multiprocessing_block_runs(tmp_path):
+    pytest.importorskip("stable_baselines3")
+    script = tmp_path / "vector_envs.py"
+    script.write_text(_readme_block("SubprocVecEnv"))
+    out = _python(str(script), cwd=tmp_path)
+    assert "(4, 494) (4, 494)" in out
