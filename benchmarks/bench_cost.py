@@ -104,7 +104,7 @@ def scene_with(n: int):
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--repeat", type=int, default=7)
+    parser.add_argument("--repeat", type=int, default=15)
     parser.add_argument("--quick", action="store_true", help="fewer repeats, n <= 16")
     args = parser.parse_args()
     repeat = 3 if args.quick else args.repeat
@@ -127,16 +127,26 @@ def main() -> None:
         scenarios.load("stairs_up"),
         generator.generate(2, n_steps=2, max_waypoints=12),
     ]
-    rows = []
-    for scenario in scenes:
-        model = planning.CostModel(scenario)
-        Vs = waypoint_sets(scenario)
-        same = all(model.cost(V) == unpruned_g(model, V) for V in Vs)
-        new = per_call(model.cost, Vs, repeat)
-        old = per_call(lambda V, m=model: unpruned_g(m, V), Vs, repeat)
-        stacked = np.array(Vs)
-        batch = median_seconds(lambda m=model, X=stacked: m.cost_many(X), repeat) / len(Vs)
-        rows.append((scenario, int(model._n_points.sum()), new, old, batch, same))
+    models = [planning.CostModel(scenario) for scenario in scenes]
+    sets = [waypoint_sets(scenario) for scenario in scenes]
+    same = [
+        all(model.cost(V) == unpruned_g(model, V) for V in Vs)
+        for model, Vs in zip(models, sets, strict=True)
+    ]
+    # round robin over the scenes in every repeat: a load spike of the shared machine hits
+    # every scene alike, and the ratios compare numbers from the same moments
+    times = np.zeros((repeat, len(scenes), 3))
+    for r in range(repeat):
+        for s, (model, Vs) in enumerate(zip(models, sets, strict=True)):
+            stacked = np.array(Vs)
+            times[r, s, 0] = per_call(model.cost, Vs, 1)
+            times[r, s, 1] = per_call(lambda V, m=model: unpruned_g(m, V), Vs, 1)
+            times[r, s, 2] = median_seconds(lambda m=model, X=stacked: m.cost_many(X), 1) / len(Vs)
+    medians = np.median(times, axis=0)
+    rows = [
+        (scenario, int(model._n_points.sum()), *medians[s], same[s])
+        for s, (scenario, model) in enumerate(zip(scenes, models, strict=True))
+    ]
     toro_new, toro_old = rows[0][2], rows[0][3]
     print("### One g(V)")
     print()
