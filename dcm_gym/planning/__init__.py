@@ -14,14 +14,23 @@ from __future__ import annotations
 from dcm_gym.planning.certificate import FeasibilityCertificate, certificate_for
 from dcm_gym.planning.cost import (
     COST_BACKENDS,
+    DEFAULT_MAX_POINTS,
     POINT_SETS,
     CostBreakdown,
     CostModel,
+    PointBudgetError,
+    algorithm1_point_count,
     cost,
     cost_model,
 )
 from dcm_gym.planning.initial import boundary_points, initial_waypoints
-from dcm_gym.planning.optimize import OptimizationResult, cmaes, fminsearch_simplex, nelder_mead
+from dcm_gym.planning.optimize import (
+    OptimizationResult,
+    cmaes,
+    fminsearch_simplex,
+    nelder_mead,
+    nelder_mead_steps,
+)
 from dcm_gym.planning.rest import (
     RestVrps,
     RestWeights,
@@ -34,14 +43,17 @@ from dcm_gym.planning.robust import RobustPlacement, robust_placement
 
 __all__ = [
     "COST_BACKENDS",
+    "DEFAULT_MAX_POINTS",
     "POINT_SETS",
     "CostBreakdown",
     "CostModel",
     "FeasibilityCertificate",
     "OptimizationResult",
+    "PointBudgetError",
     "RestVrps",
     "RestWeights",
     "RobustPlacement",
+    "algorithm1_point_count",
     "boundary_points",
     "certificate_for",
     "cmaes",
@@ -50,6 +62,7 @@ __all__ = [
     "fminsearch_simplex",
     "initial_waypoints",
     "nelder_mead",
+    "nelder_mead_steps",
     "plan_durations",
     "rest_objective",
     "rest_vrps",
