@@ -221,3 +221,16 @@ def test_nelder_mead_and_cmaes_results_unchanged_by_batching():
         np.testing.assert_array_equal(batched.V, plain.V)
         np.testing.assert_array_equal(batched.history, plain.history)
         assert batched.evaluations == plain.evaluations
+
+
+def test_pickled_model_gives_the_same_g():
+    import pickle
+
+    scenario = scenarios.load("flat_walk")
+    model = CostModel(scenario)
+    Vs = np.array(_waypoint_sets(scenario, seed=9, count=4))
+    before = model.cost_many(Vs)
+    clone = pickle.loads(pickle.dumps(model))
+    assert clone.vertices[3].base is clone._vertices_T[3]  # one copy of the vertices
+    np.testing.assert_array_equal(clone.cost_many(Vs), before)
+    np.testing.assert_array_equal([clone.cost(V) for V in Vs], before)

@@ -359,6 +359,19 @@ class CostModel:
             self._capacity = np.maximum(self.upper - self.lower, 0.0)
             self._slack = np.maximum(1.0 - self.lower.sum(axis=1), 0.0)
 
+    def __getstate__(self) -> dict:
+        """Pickle support (vector envs): the vertex views and derived tables are rebuilt."""
+        state = self.__dict__.copy()
+        for name in ("vertices", "_pruned", "_all_points", "_all_relative", "_all_owner"):
+            state.pop(name, None)
+        return state
+
+    def __setstate__(self, state: dict) -> None:
+        self.__dict__.update(state)
+        self._pruned = None
+        vertices_T = self.__dict__.get("_vertices_T")
+        self.vertices = None if vertices_T is None else [o.T for o in vertices_T]
+
     # ------------------------------------------------------------------ stacked layouts
     @cached_property
     def _all_owner(self) -> np.ndarray:
