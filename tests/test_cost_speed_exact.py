@@ -230,7 +230,9 @@ def test_pickled_model_gives_the_same_g():
     model = CostModel(scenario)
     Vs = np.array(_waypoint_sets(scenario, seed=9, count=4))
     before = model.cost_many(Vs)
-    clone = pickle.loads(pickle.dumps(model))
+    data = pickle.dumps(model)
+    assert len(data) < 1.5 * sum(o.nbytes for o in model._vertices_T)  # vertices stored once
+    clone = pickle.loads(data)
     assert clone.vertices[3].base is clone._vertices_T[3]  # one copy of the vertices
     np.testing.assert_array_equal(clone.cost_many(Vs), before)
     np.testing.assert_array_equal([clone.cost(V) for V in Vs], before)
