@@ -6,7 +6,8 @@ i.e. a CoM at which the stance can supply the gravity compensation wrench
 
     ||eps_sigma(x)||^2_{Q_d} + ||w_sigma(x)||^2_{Q_sigma} + ||x_z - dz||^2_{Q_z}        (36)
 
-where ``w_sigma(x)`` are the contact wrenches of QP (34) and ``eps`` its residual (35).
+where ``w_sigma(x)`` are the contact wrenches of the distribution (34') below (the paper: of QP
+(34)) and ``eps`` their residual (35).
 
 Weights (diagonal, on dimensionless quantities; see :class:`RestWeights`):
 
@@ -30,7 +31,8 @@ Weights (diagonal, on dimensionless quantities; see :class:`RestWeights`):
   CoM position, which includes kinematic feasibility; a squared hinge on the CoM-to-contact
   distances leaving the robot's reach (shrunk by ``reach_margin`` = 2 cm) keeps v_i inside
   the reach. It vanishes for every stance where the three paper terms already place v_i
-  within reach (all shipped scenarios), so it changes nothing there.
+  within reach: on the shipped scenarios all but wall_support, where it keeps a stance's v_i
+  3.8 cm inside the reach.
 
 The distribution ``w_sigma(x)`` in (36) is the unique minimizer of the first two terms
 themselves, QP (34') of :mod:`dcm_gym.planning.rest_problem` (QP (34) with ``Q_w = Q_d`` and the
