@@ -5,7 +5,8 @@ the CoM waypoint x_i lies, for any phase durations in ``[t_min, t_max]^(n-1)``, 
 hull ``H_{x_i} = Conv(Q_i)`` with ``Q_i = O_i @ [V; xi_f; x_s]`` (Algorithm 1), where the
 coefficient-space vertices ``O_i = bounded_simplex_vertices(lower[i], upper[i])`` depend only on
 the coefficient bounds of ``com_coefficient_bounds`` (n, b, interpolation, duration bounds).
-They are computed once per :class:`CostModel`, so each evaluation is a matrix product.
+They are computed once per :class:`CostModel`, so the points of an evaluation are one matrix
+product per waypoint.
 
 Each point q of Q_i is checked with FEASIBLE(q, sigma_i, w) for the CoM wrench
 ``w = [m (q - v_i) / b^2 - m g; 0]`` (37), and
@@ -31,10 +32,11 @@ Point sets (``points=``):
   Algorithm-1 point; and ``K_i`` is a subset of ``Q_i``, so g = 0 on Q_i gives g_vert = 0.
   The one constraint that is not convex is the *lower* reach limit (the CoM must stay out of
   a ball around each contact): the two zero tests can only disagree when such a ball reaches
-  into a hull between its extreme points
-  (which ``tests/test_cost_budget.py`` checks on generated scenes, in both directions). It
-  needs no Algorithm-1 enumeration, so it is the point set for scenes beyond the point
-  budget;
+  into a hull between its extreme points (or, at the rounding level, for an extreme point
+  exactly on a constraint boundary, computed once by each path). ``tests/test_cost_budget.py``
+  checks both directions waypoint by waypoint on 13 generated and shipped scenes at 5
+  perturbation scales (no disagreement occurred). It needs no Algorithm-1 enumeration, so it
+  is the point set for scenes beyond the point budget;
 - ``"samples"``: uniform samples of each hull through a Delaunay split, recomputed per
   evaluation with a fixed seed, the alternative the paper mentions and rejects for speed.
 
@@ -60,7 +62,10 @@ Backends (``backend=``):
   avoid the OpenBLAS stalls of ``O_i @ P``), the reach test first, then the open rows on the
   points that passed it. The decision of every point is the one of the fused test
   (``WrenchFeasibility.feasible_batch(..., backend="polytope")``: the same rows, tolerance
-  and reach limits), so g(V) is unchanged. Other point sets test all points with the
+  and reach limits; a row value is formed as ``G q + h``, the affine form, instead of from
+  the wrench, which can differ only in the last bits for a point exactly on a boundary), so
+  g(V) is unchanged (tests/test_cost_speed_exact.py compares it with the unpruned
+  ``"polytope"`` path and piqp). Other point sets test all points with the
   cached wrench polytope (rows moved to the polytope's reference point). Stances without a
   polytope (too many bounded-force contacts) fall back to piqp per point;
 - ``"polytope"``: the same decision through ``WrenchFeasibility.feasible_batch(...,
