@@ -184,7 +184,45 @@ def hull_points(scenario, V) -> list[np.ndarray]:
     return [o @ P for o in _COEFFICIENTS[key]]
 
 
-def point_verdicts(scenario, V, schedule, tolerance: float = 1e-3, torque_scale: float = 1.0):
+_LAST: dict = {}
+
+
+def _distances(scenario, V, schedule, torque_scale):
+    """Per waypoint: hull points Q, reach slack (> 0 inside, m) and LP distance (N, inf when
+    out of reach). The last result is kept (the callers classify it under two rules)."""
+    V = np.asarray(V, dtype=float)
+    key = (id(scenario), V.tobytes(), tuple(int(k) for k in schedule), float(torque_scale))
+    if key in _LAST and _LAST[key][0] is scenario:  # the reference pins the id
+        return _LAST[key][1]
+    robot = scenario.robot
+    weight = robot.mass * robot.gravity
+    b2 = robot.delta_z / robot.gravity
+    out = []
+    for i, Q in enumerate(hull_points(scenario, V)):
+        contacts = list(scenario.stances[schedule[i]].contacts)
+        positions = np.array([c.position for c in contacts])
+        dist = np.linalg.norm(Q[:, None, :] - positions[None], axis=2)
+        low = np.array([robot.reach[c.kind][0] for c in contacts])
+        high = np.array([robot.reach[c.kind][1] for c in contacts])
+        slack = np.min(np.minimum(dist - low, high - dist), axis=1)  # > 0 inside the reach
+        force = robot.mass * (Q - V[i]) / b2
+        force[:, 2] += weight
+        wrenches = np.hstack([force, np.zeros_like(force)])
+        distance = np.full(len(Q), np.inf)
+        reach_ok = slack > 1e-9
+        if reach_ok.any():
+            distance[reach_ok] = wrench_distance(
+                contacts, Q[reach_ok], wrenches[reach_ok], weight, torque_scale
+            )
+        out.append((Q, slack, distance))
+    _LAST.clear()
+    _LAST[key] = (scenario, out)
+    return out
+
+
+def point_verdicts(
+    scenario, V, schedule, tolerance: float = 1e-3, torque_scale: float = 1.0, metric="polytope"
+):
     """Per waypoint: (clearly feasible, clearly infeasible) bool arrays over Q_i, and LP t.
 
     Args:
@@ -193,6 +231,9 @@ def point_verdicts(scenario, V, schedule, tolerance: float = 1e-3, torque_scale:
         schedule: stance index per waypoint, written out by the caller.
         tolerance: the checker's tolerance relative to m g.
         torque_scale: L of the checker's metric.
+        metric: ``"polytope"`` (facet distances about the stance's mean contact point, the
+            wide band of :func:`classify`) or ``"qp"`` (the residual norm about the CoM: lever
+            1, band 1), the decision rule whose clear cases are returned.
 
     Returns:
         A list of ``(feasible, infeasible, distance)`` per waypoint, with ``distance`` the LP
@@ -200,41 +241,30 @@ def point_verdicts(scenario, V, schedule, tolerance: float = 1e-3, torque_scale:
     """
     robot = scenario.robot
     weight = robot.mass * robot.gravity
-    b2 = robot.delta_z / robot.gravity
     out = []
-    for i, Q in enumerate(hull_points(scenario, np.asarray(V, dtype=float))):
-        contacts = list(scenario.stances[schedule[i]].contacts)
-        positions = np.array([c.position for c in contacts])
-        dist = np.linalg.norm(Q[:, None, :] - positions[None], axis=2)
-        low = np.array([robot.reach[c.kind][0] for c in contacts])
-        high = np.array([robot.reach[c.kind][1] for c in contacts])
-        slack = np.min(np.minimum(dist - low, high - dist), axis=1)  # > 0 inside the reach
-        force = robot.mass * (Q - V[i]) / b2
-        force[:, 2] += robot.mass * robot.gravity
-        wrenches = np.hstack([force, np.zeros_like(force)])
-        distance = np.full(len(Q), np.inf)
+    for i, (Q, slack, distance) in enumerate(_distances(scenario, V, schedule, torque_scale)):
+        positions = np.array([c.position for c in scenario.stances[schedule[i]].contacts])
         reach_ok = slack > 1e-9
-        if reach_ok.any():
-            distance[reach_ok] = wrench_distance(
-                contacts, Q[reach_ok], wrenches[reach_ok], weight, torque_scale
-            )
-        reference = positions.mean(axis=0)
-        lever = 1.0 + np.linalg.norm(Q - reference, axis=1) / torque_scale
-        feasible, infeasible = classify(distance, tolerance * weight, lever)
+        if metric == "qp":
+            feasible, infeasible = classify(distance, tolerance * weight, band=1.0)
+        else:
+            reference = positions.mean(axis=0)
+            lever = 1.0 + np.linalg.norm(Q - reference, axis=1) / torque_scale
+            feasible, infeasible = classify(distance, tolerance * weight, lever)
         feasible &= reach_ok
         infeasible |= slack < -1e-9
         out.append((feasible, infeasible, distance))
     return out
 
 
-def cost_bounds(scenario, V, schedule, tolerance: float = 1e-3):
+def cost_bounds(scenario, V, schedule, tolerance: float = 1e-3, metric: str = "polytope"):
     """``(g_low, g_high)``: g(V) (38) with the undecided points counted feasible / infeasible.
 
     Any checker that decides the clear points as the LP does gives a g(V) in this interval.
     Also returns the per-waypoint intervals of the feasible fractions as two (n,) arrays.
     """
     lo_frac, hi_frac = [], []
-    for feasible, infeasible, _ in point_verdicts(scenario, V, schedule, tolerance):
+    for feasible, infeasible, _ in point_verdicts(scenario, V, schedule, tolerance, metric=metric):
         lo_frac.append(feasible.mean())
         hi_frac.append(1.0 - infeasible.mean())
     lo_frac, hi_frac = np.array(lo_frac), np.array(hi_frac)

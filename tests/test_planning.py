@@ -222,15 +222,21 @@ SMALL_SCHEDULE = [0, 0, 1, 2]
 def assert_within_lp(breakdowns, scenario, V, schedule):
     """g(V) and the fractions of each backend lie in the corner-force LP's intervals (38).
 
-    The LP (tests/_references_lp.py) decides every Algorithm-1 point except those within the
-    feasibility tolerance band; the interval counts those either way. Returns the LP's g_high.
+    ``breakdowns`` maps a backend name to its evaluation at V. The LP (tests/_references_lp.py)
+    decides every Algorithm-1 point except those in the band where the backend's own rule may
+    go either way (narrow for piqp's residual, wider for the polytope's facet distances); the
+    interval counts those either way. Returns the LP's g_high for the piqp rule.
     """
-    g_low, g_high, f_low, f_high = cost_bounds(scenario, V, schedule)
-    for breakdown in breakdowns:
-        assert g_low - 1e-12 <= breakdown.cost <= g_high + 1e-12, (breakdown.cost, g_low, g_high)
-        assert np.all(breakdown.feasible_fractions >= f_low - 1e-12)
-        assert np.all(breakdown.feasible_fractions <= f_high + 1e-12)
-    assert g_high - g_low <= 0.1, "the LP left too many points undecided"
+    intervals = {m: cost_bounds(scenario, V, schedule, metric=m) for m in ("qp", "polytope")}
+    for backend, breakdown in breakdowns.items():
+        g_low, g_high, f_low, f_high = intervals["qp" if backend == "piqp" else "polytope"]
+        assert g_low - 1e-12 <= breakdown.cost <= g_high + 1e-12, (
+            backend, breakdown.cost, g_low, g_high,
+        )  # fmt: skip
+        assert np.all(breakdown.feasible_fractions >= f_low - 1e-12), backend
+        assert np.all(breakdown.feasible_fractions <= f_high + 1e-12), backend
+    g_low, g_high, *_ = intervals["qp"]
+    assert g_high - g_low <= 0.05, "the LP left too many points undecided"
     return g_high
 
 
@@ -241,13 +247,26 @@ def test_backends_match_the_corner_force_lp(toro, small):
     ):
         rng = np.random.default_rng(0)
         V0 = planning.initial_waypoints(scenario)
-        models = [planning.CostModel(scenario, backend=b) for b in planning.COST_BACKENDS]
+        models = {b: planning.CostModel(scenario, backend=b) for b in planning.COST_BACKENDS}
         costs = []
         for k in range(count):
             V = V0 + (0 if k == 0 else rng.normal(scale=scale, size=V0.shape))
-            breakdowns = [model.evaluate(V) for model in models]
+            breakdowns = {b: model.evaluate(V) for b, model in models.items()}
             costs.append(assert_within_lp(breakdowns, scenario, V, schedule))
         assert max(costs) > 0.3, "the perturbed V must exercise infeasible points"
+
+
+@pytest.mark.slow
+def test_backends_match_the_corner_force_lp_with_wall_contacts():
+    # hands on walls (non-coplanar contacts): the fused rows and piqp against the LP
+    scenario = scenarios.load("wall_support")
+    schedule = [0, 0, 1, 2, 3, 4, 5, 6, 6]  # wall_support.yaml's waypoint_stances
+    rng = np.random.default_rng(3)
+    V0 = planning.initial_waypoints(scenario)
+    models = {b: planning.CostModel(scenario, backend=b) for b in ("batch", "piqp")}
+    V = V0 + rng.normal(scale=0.05, size=V0.shape)
+    breakdowns = {b: model.evaluate(V) for b, model in models.items()}
+    assert assert_within_lp(breakdowns, scenario, V, schedule) > 0.3
 
 
 def test_batch_and_piqp_backends_agree(toro, small):
@@ -293,7 +312,7 @@ def test_bounded_force_stance_falls_back_to_piqp():
     batch = planning.CostModel(s, backend="batch").evaluate(V)
     piqp = planning.CostModel(s, backend="piqp").evaluate(V)
     np.testing.assert_allclose(batch.feasible_fractions, piqp.feasible_fractions, atol=0.02)
-    g_high = assert_within_lp([batch, piqp], s, V, SMALL_SCHEDULE)
+    g_high = assert_within_lp({"batch": batch, "piqp": piqp}, s, V, SMALL_SCHEDULE)
     assert batch.cost > 0.1 and g_high > 0.1
 
 
