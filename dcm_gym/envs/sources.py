@@ -138,6 +138,11 @@ class ScenarioSource:
         """Short human-readable description used in ``repr`` and reports."""
         raise NotImplementedError
 
+    @property
+    def size(self) -> int:
+        """Number of distinct scenarios the source draws from (2 when unknown)."""
+        return 2
+
 
 class FixedSource(ScenarioSource):
     """Uniform draws from a fixed list of scenarios (names, file paths or Scenario objects).
@@ -177,6 +182,11 @@ class FixedSource(ScenarioSource):
     def describe(self) -> str:
         """The scenario names."""
         return ", ".join(self._names)
+
+    @property
+    def size(self) -> int:
+        """Number of scenarios in the list."""
+        return len(self._entries)
 
     def __setstate__(self, state: dict[str, Any]) -> None:
         self.__dict__.update(state)
@@ -231,6 +241,11 @@ class GeneratedSource(ScenarioSource):
             f"random-{generator_seed}{self._suffix}",
             functools.partial(scenarios.generate, generator_seed, **self.generator_kwargs),
         )
+
+    @property
+    def size(self) -> int:
+        """The pool size."""
+        return self.pool_size
 
     def describe(self) -> str:
         """Split, pool size and seed."""

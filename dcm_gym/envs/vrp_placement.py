@@ -111,12 +111,17 @@ class VrpPlacementEnv(gym.Env):
     | `position_scale`       | float            | `1.0`             | m, contact scale  |
     | `position_bound`       | float            | `5.0`             | clip of positions |
     | `render_mode`          | str or None      | `None`            | `"rgb_array"`     |
+    | `redraw_feasible`      | int              | `4`               | redraws of solved |
 
     ``n_scenarios`` is the pool size of a generator split (pool index k is split seed
     ``split_seed + k``, see ``dcm_gym.scenarios.training_seeds`` / ``held_out_seeds``, drawn
     by ``dcm_gym.scenarios.generate(seed, **generator_kwargs)``);
     ``max_step`` is the largest waypoint displacement per step and axis; every waypoint stays in
     the box ``r_i +- region_half_extents`` around its stance's rest VRP.
+    ``redraw_feasible``: a drawn scene that already starts solved (``g(V_ini) <=
+    success_threshold``) teaches nothing, so ``reset`` draws again, up to this many times
+    (from a pool of more than one scene; the last draw is kept). This down-weights such scenes
+    by ``p**(k+1)`` for a pool share ``p`` of solved starts; 0 keeps every draw.
 
     ``render_mode="rgb_array"`` returns (H, W, 3) frames of a top and a side view (matplotlib,
     off-screen); ``"rgb_array_list"`` through ``gymnasium.make`` collects them
@@ -162,6 +167,7 @@ class VrpPlacementEnv(gym.Env):
         position_scale: float = 1.0,
         position_bound: float = 5.0,
         render_mode: str | None = None,
+        redraw_feasible: int = 4,
     ) -> None:
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             hint = (
@@ -185,6 +191,13 @@ class VrpPlacementEnv(gym.Env):
             raise OutOfRangeError(f"success_threshold: must be finite and >= 0, got {threshold}")
         self.success_threshold = threshold
         self.terminate_on_success = bool(terminate_on_success)
+        if isinstance(redraw_feasible, bool) or not isinstance(redraw_feasible, int | np.integer):
+            raise InvalidArgumentError(
+                f"redraw_feasible: expected an integer >= 0, got {redraw_feasible!r}"
+            )
+        if redraw_feasible < 0:
+            raise OutOfRangeError(f"redraw_feasible: must be >= 0, got {redraw_feasible}")
+        self.redraw_feasible = int(redraw_feasible)
         self.layout = ObservationLayout(
             max_waypoints=self.max_waypoints,
             max_contacts=self.max_contacts,
@@ -223,6 +236,11 @@ class VrpPlacementEnv(gym.Env):
         else:
             key, build = self.source.draw(self.np_random)
             entry = prepared(key, build)
+            for _ in range(self.redraw_feasible if self.source.size > 1 else 0):
+                if entry.start_cost > self.success_threshold:
+                    break  # a scene with something to improve
+                key, build = self.source.draw(self.np_random)
+                entry = prepared(key, build)
         self._draw = (key, build)
         if entry is not self._current:
             self._use(entry)
