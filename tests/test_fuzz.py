@@ -25,6 +25,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from dcm_gym import planning, scenarios
+from dcm_gym._validation import short
 from dcm_gym.envs import VrpPlacementEnv
 from dcm_gym.errors import DcmGymError
 
@@ -235,6 +236,46 @@ def test_malformed_scenes_raise_only_dcm_gym_errors_long(data, via_yaml):
     _load_then_check(data, via_yaml)
 
 
+# Every leaf of SMALL (and every list / mapping) set to each of these, one at a time.
+SWEEP_VALUES = [
+    *SPECIAL,
+    "x",
+    None,
+    True,
+    [],
+    {},
+    [1.0, 2.0],
+    "huge",
+    "extra keys",
+]
+
+
+@pytest.mark.parametrize("value", SWEEP_VALUES, ids=lambda v: short(v, 24))
+def test_every_field_of_a_small_scene_set_to_a_bad_value(value):
+    """A plain sweep: each field of SMALL in turn set to ``value``, then loaded and costed.
+
+    ``"huge"`` is a list of 1e5 zeros; ``"extra keys"`` adds the unknown keys ``1`` and
+    ``"zz"`` to every mapping instead.
+    """
+    for path in _paths(SMALL):
+        data = copy.deepcopy(SMALL)
+        if value == "extra keys":
+            target = _get(data, path)
+            if not isinstance(target, dict):
+                continue
+            target.update({1: 0.0, "zz": [0.0]})
+        elif not path:
+            continue
+        else:
+            data = _set(data, path, HUGE["zeros"]() if value == "huge" else copy.deepcopy(value))
+        try:
+            _load_then_check(data, via_yaml=False)
+        except AssertionError as exc:
+            raise AssertionError(f"{path} = {short(value)}: {exc}") from None
+        except Exception as exc:
+            raise AssertionError(f"{path} = {short(value)}: {type(exc).__name__}: {exc}") from exc
+
+
 @st.composite
 def mangled_yaml_text(draw):
     """A shipped YAML file's bytes with a slice cut out and random bytes put in."""
@@ -242,7 +283,10 @@ def mangled_yaml_text(draw):
     start = draw(st.integers(0, len(text)))
     stop = draw(st.integers(start, min(len(text), start + 40)))
     insert = draw(
-        st.one_of(st.binary(max_size=12), st.sampled_from([b": ", b"[", b"\n  - ", b"&a *a"]))
+        st.one_of(
+            st.binary(max_size=12),
+            st.sampled_from([b": ", b"[", b"\n  - ", b"&a *a", b"[" * 20_000, b"{a: " * 5000]),
+        )
     )
     return text[:start] + insert + text[stop:]
 
@@ -276,6 +320,15 @@ def test_mangled_yaml_files_raise_only_dcm_gym_errors_long(raw):
 EXTREMES = np.array([1e6, -1e6, 1e30, -1e30, 3.4e38, -3.4e38, 1.0000001, -1.0000001, 1e308])
 
 
+#: Env arguments: the defaults, a large step with a tight observation bound (the clip of the
+#: relative contact positions binds), and a small region with a small position scale.
+ENV_SETTINGS = [
+    {},
+    {"max_step": 0.3, "position_bound": 0.3},
+    {"region_half_extents": 0.05, "position_scale": 0.2, "max_step": [0.01, 0.02, 0.05]},
+]
+
+
 def _random_action(rng, env, kind: str):
     shape = env.action_space.shape
     if kind == "uniform":
@@ -295,9 +348,8 @@ def _random_action(rng, env, kind: str):
 def _env_fuzz(n_steps: int, pool: list, seed: int) -> dict:
     """Run ``n_steps`` random steps; return counts of what happened (for the asserts)."""
     rng = np.random.default_rng(seed)
-    env = VrpPlacementEnv(scenario=pool)
-    space = env.observation_space
-    h = env.region_half_extents
+    envs = [VrpPlacementEnv(scenario=pool, **kwargs) for kwargs in ENV_SETTINGS]
+    env = envs[0]
     counts = {"steps": 0, "refused": 0, "clipped": 0, "episodes": 0}
     kinds = ["uniform"] * 6 + ["extreme"] * 2 + ["corner", "nonfinite"]
     V0 = V = None
@@ -307,6 +359,8 @@ def _env_fuzz(n_steps: int, pool: list, seed: int) -> dict:
             options = None
             if rng.random() < 0.2:
                 options = {"scenario": pool[int(rng.integers(len(pool)))]}
+            env = envs[int(rng.integers(len(envs)))]
+            space, h = env.observation_space, env.region_half_extents
             obs, info = env.reset(seed=int(rng.integers(2**31)), options=options)
             assert space.contains(obs) and np.all(np.isfinite(obs))
             V0 = info["V"].copy()
@@ -337,7 +391,8 @@ def _env_fuzz(n_steps: int, pool: list, seed: int) -> dict:
         assert type(terminated) is bool and type(truncated) is bool
         if terminated:
             V = None
-    env.close()
+    for each in envs:
+        each.close()
     return counts
 
 

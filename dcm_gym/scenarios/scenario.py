@@ -496,8 +496,10 @@ def _build_contact(reader: _Reader, name: str, value) -> Contact:
         if "yaw" in spec:
             raise reader.fail(f"{path}.yaw", "only allowed with 'normal', not with 'rotation'")
         rotation = reader.matrix(f"{path}.rotation", spec["rotation"])
-        if not np.allclose(rotation.T @ rotation, np.eye(3), atol=1e-6) or (
-            np.linalg.det(rotation) < 0
+        if (
+            np.max(np.abs(rotation)) > 1.0 + 1e-6
+            or not np.allclose(rotation.T @ rotation, np.eye(3), atol=1e-6)
+            or (np.linalg.det(rotation) < 0)
         ):
             raise reader.fail(f"{path}.rotation", "must be a rotation matrix (orthonormal, det +1)")
     half_extents = spec.get("half_extents")
