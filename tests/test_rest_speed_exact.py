@@ -3,8 +3,9 @@
 The reference objective is written here from the contact fields and the documented weights
 only: the contact wrenches are nonnegative combinations of the corner pyramid edges
 ``(+-mu, +-mu, 1)`` at the rectangle corners ``(+-hx, +-hy)``, so for a fixed CoM x the
-distribution problem (34') is a nonnegative least-squares problem (``scipy.optimize.nnls``,
-an active-set method sharing nothing with piqp), and (36) is its optimal value plus the height
+distribution problem (34') is a nonnegative least-squares problem (``scipy.optimize.nnls`` and
+the bounded-variable least squares of ``lsq_linear``, active-set methods sharing nothing with
+piqp), and (36) is its optimal value plus the height
 and reach terms. Nelder-Mead over x on that value is the reference rest VRP.
 """
 
@@ -14,12 +15,12 @@ import copy
 
 import numpy as np
 import pytest
-from scipy.optimize import minimize, nnls
+from scipy.optimize import lsq_linear, minimize, nnls
 
 from dcm_gym import planning, scenarios
 
 # RestWeights defaults (documented in dcm_gym.planning.rest), restated for the reference
-Q_D, Q_T, Q_N, Q_TAU, Q_Z, Q_R = 1e3, 1.0, 1e-3, 1.0, 1.0, 1e3
+Q_D, Q_T, Q_N, Q_TAU, Q_Z, Q_R = 1e3, 1.0, 1.0, 1.0, 1.0, 1e3
 L_TAU, L_Z, MARGIN = 0.1, 0.1, 0.02
 
 
@@ -72,8 +73,12 @@ class Reference:
             A[base + 3 : base + 6, j] = np.sqrt(Q_TAU) * t / L_TAU
         b = np.zeros(rows)
         b[2] = np.sqrt(Q_D)  # the weight, in units of m g
-        _, rnorm = nnls(A, b, maxiter=50 * A.shape[1])
-        value = rnorm**2 + Q_Z * ((x[2] - self.z_ref) / L_Z) ** 2
+        # two active-set solvers; the residual is recomputed from each (clipped) solution,
+        # since scipy 1.17's nnls can report a residual below that of its own solution
+        candidates = [nnls(A, b, maxiter=50 * A.shape[1])[0]]
+        candidates.append(lsq_linear(A, b, bounds=(0.0, np.inf), method="bvls", tol=1e-15).x)
+        value = min(float(np.sum((A @ np.maximum(mu, 0.0) - b) ** 2)) for mu in candidates)
+        value += Q_Z * ((x[2] - self.z_ref) / L_Z) ** 2
         for p, (low, high) in zip(self.positions, self.limits, strict=True):
             d = np.linalg.norm(x - p)
             excess = max(0.0, low + MARGIN - d) ** 2 + max(0.0, d - high + MARGIN) ** 2

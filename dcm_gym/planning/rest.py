@@ -19,9 +19,15 @@ Weights (diagonal, on dimensionless quantities; see :class:`RestWeights`):
   terms. Inside the static-equilibrium region it vanishes.
 - ``Q_sigma`` weighs what the paper says the term is for: tangential forces (``tangential = 1``)
   and contact torques (``torque = 1``, which centres each contact's centre of pressure); the
-  normal forces, which must carry the weight anyway, get a small weight (``normal = 1e-3``)
-  that keeps ``Q_sigma`` positive definite and, among the distributions without tangential
-  force or torque, shares the weight evenly (two flat feet: the CoM above their midpoint).
+  normal forces get the same weight (``normal = 1``), so that the term is the squared contact
+  force and torque: with the distribution (34') unique, this weight decides how the weight is
+  shared between the contacts (two flat feet: evenly, the CoM above their midpoint). A small
+  normal weight (1e-3, the default while the distribution was arbitrary) leaves every contact
+  unloaded that cannot carry its share without tangential force: a 7 degree tilted foot of a
+  generated scene carried nothing and the rest CoM moved 20 cm toward the other foot. Over 20
+  generated training scenes (seeds 5000-5019) g(V_ini) has mean 0.55 and median 0.30 with
+  ``normal = 1``, 0.67 and 0.46 with 0.1, 1.69 and 2.27 with 1e-3 (Nelder-Mead on the
+  arbitrary distribution before: 0.73 and 0.52).
 - ``Q_z`` (``height = 1``): a 10 cm height error costs as much as a 10 % of weight tangential
   force. ``dz`` is measured from the stance's mean foot height (from all contacts when the
   stance has no foot), which equals the paper's ``x_z - dz`` on flat ground at z = 0 and keeps
@@ -78,7 +84,7 @@ class RestWeights:
     Attributes:
         residual: Q_d on the residual (35) divided by m g (torques by m g * torque_length).
         tangential: Q_sigma on the contact tangential forces divided by m g.
-        normal: Q_sigma on the contact normal forces divided by m g (small, keeps Q_sigma PD).
+        normal: Q_sigma on the contact normal forces divided by m g (shares the load).
         torque: Q_sigma on the contact torques divided by m g * torque_length.
         height: Q_z on ``(x_z - z_ref) / height_length``.
         reach: weight of the squared reach violation divided by ``height_length`` (not in the
@@ -90,7 +96,7 @@ class RestWeights:
 
     residual: float = 1e3
     tangential: float = 1.0
-    normal: float = 1e-3
+    normal: float = 1.0
     torque: float = 1.0
     height: float = 1.0
     reach: float = 1e3

@@ -288,6 +288,8 @@ class RestProblem:
         if not np.isfinite(value):
             return 1.0, full
         slack = 1e-12 * abs(value)
+        if full <= value + slack and float(np.max(np.abs(dx))) < 1e-6:
+            return 1.0, full  # the quadratic-convergence regime: the full step is right
         half = self.objective(x + 0.5 * dx, w + 0.5 * dw)
         candidates = [(full, 1.0), (half, 0.5)]
         curvature = 2.0 * (full - 2.0 * half + value)
