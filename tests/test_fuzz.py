@@ -4,8 +4,9 @@
   mutated (keys dropped or added, values replaced by wrong types, NaN, inf, 1e308, 1e-308, 0,
   negative numbers, huge lists, strings, nested junk) and loaded. Only a ``DcmGymError`` may
   escape; a scene that loads must give finite rest VRPs (36) and a finite g(V_ini) in [0, n].
-- Env: random scenes (shipped and generated) with uniform, out-of-space and non-finite
-  actions. Only ``DcmGymError`` may escape, NaN/inf actions must raise it, every observation
+- Env: random scenes (shipped and generated), three env settings, uniform, out-of-space and
+  non-finite actions, and malformed reset options. Only ``DcmGymError`` may escape, NaN/inf
+  actions and bad options must raise it (a refused step changes nothing), every observation
   lies in the observation space, rewards are finite, and each step moves the waypoints by the
   plain definition ``clip(V + clip(a, -1, 1) max_step, V_ini - h, V_ini + h)``.
 
@@ -329,6 +330,20 @@ ENV_SETTINGS = [
 ]
 
 
+BAD_RESET_OPTIONS = [
+    "junk",
+    5,
+    ["scenario"],
+    {"scenario": "no_such_scene"},
+    {"scenario": 5},
+    {"scenario": {"robot": 1}},
+    {"V": "x"},
+    {"V": np.full((7, 3), np.nan)},
+    {"V": np.zeros((1, 3))},
+    {"colour": 1},
+]
+
+
 def _random_action(rng, env, kind: str):
     shape = env.action_space.shape
     if kind == "uniform":
@@ -356,6 +371,11 @@ def _env_fuzz(n_steps: int, pool: list, seed: int) -> dict:
     t = 0
     while counts["steps"] < n_steps:
         if V is None or t >= 20:
+            if rng.random() < 0.05:  # a malformed reset is refused with a DcmGymError
+                junk = BAD_RESET_OPTIONS[int(rng.integers(len(BAD_RESET_OPTIONS)))]
+                with pytest.raises(DcmGymError, match="options"):
+                    env.reset(seed=0, options=junk)
+                counts["refused"] += 1
             options = None
             if rng.random() < 0.2:
                 options = {"scenario": pool[int(rng.integers(len(pool)))]}
