@@ -20,7 +20,7 @@ from scipy.optimize import lsq_linear, minimize, nnls
 from dcm_gym import planning, scenarios
 
 # RestWeights defaults (documented in dcm_gym.planning.rest), restated for the reference
-Q_D, Q_T, Q_N, Q_TAU, Q_Z, Q_R = 1e3, 1.0, 1.0, 1.0, 1.0, 1e3
+Q_D, Q_T, Q_N, Q_TAU, Q_Z, Q_R = 1e3, 1.0, 0.1, 1.0, 1.0, 1e3
 L_TAU, L_Z, MARGIN = 0.1, 0.1, 0.02
 
 

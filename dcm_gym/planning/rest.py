@@ -19,15 +19,17 @@ Weights (diagonal, on dimensionless quantities; see :class:`RestWeights`):
   terms. Inside the static-equilibrium region it vanishes.
 - ``Q_sigma`` weighs what the paper says the term is for: tangential forces (``tangential = 1``)
   and contact torques (``torque = 1``, which centres each contact's centre of pressure); the
-  normal forces get the same weight (``normal = 1``), so that the term is the squared contact
-  force and torque: with the distribution (34') unique, this weight decides how the weight is
-  shared between the contacts (two flat feet: evenly, the CoM above their midpoint). A small
-  normal weight (1e-3, the default while the distribution was arbitrary) leaves every contact
-  unloaded that cannot carry its share without tangential force: a 7 degree tilted foot of a
-  generated scene carried nothing and the rest CoM moved 20 cm toward the other foot. Over 20
-  generated training scenes (seeds 5000-5019) g(V_ini) has mean 0.55 and median 0.30 with
-  ``normal = 1``, 0.67 and 0.46 with 0.1, 1.69 and 2.27 with 1e-3 (Nelder-Mead on the
-  arbitrary distribution before: 0.73 and 0.52).
+  normal forces a tenth of it (``normal = 0.1``). With the distribution (34') unique, the
+  normal weight decides how the weight is shared between the contacts: two flat feet share it
+  evenly (the CoM above their midpoint); a foot tilted by 7 degrees still takes its share (its
+  tangential part costs 0.12^2 / 0.1 = 14 % of its normal force's); a hand on a wall, which
+  holds weight by friction alone, costs ten times as much as a foot holding it. At 1e-3 (the
+  default while the distribution was arbitrary) a tilted foot carried nothing and the rest CoM
+  moved 20 cm toward the other foot; at 1 a wall hand carried up to a quarter of the weight
+  and the rest plan of wall_support fell in the rollouts (at 0.1: 3-4 %). Over 20 generated
+  training scenes (seeds 5000-5019) g(V_ini) has mean 0.67 and median 0.46 with
+  ``normal = 0.1`` (1e-3: 1.69 and 2.27; 1: 0.55 and 0.30; Nelder-Mead on the arbitrary
+  distribution before: 0.73 and 0.52).
 - ``Q_z`` (``height = 1``): a 10 cm height error costs as much as a 10 % of weight tangential
   force. ``dz`` is measured from the stance's mean foot height (from all contacts when the
   stance has no foot), which equals the paper's ``x_z - dz`` on flat ground at z = 0 and keeps
@@ -37,8 +39,7 @@ Weights (diagonal, on dimensionless quantities; see :class:`RestWeights`):
   CoM position, which includes kinematic feasibility; a squared hinge on the CoM-to-contact
   distances leaving the robot's reach (shrunk by ``reach_margin`` = 2 cm) keeps v_i inside
   the reach. It vanishes for every stance where the three paper terms already place v_i
-  within reach: on the shipped scenarios all but wall_support, where it keeps a stance's v_i
-  3.8 cm inside the reach.
+  within reach (all shipped scenarios), so it changes nothing there.
 
 The distribution ``w_sigma(x)`` in (36) is the unique minimizer of the first two terms
 themselves, QP (34') of :mod:`dcm_gym.planning.rest_problem` (QP (34) with ``Q_w = Q_d`` and the
@@ -96,7 +97,7 @@ class RestWeights:
 
     residual: float = 1e3
     tangential: float = 1.0
-    normal: float = 1.0
+    normal: float = 0.1
     torque: float = 1.0
     height: float = 1.0
     reach: float = 1e3
