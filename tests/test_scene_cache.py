@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import copy
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -99,6 +100,29 @@ def test_package_version_is_part_of_the_key(disk, monkeypatch):
     feasibility = planning.scenario_feasibility(scenario)
     key = scene_cache.content_key(scenario, feasibility)
     monkeypatch.setattr(scene_cache, "_version", lambda: "999.0")
+    assert scene_cache.content_key(scenario, feasibility) != key
+
+
+def test_edited_algorithm_code_changes_the_key(disk, monkeypatch, tmp_path):
+    # a copy of rest.py with one weight changed stands for an edited checkout
+    import importlib.util
+
+    scenario = scenarios.load("toro_hemisphere")
+    feasibility = planning.scenario_feasibility(scenario)
+    key = scene_cache.content_key(scenario, feasibility)
+    source = Path(importlib.util.find_spec("dcm_gym.planning.rest").origin).read_text()
+    edited = tmp_path / "rest.py"
+    edited.write_text(source.replace("normal: float = ", "normal: float = 2 * "))
+    real_find_spec = importlib.util.find_spec
+
+    def find_spec(name, *args):
+        spec = real_find_spec(name, *args)
+        if name == "dcm_gym.planning.rest":
+            spec = importlib.util.spec_from_file_location(name, edited)
+        return spec
+
+    monkeypatch.setattr(importlib.util, "find_spec", find_spec)
+    monkeypatch.setattr(scene_cache, "_CODE_DIGEST", [])
     assert scene_cache.content_key(scenario, feasibility) != key
 
 

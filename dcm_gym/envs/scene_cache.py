@@ -13,9 +13,10 @@ rule by hand: ``$XDG_CACHE_HOME`` or ``~/.cache`` on Linux, ``~/Library/Caches``
 ``false``, ``no``) disables it.
 
 Key: a SHA-256 of the scene's physical content (robot, interpolation, duration bounds,
-stances with every contact's data, waypoint map), the package version and
-:data:`FORMAT`, which is raised whenever the stored quantities change meaning (so results of
-an older algorithm are never served). Scene names, descriptions and obstacles do not enter:
+stances with every contact's data, waypoint map), the package version, :data:`FORMAT`
+(raised whenever the stored quantities change meaning) and the source code of the modules
+that compute them (:func:`code_digest`), so results of an older or edited algorithm are never
+served. Scene names, descriptions and obstacles do not enter:
 they do not change the prepared arrays.
 
 Robustness: a file that cannot be read, or whose arrays do not fit the scene, is ignored and
@@ -77,8 +78,42 @@ def _version() -> str:
     return str(__version__)
 
 
+#: Modules whose code computes the stored arrays: their source is part of every key, so an
+#: edited algorithm (a development checkout, a patched install) never reads older results.
+_CODE_MODULES = (
+    "dcm_gym.contacts",
+    "dcm_gym.hulls",
+    "dcm_gym.planning.rest",
+    "dcm_gym.planning.rest_problem",
+    "dcm_gym.planning.cost",
+    "dcm_gym.planning.initial",
+)
+_CODE_DIGEST: list[str] = []
+
+
+def code_digest() -> str:
+    """SHA-256 (hex) of the source files of :data:`_CODE_MODULES` (computed once)."""
+    if not _CODE_DIGEST:
+        import importlib.util
+
+        digest = hashlib.sha256()
+        for name in _CODE_MODULES:
+            spec = importlib.util.find_spec(name)
+            origin = Path(spec.origin) if spec is not None and spec.origin else None
+            files = [origin]
+            if origin is not None and origin.name == "__init__.py":
+                files = sorted(origin.parent.glob("*.py"))
+            for path in files:
+                digest.update(name.encode())
+                if path is not None and path.is_file():
+                    digest.update(path.name.encode())
+                    digest.update(path.read_bytes())
+        _CODE_DIGEST.append(digest.hexdigest())
+    return _CODE_DIGEST[0]
+
+
 def content_key(scenario, feasibility) -> str:
-    """SHA-256 (hex) of what the prepared arrays depend on, plus version and format."""
+    """SHA-256 (hex) of what the prepared arrays depend on, plus version, format and code."""
     digest = hashlib.sha256()
 
     def put(*parts) -> None:
@@ -88,7 +123,7 @@ def content_key(scenario, feasibility) -> str:
             digest.update(data)
 
     robot = scenario.robot
-    put(FORMAT, _version(), robot.mass, robot.delta_z, robot.gravity)
+    put(FORMAT, _version(), code_digest(), robot.mass, robot.delta_z, robot.gravity)
     put(sorted((str(k), float(v[0]), float(v[1])) for k, v in robot.reach.items()))
     interp = scenario.interpolation
     coefficients = getattr(interp, "coefficients", None)

@@ -237,6 +237,25 @@ def algorithm1_point_count(lower, upper) -> np.ndarray:
     return counts.reshape(lower.shape[:-1])
 
 
+_COUNT_CACHE: dict[bytes, int] = {}
+
+
+def _cached_point_total(lower: np.ndarray, upper: np.ndarray) -> int:
+    """``algorithm1_point_count(lower, upper).sum()``, memoized by the bounds.
+
+    Scenes with the same n, b, interpolation and duration bounds share them (a generated
+    training pool), so the count runs once per shape.
+    """
+    key = lower.tobytes() + b"|" + upper.tobytes()
+    total = _COUNT_CACHE.get(key)
+    if total is None:
+        total = int(algorithm1_point_count(lower, upper).sum())
+        if len(_COUNT_CACHE) >= _VERTEX_CACHE_SIZE:
+            _COUNT_CACHE.pop(next(iter(_COUNT_CACHE)))
+        _COUNT_CACHE[key] = total
+    return total
+
+
 def _greedy_support(c: np.ndarray, lower: np.ndarray, capacity: np.ndarray, slack: np.ndarray):
     """``max c @ lambda`` over ``{lower <= lambda <= lower + capacity, sum(lambda) = 1}``.
 
@@ -321,8 +340,7 @@ class CostModel:
         self.upper = np.asarray(upper, dtype=np.float64)
         self.waypoint_stances = np.asarray(scenario.waypoint_stances, dtype=np.int64)
         if points != "vertices":
-            counts = algorithm1_point_count(self.lower, self.upper)
-            total = int(counts.sum())
+            total = _cached_point_total(self.lower, self.upper)
             if total > budget:
                 raise PointBudgetError(
                     f"max_points: scenario {getattr(scenario, 'name', '?')!r} (n = {self.n} "
