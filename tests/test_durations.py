@@ -17,6 +17,7 @@ from hypothesis import strategies as st
 
 from dcm_gym.contacts import WrenchFeasibility
 from dcm_gym.errors import (
+    DcmGymError,
     InfeasibleError,
     InvalidArgumentError,
     NonFiniteError,
@@ -184,6 +185,21 @@ def test_search_repairs_an_infeasible_first_guess(toro):
     )
     assert plan.sweeps >= 1
     _recheck(plan, scenario, V, 0.6)
+
+
+@pytest.mark.slow
+def test_restarts_find_durations_the_first_search_misses():
+    # stairs_up's rest VRPs from 0.5 s per phase: the coordinate search stalls with one
+    # infeasible sample; a restart from another first guess finds a plan the 1 ms piqp
+    # re-check accepts
+    scenario = load("stairs_up")
+    V = _rest_vrps(scenario)[np.asarray(scenario.waypoint_stances)]
+    with pytest.raises(InfeasibleError):
+        plan_durations(V, scenario, initial_duration=0.5, restart_durations=())
+    plan = plan_durations(V, scenario, initial_duration=0.5)
+    _recheck(plan, scenario, V, 0.4)
+    with pytest.raises(DcmGymError, match="restart_durations"):
+        plan_durations(V, scenario, restart_durations=(0.5, -1.0))
 
 
 def _step_scenario(min_extent=0.05):

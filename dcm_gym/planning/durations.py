@@ -638,6 +638,7 @@ def plan_durations(
     grid_size: int = 10,
     check_refinement: int = 4,
     feasibility: WrenchFeasibility | None = None,
+    restart_durations: tuple[float, ...] = (1.2, 0.5, 1.6),
 ) -> DurationPlan:
     """Find phase durations and stance switch times for a feasible motion (reference [16]).
 
@@ -659,7 +660,8 @@ def plan_durations(
     feasible, and with ``shorten``, each duration is bisected down to the shortest feasible
     value (the binary search of [16]), kept ``duration_safety`` times above it. The result is
     re-checked with samples ``check_refinement`` times denser; a failure there restarts the
-    search at that density.
+    search at that density. The coordinate search is local: when it ends infeasible, it is
+    restarted from each of ``restart_durations`` for every phase before giving up.
 
     Args:
         V: VRP waypoints v_1..v_n (n, 3) in m, world frame, n = ``scenario.n_waypoints``.
@@ -687,6 +689,9 @@ def plan_durations(
         check_refinement: the final check samples every ``dt / check_refinement`` (int >= 1).
         feasibility: :class:`~dcm_gym.contacts.WrenchFeasibility` to use (default: a new one for
             ``scenario.robot``).
+        restart_durations: further first guesses (s, each phase alike, clipped to the bounds)
+            tried in order when the search from ``initial_duration`` fails; ``()`` disables
+            the restarts.
 
     Returns:
         A :class:`~dcm_gym.planning.durations_plan.DurationPlan`.
@@ -715,29 +720,40 @@ def plan_durations(
     )
     floor = min(max(shortest_duration, problem.t_min), problem.t_max)
     n_phases = len(problem.phases)
-    first_guess = np.full(n_phases, float(np.clip(initial_duration, problem.t_min, problem.t_max)))
+    if isinstance(restart_durations, str) or not hasattr(restart_durations, "__iter__"):
+        raise InvalidArgumentError(
+            f"restart_durations: expected a sequence of durations, got {restart_durations!r}"
+        )
+    guesses = [initial_duration]
+    guesses += [positive_scalar("restart_durations", d) for d in restart_durations]
+    first_guesses = [
+        np.full(n_phases, float(np.clip(d, problem.t_min, problem.t_max))) for d in guesses
+    ]
 
     sweeps = 0
-    last = None
+    report = None  # the search from initial_duration under the last margin, as reported
     margins = (problem.switch_margin, 0.0) if problem.switch_margin > 0.0 else (0.0,)
     for margin in margins:
         problem.switch_margin = margin
-        step, tau0 = dt, first_guess
-        for _attempt in range(3):
-            result, n_sweeps = _search(problem, tau0, step, max_sweeps, grid_size)
-            sweeps += n_sweeps
-            last = (result, step)
-            if not result.feasible:
-                break
-            if shorten:
-                result = _shorten(problem, result, step, duration_safety, floor)
-            fine = _evaluate(problem, result.durations, step / check_refinement)
-            if fine.feasible:
-                return _make_plan(problem, fine, started, sweeps)
-            last = (fine, step / check_refinement)
-            tau0 = result.durations
-            step = step / check_refinement
-    raise _infeasible(problem, *last)
+        for k, first_guess in enumerate(first_guesses):
+            step, tau0 = dt, first_guess
+            for _attempt in range(3):
+                result, n_sweeps = _search(problem, tau0, step, max_sweeps, grid_size)
+                sweeps += n_sweeps
+                last = (result, step)
+                if not result.feasible:
+                    break
+                if shorten:
+                    result = _shorten(problem, result, step, duration_safety, floor)
+                fine = _evaluate(problem, result.durations, step / check_refinement)
+                if fine.feasible:
+                    return _make_plan(problem, fine, started, sweeps)
+                last = (fine, step / check_refinement)
+                tau0 = result.durations
+                step = step / check_refinement
+            if k == 0:
+                report = last
+    raise _infeasible(problem, *report)
 
 
 def _check_int(name: str, value, minimum: int) -> int:
