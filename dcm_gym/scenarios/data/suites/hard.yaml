@@ -1,5 +1,5 @@
 # Suite 'hard': held-out family scenes with g(V_ini) > 0 where Nelder-Mead-200 leaves g_nm > 0.
-# Chosen once by benchmarks/make_suites.py; 32 scenes, mean g_ini 2.231, mean g_nm 0.818 (Nelder-Mead, 200 iterations, from V_ini).
+# Chosen once by benchmarks/make_suites.py; 32 scenes, mean g_ini 2.279, mean g_nm 0.823 (Nelder-Mead, 200 iterations, from V_ini).
 name: hard
 scenes:
 - family: turning_walk
@@ -10,23 +10,28 @@ scenes:
 - family: stairs_up
   seed: 1001000
   n: 12
-  g_ini: 1.1806
-  g_nm: 0.2929
+  g_ini: 1.4137
+  g_nm: 0.4563
 - family: stairs_down
   seed: 1001000
   n: 11
   g_ini: 3.4534
   g_nm: 1.0137
+- family: table_hand
+  seed: 1001000
+  n: 9
+  g_ini: 2.2194
+  g_nm: 0.0075
 - family: wall_hand
   seed: 1001000
   n: 12
-  g_ini: 3.6155
-  g_nm: 2.5782
+  g_ini: 3.613
+  g_nm: 2.4745
 - family: two_hands
   seed: 1001000
   n: 12
-  g_ini: 1.3293
-  g_nm: 0.397
+  g_ini: 1.3241
+  g_nm: 0.3326
 - family: stepping_stones
   seed: 1001000
   n: 11
@@ -47,26 +52,21 @@ scenes:
   n: 8
   g_ini: 1.9526
   g_nm: 0.1864
-- family: ramp
-  seed: 1001001
-  n: 8
-  g_ini: 0.3541
-  g_nm: 0.0132
 - family: table_hand
   seed: 1001001
   n: 12
-  g_ini: 3.8038
-  g_nm: 1.6566
+  g_ini: 3.7936
+  g_nm: 2.1087
 - family: two_hands
   seed: 1001001
   n: 12
-  g_ini: 1.1551
-  g_nm: 0.2663
+  g_ini: 1.1027
+  g_nm: 0.1706
 - family: stepping_stones
   seed: 1001001
   n: 11
   g_ini: 2.9261
-  g_nm: 1.4199
+  g_nm: 2.0577
 - family: turning_walk
   seed: 1001002
   n: 11
@@ -75,33 +75,33 @@ scenes:
 - family: stairs_up
   seed: 1001002
   n: 12
-  g_ini: 0.7378
-  g_nm: 0.0538
+  g_ini: 0.6853
+  g_nm: 0.0455
 - family: stairs_down
   seed: 1001002
   n: 12
-  g_ini: 4.0149
-  g_nm: 0.996
+  g_ini: 4.0474
+  g_nm: 0.8615
 - family: ramp
   seed: 1001002
   n: 8
-  g_ini: 1.6025
-  g_nm: 0.3533
+  g_ini: 1.2868
+  g_nm: 0.1108
 - family: table_hand
   seed: 1001002
   n: 12
-  g_ini: 3.9718
-  g_nm: 2.4887
+  g_ini: 3.9852
+  g_nm: 2.515
 - family: wall_hand
   seed: 1001002
   n: 12
-  g_ini: 3.7724
-  g_nm: 2.3521
+  g_ini: 3.7696
+  g_nm: 2.3503
 - family: two_hands
   seed: 1001002
   n: 12
-  g_ini: 2.3331
-  g_nm: 1.1834
+  g_ini: 2.2807
+  g_nm: 1.0977
 - family: stepping_stones
   seed: 1001002
   n: 8
@@ -115,23 +115,23 @@ scenes:
 - family: stairs_down
   seed: 1001003
   n: 12
-  g_ini: 3.1
-  g_nm: 0.7025
+  g_ini: 3.2194
+  g_nm: 0.5881
 - family: ramp
   seed: 1001003
   n: 11
-  g_ini: 3.3903
-  g_nm: 1.2991
+  g_ini: 3.3195
+  g_nm: 1.2916
 - family: wall_hand
   seed: 1001003
   n: 12
-  g_ini: 3.8971
-  g_nm: 2.3376
+  g_ini: 3.8923
+  g_nm: 2.2656
 - family: two_hands
   seed: 1001003
   n: 12
-  g_ini: 1.2868
-  g_nm: 0.297
+  g_ini: 1.2673
+  g_nm: 0.1755
 - family: stepping_stones
   seed: 1001003
   n: 8
@@ -150,15 +150,15 @@ scenes:
 - family: stairs_down
   seed: 1001004
   n: 12
-  g_ini: 3.8285
-  g_nm: 0.6855
+  g_ini: 3.8469
+  g_nm: 0.7328
 - family: wall_hand
   seed: 1001004
   n: 12
-  g_ini: 3.9158
-  g_nm: 2.2045
+  g_ini: 3.9109
+  g_nm: 2.1813
 - family: two_hands
   seed: 1001004
   n: 12
-  g_ini: 1.0169
-  g_nm: 0.1674
+  g_ini: 0.8689
+  g_nm: 0.0694
