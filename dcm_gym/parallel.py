@@ -11,13 +11,16 @@ stream). Backends:
   local Ray of ``workers`` CPUs): one Ray task per item; needs the ``ray`` extra
   (``pip install "dcm_gym[ray]"``).
 
-Every worker limits BLAS and OpenMP to one thread (threadpoolctl): K workers on K cores
-would otherwise oversubscribe them, and OpenBLAS's threads stall under such load.
+Every worker limits BLAS and OpenMP to one thread (the thread variables it starts with, and
+threadpoolctl for what is loaded): K workers on K cores would otherwise oversubscribe them,
+and OpenBLAS's threads stall under such load.
 """
 
 from __future__ import annotations
 
+import os
 from collections.abc import Callable, Iterable, Iterator, Sequence
+from contextlib import contextmanager
 from typing import Any
 
 from dcm_gym.errors import InvalidArgumentError
@@ -32,6 +35,29 @@ def limit_threads() -> None:
     except ModuleNotFoundError:  # pragma: no cover - threadpoolctl ships with scipy's stack
         return
     threadpool_limits(limits=1)
+
+
+_THREAD_VARIABLES = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
+
+
+@contextmanager
+def _one_thread_environment():
+    """Set the BLAS/OpenMP thread variables to 1 (unless set) while worker processes start.
+
+    Spawned workers inherit the environment, and a BLAS library reads it when it loads, so
+    libraries a worker loads later (scipy's own OpenBLAS, torch's OpenMP) start with one
+    thread too; threadpoolctl can limit only the libraries already loaded.
+    """
+    saved = {name: os.environ.get(name) for name in _THREAD_VARIABLES}
+    for name, value in saved.items():
+        if value is None:
+            os.environ[name] = "1"
+    try:
+        yield
+    finally:
+        for name, value in saved.items():
+            if value is None:
+                os.environ.pop(name, None)
 
 
 def _call_limited(function: Callable, item: Any) -> Any:
@@ -112,7 +138,10 @@ def map_ordered(
     with ProcessPoolExecutor(
         max_workers=min(workers, len(items)), mp_context=context, initializer=limit_threads
     ) as pool:
-        futures = {pool.submit(function, item): k for k, item in enumerate(items)}
+        with _one_thread_environment():  # the workers start during the first submits
+            futures = {
+                pool.submit(_call_limited, function, item): k for k, item in enumerate(items)
+            }
         done: dict[int, Any] = {}
         following = 0
         for future in as_completed(futures):

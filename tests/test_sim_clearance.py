@@ -100,7 +100,9 @@ def test_margin_must_be_nonnegative(world):
 def test_the_rollout_planner_keeps_the_torso_clear():
     """A placement whose CoM path puts the chest into the hand rail: plain durations exist, but
     with the torso check the planner finds durations with a clear torso or reports none."""
-    scenario = scenarios.load("random-1000048")
+    # the first held-out scene (of 60) whose Nelder-Mead plan does so with the rest VRPs of
+    # the strictly convex distribution (34')
+    scenario = scenarios.load("random-1000025")
     V = planning.nelder_mead(scenario, max_iterations=200).V
     plain = plan_durations(V, scenario)
     check = torso_clearance(scenario, margin=TORSO_MARGIN)
