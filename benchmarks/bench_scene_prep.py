@@ -222,9 +222,77 @@ def cpu(fn):
     return time.process_time() - start, out
 
 
+_COMMIT_SNIPPET = """
+import functools, os, statistics, sys, time
+os.environ["DCM_GYM_DISK_CACHE"] = "0"
+from dcm_gym import scenarios
+from dcm_gym.envs import sources
+sources.prepared("warm", functools.partial(scenarios.generate, 4999))  # imports, per-n caches
+times = []
+for seed in range(5000, 5000 + int(sys.argv[1])):
+    scene = scenarios.generate(seed)
+    start = time.process_time()
+    sources.prepared("s%d" % seed, lambda scene=scene: scene)
+    times.append(time.process_time() - start)
+print(statistics.median(times))
+"""
+
+
+def time_commit(commit: str | None, scenes: int) -> float:
+    """Median CPU s of ``sources.prepared`` per cold generated scene at a git commit.
+
+    ``None`` is this working tree. The commit runs from a temporary ``git worktree`` in a
+    subprocess (same interpreter, same scenes), so the issue's "today" is measured in the
+    same run as HEAD, not quoted.
+    """
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    env = dict(os.environ, OPENBLAS_NUM_THREADS="1")
+    if commit is None:
+        env["PYTHONPATH"] = str(root)
+        out = subprocess.run(
+            [sys.executable, "-c", _COMMIT_SNIPPET, str(scenes)],
+            capture_output=True,
+            text=True,
+            env=env,
+            cwd=tempfile.gettempdir(),
+            check=True,
+        )
+        return float(out.stdout.split()[-1])
+    tree = tempfile.mkdtemp(prefix="dcm-gym-commit-")
+    subprocess.run(
+        ["git", "-C", str(root), "worktree", "add", "--detach", "-f", tree, commit],
+        capture_output=True,
+        check=True,
+    )
+    try:
+        env["PYTHONPATH"] = tree
+        out = subprocess.run(
+            [sys.executable, "-c", _COMMIT_SNIPPET, str(scenes)],
+            capture_output=True,
+            text=True,
+            env=env,
+            cwd=tempfile.gettempdir(),
+            check=True,
+        )
+        return float(out.stdout.split()[-1])
+    finally:
+        subprocess.run(
+            ["git", "-C", str(root), "worktree", "remove", "--force", tree], capture_output=True
+        )
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--scenes", type=int, default=20)
+    parser.add_argument(
+        "--issue-commit",
+        default="5dd2b86",
+        help="also time the commit the issue measured, from a git worktree ('' skips it)",
+    )
     args = parser.parse_args()
 
     shipped = [n for n in scenarios.names() if not n.startswith("random-")]
@@ -298,6 +366,15 @@ def main() -> None:
             f"| {title} | {1e3 * med(rs, 1):.1f} ms ({1e3 * max(r[1] for r in rs):.1f}) | "
             f"{1e3 * med(rs, 2):.0f} ms ({1e3 * max(r[2] for r in rs):.0f}) | **{ratio:.0f}x** | "
             f"{wall_ratio:.0f}x | {hit} |"
+        )
+    if args.issue_commit:
+        then = time_commit(args.issue_commit, args.scenes)
+        now = time_commit(None, args.scenes)
+        print(
+            f"\nAgainst the commit the issue measured ({args.issue_commit}, from a git worktree, "
+            f"same {args.scenes} generated scenes, same run, subprocesses): "
+            f"{1e3 * then:.0f} ms then, {1e3 * now:.1f} ms now per cold scene (median CPU): "
+            f"**{then / now:.1f}x**."
         )
     print()
     print(

@@ -44,8 +44,8 @@ def command(
         int | None,
         typer.Option(
             min=0,
-            help="Roll out on toro_hemisphere and the first N held-out scenarios only "
-            "(default: every scenario).",
+            help="Roll out on toro_hemisphere and the first N scenarios of each group "
+            "(held-out, each suite, your scenarios) only (default: every scenario).",
         ),
     ] = None,
     suite: Annotated[

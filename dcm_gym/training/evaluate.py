@@ -126,7 +126,8 @@ def run_comparison(
             extra) and add :data:`ROLLOUT_COLUMNS` to the rolled-out rows.
         rollout_seed: seed of each rollout's initial CoM offset.
         rollout_limit: roll out on ``toro_hemisphere`` (when included) and the first
-            ``rollout_limit`` other scenarios only; default every scenario. Rows of the
+            ``rollout_limit`` scenarios of each other group (held-out, each suite, the
+            user's) only; default every scenario. Rows of the
             other scenarios lack the rollout keys in ``rows`` and ``results.json`` and have
             empty rollout cells in ``results.csv`` (whose header is the union of all keys).
         workers: worker processes (>= 1), or the CPUs of a local Ray with
@@ -172,12 +173,12 @@ def run_comparison(
         policy = _policy(None if policy_path is None else str(policy_path))
 
     jobs = []
-    others = 0
+    seen: dict[str, int] = {}  # scenes so far per group, for rollout_limit
     for group, scenario in cases:
         roll_here = rollouts and (
-            group == "toro" or rollout_limit is None or others < int(rollout_limit)
+            group == "toro" or rollout_limit is None or seen.get(group, 0) < int(rollout_limit)
         )
-        others += group != "toro"
+        seen[group] = seen.get(group, 0) + 1
         jobs.append(
             _Job(
                 group=group,
@@ -593,7 +594,9 @@ def _postfix(text: str, rolled: list[bool]) -> str:
 
 
 def _rollout_header(limit: int | None, seed: int, count: int, include_toro: bool) -> str:
-    where = "every scenario" if limit is None else f"the first {int(limit)} other scenario(s)"
+    where = (
+        "every scenario" if limit is None else f"the first {int(limit)} scenario(s) of each group"
+    )
     if limit is not None and include_toro:
         where = "toro_hemisphere and " + where
     return (
