@@ -251,17 +251,20 @@ def time_commit(commit: str | None, scenes: int) -> float:
 
     root = Path(__file__).resolve().parents[1]
     env = dict(os.environ, OPENBLAS_NUM_THREADS="1")
-    if commit is None:
-        env["PYTHONPATH"] = str(root)
+
+    def run(path) -> float:
         out = subprocess.run(
             [sys.executable, "-c", _COMMIT_SNIPPET, str(scenes)],
             capture_output=True,
             text=True,
-            env=env,
+            env=dict(env, PYTHONPATH=str(path)),
             cwd=tempfile.gettempdir(),
             check=True,
         )
         return float(out.stdout.split()[-1])
+
+    if commit is None:
+        return run(root)
     tree = tempfile.mkdtemp(prefix="dcm-gym-commit-")
     subprocess.run(
         ["git", "-C", str(root), "worktree", "add", "--detach", "-f", tree, commit],
@@ -269,16 +272,7 @@ def time_commit(commit: str | None, scenes: int) -> float:
         check=True,
     )
     try:
-        env["PYTHONPATH"] = tree
-        out = subprocess.run(
-            [sys.executable, "-c", _COMMIT_SNIPPET, str(scenes)],
-            capture_output=True,
-            text=True,
-            env=env,
-            cwd=tempfile.gettempdir(),
-            check=True,
-        )
-        return float(out.stdout.split()[-1])
+        return run(tree)
     finally:
         subprocess.run(
             ["git", "-C", str(root), "worktree", "remove", "--force", tree], capture_output=True

@@ -7,6 +7,8 @@ from typing import Annotated
 
 import typer
 
+from dcm_gym.jobs._options import RayAddress
+
 
 def command(
     count: Annotated[int, typer.Option(min=0, help="Training scenarios (generator seeds).")] = 600,
@@ -28,13 +30,7 @@ def command(
         int, typer.Option(min=1, help="Margin evaluations per scenario (Nelder-Mead).")
     ] = 1000,
     workers: Annotated[int, typer.Option(min=1, help="Worker processes (or local Ray CPUs).")] = 2,
-    ray_address: Annotated[
-        str | None,
-        typer.Option(
-            help="Fan out over Ray: 'auto' (a running cluster), a ray:// address, or 'local' "
-            "(a local Ray of --workers CPUs); needs the ray extra."
-        ),
-    ] = None,
+    ray_address: RayAddress = None,
     progress: Annotated[bool, typer.Option(help="Show a progress bar.")] = True,
 ) -> None:
     """Collect (observation, margin-optimal action) pairs; see dcm_gym.training.imitation."""

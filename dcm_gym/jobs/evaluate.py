@@ -12,6 +12,8 @@ from typing import Annotated
 
 import typer
 
+from dcm_gym.jobs._options import RayAddress
+
 
 def command(
     policy: Annotated[
@@ -64,13 +66,7 @@ def command(
         ),
     ] = None,
     workers: Annotated[int, typer.Option(min=1, help="Worker processes (or local Ray CPUs).")] = 1,
-    ray_address: Annotated[
-        str | None,
-        typer.Option(
-            help="Fan the scenes out over Ray: 'auto' (a running cluster), a ray:// address, "
-            "or 'local' (a local Ray of --workers CPUs); needs the ray extra."
-        ),
-    ] = None,
+    ray_address: RayAddress = None,
 ) -> None:
     """Write table.md, results.csv/json and figures comparing the methods.
 
