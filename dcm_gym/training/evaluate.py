@@ -215,6 +215,9 @@ def run_comparison(
     main_group = "held_out" if "held_out" in groups else next(iter(group_summaries), "toro")
     summary = summarize(rows, chosen, group=main_group)
     table = markdown_table(summary)
+    if main_group not in ("held_out", "toro"):
+        count = len({r["scenario"] for r in rows if r["group"] == main_group})
+        table = f"**{_group_title(main_group)}** ({count} scenes)\n\n" + table
     for g, stats in group_summaries.items():
         if g != main_group:
             count = len({r["scenario"] for r in rows if r["group"] == g})
