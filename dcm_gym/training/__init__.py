@@ -12,6 +12,7 @@ Importing this package is cheap; torch and stable-baselines3 load on first use.
 
 from __future__ import annotations
 
+from dcm_gym.training.baselines import run_baselines
 from dcm_gym.training.config import (
     ENV_ID,
     AgentConfig,
@@ -44,6 +45,7 @@ __all__ = [
     "load_experiment_config",
     "load_policy",
     "load_shipped_policy",
+    "run_baselines",
     "run_comparison",
     "shipped_policy_path",
     "train",
