@@ -146,3 +146,37 @@ def test_bad_arguments_are_refused(tmp_path):
         run_baselines(
             tmp_path, methods=("bc",), suites=("standard",), demonstrations=[tmp_path / "x.npz"]
         )
+
+
+def test_rollout_column_counts_the_rolled_out_rows(tmp_path):
+    pytest.importorskip("pybullet")
+    from dcm_gym import scenarios
+    from dcm_gym.scenarios.suites import entry_key, entry_scene, suite_entries
+
+    # a hard-suite scene whose rest-VRP plan does not walk (unplanned contact), so that the
+    # cell's numerator (successes) differs from its denominator (rollouts)
+    (stairs,) = [e for e in suite_entries("hard") if entry_key(e) == "stairs_up-1001000"]
+    stairs_path = scenarios.save(entry_scene(stairs), tmp_path / "stairs.yaml")
+    scenes = ["toro_hemisphere", str(stairs_path), "wall_support"]
+    report = run_baselines(
+        tmp_path / "out",
+        methods=("sac",),
+        budgets={"sac": 20},
+        suites=(),
+        scenario_paths=scenes,
+        n_envs=1,
+        rollouts=True,
+        rollout_limit=2,
+        experiment_overrides={**OVERRIDES, "eval_freq": 0},
+        progress=False,
+        figures=False,
+    )
+    rows = json.loads((tmp_path / "out" / "results.json").read_text())["rows"]
+    rolled = [r for r in rows if "rollout_success" in r]
+    assert [r["scenario"] for r in rolled] == ["toro_hemisphere", "stairs_up-1001000"]
+    successes = sum(bool(r["rollout_success"]) for r in rolled)
+    assert 0 < successes < 2, "expected toro_hemisphere to walk and the stairs scene not to"
+    table = (tmp_path / "out" / "table_user.md").read_text()
+    (line,) = [row for row in table.splitlines() if row.startswith("| SAC")]
+    assert line.split("|")[-2].strip() == f"{successes}/2"
+    assert report["methods"]["sac"]["curve"]["eval_steps"] == []
