@@ -12,7 +12,6 @@ Truths used here:
 
 from __future__ import annotations
 
-import itertools
 import time
 import tracemalloc
 
@@ -30,24 +29,12 @@ from dcm_gym.planning.cost import (
 )
 from dcm_gym.scenarios import generator
 
-from ._hull_cases import random_bounds
+from ._hull_cases import brute_force_vertices, random_bounds
 
 
 def _brute_force_count(lo, hi):
     """Distinct feasible candidates of the paper's enumeration (every j, every lo/hi pattern)."""
-    n = len(lo)
-    found = set()
-    for j in range(n):
-        others = [i for i in range(n) if i != j]
-        for choice in itertools.product([0, 1], repeat=n - 1):
-            a = [0.0] * n
-            for i, c in zip(others, choice, strict=True):
-                a[i] = hi[i] if c else lo[i]
-            a[j] = 1.0 - sum(a[i] for i in others)
-            if lo[j] - 1e-12 <= a[j] <= hi[j] + 1e-12:
-                a[j] = min(max(a[j], lo[j]), hi[j])
-                found.add(tuple(round(x, 10) for x in a))
-    return len(found)
+    return len(brute_force_vertices(lo, hi))
 
 
 @pytest.mark.parametrize("seed", range(30))

@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import itertools
-
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -18,24 +16,7 @@ from dcm_gym.hulls import (
     coefficient_vertices,
 )
 
-from ._hull_cases import random_bounds
-
-
-def brute_force_vertices(lo, hi):
-    """Every candidate of the paper's enumeration, kept when feasible, deduplicated."""
-    n = len(lo)
-    found = set()
-    for j in range(n):
-        others = [i for i in range(n) if i != j]
-        for choice in itertools.product([0, 1], repeat=n - 1):
-            a = [0.0] * n
-            for i, c in zip(others, choice, strict=True):
-                a[i] = hi[i] if c else lo[i]
-            a[j] = 1.0 - sum(a[i] for i in others)
-            if lo[j] - 1e-12 <= a[j] <= hi[j] + 1e-12:
-                a[j] = min(max(a[j], lo[j]), hi[j])
-                found.add(tuple(round(x, 10) for x in a))
-    return found
+from ._hull_cases import brute_force_vertices, random_bounds
 
 
 def as_set(rows):
