@@ -310,12 +310,12 @@ def evaluate_case(job: _Job) -> list[dict[str, Any]]:
     can run it in worker processes or Ray tasks; the rows depend only on the job.
     """
     from dcm_gym import planning
-    from dcm_gym.envs.sources import prepared, scenario_key
+    from dcm_gym.envs.sources import _constant, prepared, scenario_key
     from dcm_gym.planning.certificate import certificate_for
 
     scenario, chosen = job.scenario, job.methods
     start = time.perf_counter()
-    entry = prepared(scenario_key(scenario), _Constant(scenario))
+    entry = prepared(scenario_key(scenario), _constant(scenario))
     certificate_for(entry.cost_model)  # shared preparation of the policy's check
     prep_seconds = time.perf_counter() - start
     rest = entry.rest.copy()
@@ -383,16 +383,6 @@ def evaluate_case(job: _Job) -> list[dict[str, Any]]:
             row.update(_rollout_columns(verdict))
         rows.append(row)
     return rows
-
-
-class _Constant:
-    """A picklable zero-argument callable returning one value (a scene for the cache)."""
-
-    def __init__(self, value: Any) -> None:
-        self.value = value
-
-    def __call__(self) -> Any:
-        return self.value
 
 
 def summarize(
