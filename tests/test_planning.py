@@ -7,7 +7,6 @@
 """
 
 import functools
-import itertools
 
 import numpy as np
 import pytest
@@ -18,6 +17,7 @@ from scipy.optimize import linprog
 from dcm_gym import planning, scenarios
 from dcm_gym.errors import NonFiniteError, ShapeError
 from dcm_gym.hulls import com_coefficient_bounds
+from tests._references_lp import algorithm1_coefficients as brute_force_vertices
 from tests._references_lp import cost_bounds
 
 _FOOT = {"kind": "foot", "normal": [0, 0, 1], "half_extents": [0.1, 0.05]}
@@ -113,22 +113,6 @@ def within_reach(x, stance, reach):
         reach[c.kind][0] <= np.linalg.norm(x - c.position) <= reach[c.kind][1]
         for c in stance.contacts
     )
-
-
-def brute_force_vertices(lower, upper):
-    """Algorithm 1 by plain enumeration: N-1 coordinates at a bound, the free one from sum=1."""
-    N = len(lower)
-    found = []
-    for free in range(N):
-        others = [k for k in range(N) if k != free]
-        for choice in itertools.product((0, 1), repeat=N - 1):
-            a = np.empty(N)
-            for k, c in zip(others, choice, strict=True):
-                a[k] = upper[k] if c else lower[k]
-            a[free] = 1.0 - a[others].sum()
-            if lower[free] - 1e-12 <= a[free] <= upper[free] + 1e-12:
-                found.append(np.clip(a, lower, upper))
-    return np.unique(np.round(np.array(found), 10), axis=0)
 
 
 def plain_cost(V, scenario):

@@ -32,6 +32,7 @@ import weakref
 import numpy as np
 
 from dcm_gym.errors import InvalidArgumentError
+from dcm_gym.planning.cost import _greedy_support as _support
 from dcm_gym.planning.cost import stance_reach
 
 __all__ = ["FeasibilityCertificate", "bounded_simplex_support", "certificate_for"]
@@ -75,16 +76,6 @@ def bounded_simplex_support(c: np.ndarray, lower: np.ndarray, upper: np.ndarray)
     ):
         raise InvalidArgumentError("lower, upper: a bounded simplex is empty")
     return _support(c, lower, np.maximum(upper - lower, 0.0), np.maximum(slack, 0.0))
-
-
-def _support(c: np.ndarray, lower: np.ndarray, capacity: np.ndarray, slack: np.ndarray):
-    """Greedy fill of :func:`bounded_simplex_support` for (m, k) arrays, unchecked."""
-    order = np.argsort(-c, axis=-1)
-    ranked = np.take_along_axis(c, order, axis=-1)
-    caps = np.take_along_axis(capacity, order, axis=-1)
-    before = np.cumsum(caps, axis=-1) - caps
-    fill = np.clip(slack - before, 0.0, caps)
-    return np.einsum("mk,mk->m", c, lower) + np.einsum("mk,mk->m", ranked, fill)
 
 
 class FeasibilityCertificate:

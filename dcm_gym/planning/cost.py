@@ -86,6 +86,7 @@ import numpy as np
 
 from dcm_gym._validation import as_float_array
 from dcm_gym.errors import InvalidArgumentError
+from dcm_gym.hulls.algorithm1 import _subset_sums
 from dcm_gym.planning._checks import validate_scenario
 
 __all__ = [
@@ -163,15 +164,6 @@ def _coefficient_vertices(lower: np.ndarray, upper: np.ndarray) -> list[np.ndarr
             _VERTEX_CACHE.pop(next(iter(_VERTEX_CACHE)))
         _VERTEX_CACHE[key] = vertices
     return vertices
-
-
-def _subset_sums(widths: np.ndarray) -> np.ndarray:
-    sums = np.zeros(1 << widths.size)
-    size = 1
-    for w in widths:
-        np.add(sums[:size], w, out=sums[size : 2 * size])
-        size *= 2
-    return sums
 
 
 def algorithm1_point_count(lower, upper) -> np.ndarray:
@@ -260,7 +252,7 @@ def _greedy_support(c: np.ndarray, lower: np.ndarray, capacity: np.ndarray, slac
     """``max c @ lambda`` over ``{lower <= lambda <= lower + capacity, sum(lambda) = 1}``.
 
     Rows of ``c`` (m, N) with their bounds (m, N) and leftover mass (m, 1): the greedy fill of
-    :func:`dcm_gym.planning.certificate.bounded_simplex_support` (exact LP value).
+    :func:`dcm_gym.planning.certificate.bounded_simplex_support`, which calls it (exact LP value).
     """
     order = np.argsort(-c, axis=-1)
     ranked = np.take_along_axis(c, order, axis=-1)
