@@ -19,6 +19,14 @@ def command(
     ] = None,
     n_variants: Annotated[int, typer.Option(min=1, help="Variants per --variants name.")] = 100,
     variant_seed: Annotated[int, typer.Option(min=0, help="First variant seed.")] = 0,
+    families: Annotated[
+        list[str] | None,
+        typer.Option(
+            help="Also training scenes of this scene family (repeatable; 'all' for every one)."
+        ),
+    ] = None,
+    n_family: Annotated[int, typer.Option(min=1, help="Scenes per --families name.")] = 50,
+    family_seed: Annotated[int, typer.Option(min=0, help="First family seed.")] = 0,
     experiment: Annotated[
         Path | None,
         typer.Option(help="Experiment YAML whose env_kwargs the policy trains with."),
@@ -35,6 +43,7 @@ def command(
 ) -> None:
     """Collect (observation, margin-optimal action) pairs; see dcm_gym.training.imitation."""
     from dcm_gym.errors import DcmGymError
+    from dcm_gym.scenarios.families import FAMILIES, family_scenes
     from dcm_gym.scenarios.variants import variants as make_variants
     from dcm_gym.training.config import load_experiment_config
     from dcm_gym.training.imitation import collect_demonstrations_parallel
@@ -44,6 +53,10 @@ def command(
         items: list = list(range(seed, seed + count))
         for name in variants or []:
             items += make_variants(name, n_variants, seed=variant_seed)
+        chosen = list(FAMILIES) if "all" in (families or []) else list(families or [])
+        seeds = range(family_seed, family_seed + n_family)
+        for name in chosen:
+            items += family_scenes(name, seeds)  # held-out seeds are refused below
         data = collect_demonstrations_parallel(
             items,
             settings.env_kwargs,

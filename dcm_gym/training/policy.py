@@ -76,6 +76,9 @@ class PlacementResult:
         seconds: wall time of the placement, s.
         history: g after each step.
         certified: the one-step proposal was certified (g = 0 exactly) without evaluating g.
+        step: for one-step proposals, the fraction of the proposed displacement kept: the
+            returned V is ``V_ini + step * (proposal - V_ini)`` (1: the proposal itself; see
+            ``nearest`` in :meth:`TrainedPolicy.place`).
     """
 
     V: np.ndarray
@@ -88,6 +91,12 @@ class PlacementResult:
     seconds: float
     history: list[float] = field(default_factory=list)
     certified: bool = False
+    step: float = 1.0
+
+
+#: Halvings of the line search of :meth:`TrainedPolicy.place` (``nearest``): the kept step is
+#: at most ``2**-12`` of the proposal's displacement above the smallest certified one found.
+NEAREST_HALVINGS = 12
 
 
 class TrainedPolicy:
@@ -134,7 +143,13 @@ class TrainedPolicy:
         return VrpPlacementEnv(scenario=scenario, **self.env_kwargs)
 
     def place(
-        self, scenario, *, steps: int | None = None, env=None, check: bool = True
+        self,
+        scenario,
+        *,
+        steps: int | None = None,
+        env=None,
+        check: bool = True,
+        nearest: bool = True,
     ) -> PlacementResult:
         """Run one deterministic episode on ``scenario`` and return the best waypoints seen.
 
@@ -146,6 +161,16 @@ class TrainedPolicy:
         ``check`` the proposal is returned as it is. Longer episodes step the environment,
         one g(V) per step, and return the best waypoints of the episode.
 
+        With ``nearest`` (and ``check``), a certified proposal is pulled back towards the rest
+        VRPs: on the segment ``V_ini + s (proposal - V_ini)``, ``s`` in [0, 1], a bisection of
+        :data:`NEAREST_HALVINGS` steps keeps the smallest ``s`` it finds whose waypoints the
+        certificate proves to have g = 0 (``s = 0`` when V_ini has g = 0 already). The
+        returned V still has g = 0, proven; it only moves the VRPs as far from V_ini as the
+        policy's direction needs. The shipped policy imitates margin-optimal placements, which
+        lean the CoM far towards hand supports; the full step often makes the torso press on
+        the rail or wall under the hand, the nearest certified one walks (README, "executable
+        plans"). ``nearest=False`` returns the full proposal.
+
         ``seconds`` and ``evaluations`` cover the placement only; the g(V) of the returned
         waypoints is computed afterwards for the record when the placement did not need it.
 
@@ -154,6 +179,7 @@ class TrainedPolicy:
             steps: episode length; default the ``max_episode_steps`` trained with.
             env: an environment from :meth:`make_env` to reuse (faster for many scenarios).
             check: certify one-step proposals (see above).
+            nearest: pull certified one-step proposals back towards V_ini (see above).
 
         Returns:
             The :class:`PlacementResult`.
@@ -163,7 +189,7 @@ class TrainedPolicy:
             raise InvalidArgumentError(f"steps: must be >= 0, got {steps}")
         env = self.make_env(scenario) if env is None else env
         if count == 1:
-            return self._propose(env, scenario, check)
+            return self._propose(env, scenario, check, nearest)
         start = time.perf_counter()
         observation, info = env.reset(options={"scenario": scenario})
         best_V, best_cost = info["V"], info["g"]
@@ -191,7 +217,7 @@ class TrainedPolicy:
             history=history,
         )
 
-    def _propose(self, env, scenario, check: bool) -> PlacementResult:
+    def _propose(self, env, scenario, check: bool, nearest: bool) -> PlacementResult:
         from dcm_gym.envs import build_observation
         from dcm_gym.planning.certificate import certificate_for
 
@@ -203,10 +229,14 @@ class TrainedPolicy:
         model = scene.cost_model
         observation = build_observation(scene, scene.rest, base.layout, base.region_half_extents)
         proposal = base.waypoints_after(self.act(observation))
-        V, evaluations = proposal, 0
-        certified = bool(check) and certificate_for(model).certify(proposal)
+        V, evaluations, step = proposal, 0, 1.0
+        certificate = certificate_for(model)
+        certified = bool(check) and certificate.certify(proposal)
         if certified:
             proposal_cost = 0.0
+            if nearest:
+                step = _nearest_certified_step(certificate, scene.rest, proposal)
+                V = scene.rest + step * (proposal - scene.rest)
         elif check:  # rejected: one g(V) decides between the proposal and V_ini
             proposal_cost = model.cost(proposal)
             evaluations = 1
@@ -227,7 +257,25 @@ class TrainedPolicy:
             seconds=seconds,
             history=[float(proposal_cost)],
             certified=certified,
+            step=float(step) if V is not info["V"] else 0.0,
         )
+
+
+def _nearest_certified_step(certificate, rest: np.ndarray, proposal: np.ndarray) -> float:
+    """Smallest s in [0, 1] found by bisection with ``rest + s (proposal - rest)`` certified.
+
+    ``s = 1`` (the proposal) must be certified; ``s = 0`` is tried first.
+    """
+    if certificate.certify(rest):
+        return 0.0
+    low, high = 0.0, 1.0  # invariant: high certified, low not
+    for _ in range(NEAREST_HALVINGS):
+        middle = 0.5 * (low + high)
+        if certificate.certify(rest + middle * (proposal - rest)):
+            high = middle
+        else:
+            low = middle
+    return high
 
 
 def load_policy(

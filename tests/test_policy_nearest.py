@@ -1,0 +1,70 @@
+"""The shipped policy's nearest certified step (``TrainedPolicy.place(nearest=True)``).
+
+The returned waypoints must lie on the segment from the rest VRPs to the policy's proposal,
+have g = 0 by the independent corner-force LP of ``tests/_references_lp.py``, and the step
+just below the returned one (the bisection's last rejected point) must not: every hull point
+of it exactly feasible would mean the search stopped short of the nearest step.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from dcm_gym import scenarios
+from tests._references_lp import cost_bounds, point_verdicts
+
+pytest.importorskip("stable_baselines3")
+
+TORO_SCHEDULE = [0, 0, 1, 1, 2, 3, 3]  # toro_hemisphere.yaml's waypoint_stances, written out
+
+
+@pytest.fixture(scope="module")
+def policy():
+    from dcm_gym.training import load_shipped_policy
+
+    return load_shipped_policy()
+
+
+def test_nearest_step_is_the_closest_zero_cost_point_of_the_segment(policy):
+    from dcm_gym.training.policy import NEAREST_HALVINGS
+
+    toro = scenarios.load("toro_hemisphere")
+    env = policy.make_env(toro)
+    raw = policy.place(toro, env=env, nearest=False)
+    near = policy.place(toro, env=env)
+    rest = env.unwrapped.prepared_scenario.rest
+    assert raw.certified and near.certified and raw.step == 1.0
+    np.testing.assert_array_equal(raw.V, raw.final_V)
+    np.testing.assert_array_equal(near.final_V, raw.V)  # the same proposal
+    assert 0.0 < near.step < 1.0  # toro's rest VRPs have g > 0, the proposal moves them
+    np.testing.assert_allclose(near.V, rest + near.step * (raw.V - rest), atol=1e-12)
+    # g = 0 at the returned step, by the LP (the undecided points counted infeasible)
+    g_low, g_high, *_ = cost_bounds(toro, near.V, TORO_SCHEDULE)
+    assert g_high == 0.0
+    # ... and not at the last rejected step: some hull point needs a wrench the LP refuses
+    below = rest + (near.step - 2.0**-NEAREST_HALVINGS) * (raw.V - rest)
+    distances = np.concatenate([d for _, _, d in point_verdicts(toro, below, TORO_SCHEDULE)])
+    assert np.max(distances) > 0.0
+    # the step moves the waypoints less than the proposal, by the step's fraction
+    moved = np.linalg.norm(near.V - rest, axis=1)
+    np.testing.assert_allclose(moved, near.step * np.linalg.norm(raw.V - rest, axis=1))
+
+
+def test_nearest_returns_the_rest_vrps_when_they_already_have_zero_cost(policy):
+    # a generated scene whose rest VRPs are feasible: the nearest certified step is 0
+    for seed in range(40):
+        scene = scenarios.generate(seed)
+        env = policy.make_env(scene)
+        env.reset(options={"scenario": scene})
+        entry = env.unwrapped.prepared_scenario
+        if entry.start_cost == 0.0:
+            break
+    else:  # pragma: no cover - the generator makes such scenes often
+        pytest.skip("no generated scene with g(V_ini) = 0 in seeds 0-39")
+    placed = policy.place(scene, env=env)
+    if placed.certified:
+        assert placed.step == 0.0
+        np.testing.assert_array_equal(placed.V, entry.rest)
+    schedule = [int(k) for k in scene.waypoint_stances]  # input data, not the code tested
+    assert cost_bounds(scene, placed.V, schedule)[1] == 0.0
