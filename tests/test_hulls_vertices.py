@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 from scipy.optimize import linprog
 from scipy.spatial import ConvexHull
@@ -19,7 +19,7 @@ from dcm_gym.hulls import (
     support_points,
 )
 
-from ._hull_cases import random_bounds
+from ._hull_cases import brute_force_extreme_points, random_bounds
 
 
 def lp_support(P, lo, hi, c):
@@ -73,6 +73,8 @@ KINDS = ["full", "flat", "tilted-flat", "line", "point", "duplicates", "grid", "
     st.booleans(),
     st.integers(min_value=0, max_value=2**31 - 1),
 )
+@example(n=9, kind="full", degenerate=True, seed=34)  # facets: a vertex returned twice
+@example(n=6, kind="grid", degenerate=True, seed=48)  # expansion: a vertex returned twice
 def test_same_hull_as_algorithm1(method, n, kind, degenerate, seed):
     rng = np.random.default_rng(seed)
     lo, hi = random_bounds(rng, n, degenerate=0.3 if degenerate else 0.0)
@@ -80,9 +82,40 @@ def test_same_hull_as_algorithm1(method, n, kind, degenerate, seed):
     fast = bounded_hull_vertices(P, lo, hi, method=method)
     reference = bounded_hull_points(P, lo, hi)
     assert_same_hull(fast, reference)
+    # no point twice (a copy that differs by rounding lies on the hull of the others)
+    if len(fast) > 1:
+        gaps = np.linalg.norm(fast[:, None, :] - fast[None, :, :], axis=2)
+        assert np.min(gaps + np.eye(len(fast))) > 1e-12 * np.ptp(fast, axis=0).max()
     # every returned point is an extreme point: not inside the hull of the others
     if len(fast) > 1 and kind == "full" and hull_volume(fast) > 1e-9:
         assert len(ConvexHull(fast).vertices) == len(fast)
+
+
+# Cases where a vertex found from several facets (or support queries) came back twice, as
+# copies a few 1e-17 apart that rounding to a 1e-12 grid put into different cells.
+DUPLICATE_VERTEX_CASES = [
+    (9, "full", True, 34),
+    (7, "full", True, 82),
+    (9, "grid", False, 19),
+    (9, "duplicates", False, 50),
+    (9, "flat", True, 89),
+    (6, "grid", True, 48),
+]
+
+
+@pytest.mark.parametrize(("n", "kind", "degenerate", "seed"), DUPLICATE_VERTEX_CASES)
+def test_vertices_are_the_brute_force_extreme_points(n, kind, degenerate, seed):
+    rng = np.random.default_rng(seed)
+    lo, hi = random_bounds(rng, n, degenerate=0.3 if degenerate else 0.0)
+    P = random_points(rng, n, kind)
+    extreme, margin = brute_force_extreme_points(P, lo, hi)
+    assert margin > 1e-5  # each extreme point is strictly separated from the others
+    for method in ("facets", "expansion"):
+        fast = bounded_hull_vertices(P, lo, hi, method=method)
+        distance = np.linalg.norm(fast[:, None, :] - extreme[None, :, :], axis=2)
+        assert len(fast) == len(extreme), method
+        assert np.all(distance.min(axis=1) < 1e-8), method  # every point returned is extreme
+        assert np.all(distance.min(axis=0) < 1e-8), method  # every extreme point is returned
 
 
 @settings(max_examples=30, deadline=None)

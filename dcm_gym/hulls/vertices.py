@@ -16,8 +16,11 @@ budget ``1 - Σ lo`` to the coordinates in decreasing order of ``p_i · c``, eac
    (r = 2) of the points ``p_i``. For each such candidate the maximizing face is read off the
    sorted weights (above the margin: at the upper bound; the tie group at the margin shares the
    rest); faces of facet dimension are kept and their vertices enumerated exactly (the r! fill
-   orders of the tie group, or Algorithm 1 on a larger tie group's sub-box). Every vertex of Q
-   lies on a facet, so the union is exactly the vertex set: O(N^3) candidates, no Qhull.
+   orders of the tie group, or a 2-D bounded hull of a larger tie group). Every vertex of Q
+   lies on a facet, so the union is exactly the vertex set: O(N^3) candidates, no Qhull. A
+   vertex is found once from each of its facets, by sums that round differently; the copies
+   are merged by the coefficient vertex they come from (which bounds are active), which is
+   exact, not by their rounded coordinates.
 3. ``method="expansion"`` (any r). Repeat: Qhull of the points found, one support query per
    facet normal; a facet is final when no point of Q lies beyond it by more than the
    tolerance. When every facet is final, ``Conv(points) ⊆ Q ⊆ ∩ facet half-spaces =
@@ -42,6 +45,8 @@ __all__ = ["bounded_hull_vertices", "support_points", "DEFAULT_TOLERANCE"]
 #: Relative tolerance (fraction of the point set's extent) for ranks and facet progress.
 DEFAULT_TOLERANCE = 1e-9
 _MAX_ROUNDS = 200
+#: A coefficient within this of a bound is at the bound (coefficients lie in [0, 1]).
+_AT_BOUND = 1e-12
 
 
 def _greedy_fill(weights: np.ndarray, lo: np.ndarray, width: np.ndarray, budget: float):
@@ -76,12 +81,33 @@ def support_points(P, lower, upper, directions) -> np.ndarray:
 
 
 def _dedupe(points: np.ndarray, scale: float) -> np.ndarray:
-    """Remove points closer than about 1e-12 * scale to an earlier one (keeps order of first)."""
+    """Remove points within about 1e-12 * scale (each coordinate) of an earlier one.
+
+    Pairs are compared directly (neighbours along a generic projection), not by rounding the
+    coordinates to a grid: two copies that differ by rounding can fall on either side of a
+    grid step. Keeps the order of the points kept.
+    """
     if len(points) <= 1:
         return points
-    key = np.round(points / (scale * 1e-12 + 1e-300))
-    _, index = np.unique(key, axis=0, return_index=True)
-    return points[np.sort(index)]
+    close = scale * 1e-12 + 1e-300
+    dim = points.shape[1]
+    centred = points - points[0]
+    generic = (np.sqrt(2.0) * np.arange(1, dim + 1)) % 1.0  # entries in (0, 1)
+    projection = centred @ generic
+    order = np.argsort(projection, kind="stable")
+    ranked = projection[order]
+    # |u · (p - q)| <= |u|_1 * close <= d * close for two close points p, q (+ rounding)
+    reach = dim * (close + 4.0 * np.finfo(float).eps * float(np.abs(centred).max()))
+    stop = np.searchsorted(ranked, ranked + reach, side="right")
+    count = stop - np.arange(len(points)) - 1
+    if not np.any(count):
+        return points
+    first = np.repeat(np.arange(len(points)), count)
+    second = first + 1 + np.arange(first.size) - np.repeat(np.cumsum(count) - count, count)
+    near = np.all(np.abs(points[order[first]] - points[order[second]]) <= close, axis=1)
+    keep = np.ones(len(points), dtype=bool)
+    keep[np.maximum(order[first[near]], order[second[near]])] = False
+    return points[keep]
 
 
 @lru_cache(maxsize=64)
@@ -98,21 +124,79 @@ def _box_plane_vertices(width: np.ndarray, budget: float) -> np.ndarray:
 
 
 def _extreme_rows(points: np.ndarray) -> np.ndarray:
-    """Extreme points of a small set lying in a plane or on a line (facet of a 3-D or 2-D hull)."""
+    """Indices of the extreme points of a small set in a plane or on a line (a face's points)."""
     origin, basis = affine_hull(points)
     if basis.shape[1] == 0:
-        return points[:1]
+        return np.array([0])
     coords = (points - origin) @ basis
     if basis.shape[1] == 1:
-        return points[[int(np.argmin(coords[:, 0])), int(np.argmax(coords[:, 0]))]]
+        return np.array([int(np.argmin(coords[:, 0])), int(np.argmax(coords[:, 0]))])
     try:
-        return points[ConvexHull(coords).vertices]
+        return ConvexHull(coords).vertices
     except QhullError:  # pragma: no cover - affine_hull reported a full-dimensional set
-        return points
+        return np.arange(len(points))
 
 
 def _facet_vertices(points, lo, width, budget, basis, tol) -> np.ndarray | None:
     """Extreme points of the bounded hull from its facets, found combinatorially (r = 2, 3).
+
+    Coordinates with identical points are merged (their widths add up); the facets' vertices
+    are then vertices of the merged coefficient polytope, and each vertex of the hull has
+    exactly one of them as preimage (an edge of that polytope runs along ``e_i - e_j`` and
+    moves the point by a multiple of ``p_i - p_j`` != 0). A vertex lies on at least r facets
+    and is found from each, by sums that round differently, so the rows are identified by
+    their combinatorial key (:func:`_distinct_vertices`) rather than by their coordinates.
+    Returns None if no facet was found (numerically unexpected; the caller falls back to the
+    facet expansion).
+    """
+    free = width > 0.0
+    unique, inverse = np.unique(points[free], axis=0, return_inverse=True)
+    merged = np.bincount(inverse.ravel(), weights=width[free], minlength=len(unique))
+    coefficients = _facet_coefficients(unique, merged, budget, basis, tol)
+    if coefficients is None:
+        return None
+    coefficients = _distinct_vertices(coefficients, merged, budget)
+    if coefficients is None:  # pragma: no cover - a row with two coordinates off their bounds
+        return None
+    return lo @ points + coefficients @ unique
+
+
+def _distinct_vertices(coefficients: np.ndarray, caps: np.ndarray, budget: float):
+    """One row per vertex of ``{0 <= f <= caps, Σ f = budget}`` among rows found as vertices.
+
+    A vertex has every coordinate at a bound except at most one, so it is named exactly by
+    which coordinates are at their upper bound and which one (if any) is in between; the
+    in-between value is then ``budget`` minus the upper bounds, one computation per vertex.
+    A coordinate within ``_AT_BOUND`` of a bound is at it (the rows come from greedy fills, whose
+    last share is rounding noise when the budget runs out exactly at a cap). Keying rows by
+    their rounded coordinates instead splits copies whose values straddle a rounding step.
+
+    Returns:
+        The distinct rows (K, len(caps)), or None if a row has two coordinates in between.
+    """
+    upper = coefficients >= caps - _AT_BOUND
+    between = ~upper & (coefficients > _AT_BOUND)
+    count = between.sum(axis=1)
+    if np.any(count > 1):  # pragma: no cover - every row is a greedy fill or a box vertex
+        return None
+    m = caps.size
+    index = np.where(count == 1, np.argmax(between, axis=1), m)
+    if m <= 31:  # pack (upper mask, index) into one int64 key per row
+        bits = np.int64(1) << np.arange(m, dtype=np.int64)
+        keys = (upper @ bits) * np.int64(m + 1) + index
+        _, first = np.unique(keys, return_index=True)
+    else:
+        _, first = np.unique(np.column_stack([upper, index]), axis=0, return_index=True)
+    upper, index = upper[first], index[first]
+    rows = upper * caps
+    rest = budget - rows.sum(axis=1)
+    inner = np.flatnonzero(index < m)
+    rows[inner, index[inner]] = rest[inner]
+    return rows
+
+
+def _facet_coefficients(unique, merged, budget, basis, tol) -> np.ndarray | None:
+    """Coefficient rows (over distinct points) of the facets' vertices (r = 2, 3).
 
     Every edge of the coefficient polytope runs along some ``e_i - e_j``, so a facet normal c
     of the r-dimensional hull (in the coordinates of ``basis``) has a tie of at least r points
@@ -120,16 +204,21 @@ def _facet_vertices(points, lo, width, budget, basis, tol) -> np.ndarray | None:
     segment (r = 2) of the points. For every such candidate the maximizing face is read off the
     sorted weights (coordinates above the margin at their upper bound, the tie group sharing
     what is left); faces of full facet dimension are kept and their vertices enumerated: the
-    r! fill orders of an r-point tie group (an affine bijection onto the facet), or Algorithm 1
-    on the tie group's sub-box plus a small hull for larger ties. Every vertex of the hull lies
-    on a facet, so the union is exactly the vertex set. Returns None if no facet was found
-    (numerically unexpected; the caller falls back to the facet expansion).
+    r! fill orders of an r-point tie group (an affine bijection onto the facet), or a 2-D
+    bounded hull on the tie group (:func:`_face_coefficients`) for larger ties. Every vertex
+    of the hull lies on a facet, so the rows cover the vertex set (with repeats).
+
+    Args:
+        unique: distinct points as rows, shape (m, d).
+        merged: their coefficient widths (upper bounds of the shares), shape (m,), all > 0.
+        budget: the total share, ``0 < budget < Σ merged``.
+        basis: orthonormal basis (d, r) of the hull's affine subspace.
+        tol: relative tolerance (fraction of the extent) of a tie.
+
+    Returns:
+        Rows (K, m), or None if no facet was found.
     """
     rank = basis.shape[1]
-    free = width > 0.0
-    unique, inverse = np.unique(points[free], axis=0, return_inverse=True)
-    merged = np.bincount(inverse.ravel(), weights=width[free], minlength=len(unique))
-    base = lo @ points
     y = (unique - unique.mean(axis=0)) @ basis
     m = len(unique)
     scale = float(np.abs(y).max())
@@ -170,7 +259,7 @@ def _facet_vertices(points, lo, width, budget, basis, tol) -> np.ndarray | None:
         _, first = np.unique(np.hstack([above[facet], tie[facet]]), axis=0, return_index=True)
     above, tie = above[facet][first], tie[facet][first]
     remaining = budget - above.astype(float) @ merged
-    offset = base + (above.astype(float) * merged) @ unique
+    start = above * merged  # the coordinates above the tie group, at their upper bounds
     found = []
     simple = tie.sum(axis=1) == rank
     members = np.argsort(~tie, axis=1, kind="stable")[:, :rank]  # tie members first
@@ -189,34 +278,39 @@ def _facet_vertices(points, lo, width, budget, basis, tol) -> np.ndarray | None:
         for step in range(rank):
             fills[:, :, step] = np.minimum(caps[:, :, step], left)
             left -= fills[:, :, step]
-        pts = offset[simple][:, None, :] + np.einsum("fps,fpsd->fpd", fills, unique[ordered])
-        found.append(pts.reshape(-1, points.shape[1]))
+        shares = np.repeat(start[simple][:, None, :], len(perms), axis=1)  # (F, r!, m)
+        np.put_along_axis(shares, ordered, fills, axis=2)
+        found.append(shares.reshape(-1, m))
     for f in np.flatnonzero(~simple):
         members = np.flatnonzero(tie[f])
-        found.append(offset[f] + _face_vertices(unique[members], merged[members], remaining[f]))
+        share = _face_coefficients(unique[members], merged[members], remaining[f])
+        shares = np.repeat(start[f][None, :], len(share), axis=0)
+        shares[:, members] = share
+        found.append(shares)
     return np.vstack(found)
 
 
-def _face_vertices(points: np.ndarray, width: np.ndarray, budget: float) -> np.ndarray:
-    """Vertices of ``{Σ f_i p_i : 0 <= f <= width, Σ f = budget}`` for a face's tie group.
+def _face_coefficients(points: np.ndarray, width: np.ndarray, budget: float) -> np.ndarray:
+    """Shares f of the vertices of ``{Σ f_i p_i : 0 <= f <= width, Σ f = budget}`` (a face).
 
-    The face lies in a plane or on a line; a planar one is itself a 2-D bounded hull and is
-    solved by the same facet enumeration (its edges), a straight one by two support points.
+    The face of a tie group lies in a plane or on a line; a planar one is itself a 2-D bounded
+    hull and is solved by the same facet enumeration (its edges), a straight one by two support
+    points. The points are distinct.
     """
     budget = float(budget)
     _, basis = affine_hull(points)
     lo = np.zeros_like(width)
     if basis.shape[1] == 0:
-        return _greedy_fill(np.zeros((1, len(width))), lo, width, budget) @ points
+        return _greedy_fill(np.zeros((1, len(width))), lo, width, budget)
     if basis.shape[1] == 1:
         direction = np.vstack([basis.T, -basis.T]) @ points.T
-        return _greedy_fill(direction, lo, width, budget) @ points
+        return _greedy_fill(direction, lo, width, budget)
     if basis.shape[1] == 2:
-        vertices = _facet_vertices(points, lo, width, budget, basis, 1e-10)
-        if vertices is not None:
-            return vertices
+        shares = _facet_coefficients(points, width, budget, basis, 1e-10)
+        if shares is not None:
+            return shares
     sub = _box_plane_vertices(width, budget)  # pragma: no cover - numerically unexpected
-    return _extreme_rows(sub @ points)  # pragma: no cover
+    return sub[_extreme_rows(sub @ points)]  # pragma: no cover
 
 
 def _spread_directions(dim: int, count: int) -> np.ndarray:
