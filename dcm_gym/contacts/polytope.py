@@ -52,12 +52,19 @@ _ORIGIN_TOL = 1e-9
 _CHUNK = 1 << 22  # entries of the (points x rows) product evaluated at once
 
 
+def _skew(v: np.ndarray) -> np.ndarray:
+    """Cross-product matrix: ``_skew(v) @ u = v x u``."""
+    return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
+
+
 def _span(points: np.ndarray, rtol: float = _RANK_RTOL) -> tuple[np.ndarray, np.ndarray]:
     """Orthonormal bases ``(U (D, r), C (D - r, D))`` of the row span and its complement."""
     dim = points.shape[1]
     if points.shape[0] == 0:
         return np.zeros((dim, 0)), np.eye(dim)
-    _, sing, vt = np.linalg.svd(points, full_matrices=True)
+    # vt is (D, D) either way; full_matrices only when there are fewer points than D (the
+    # complement rows), which saves the (n, n) U of a tall generator matrix
+    _, sing, vt = np.linalg.svd(points, full_matrices=points.shape[0] < dim)
     if sing.size == 0 or sing[0] <= 0.0:
         return np.zeros((dim, 0)), np.eye(dim)
     rank = int(np.sum(sing > rtol * sing[0]))
@@ -74,11 +81,83 @@ def _hull(points: np.ndarray) -> ConvexHull:
             raise SolverError(f"qhull failed on the wrench generators: {exc}") from None
 
 
+#: Qhull options of the facet enumeration: exact pre-merges (``Qx``, scipy's default from 5-D
+#: on, used in every dimension here) and no final correction of the outer planes (``Q5``: it
+#: only sizes Qhull's reported outer-plane distances, the facets' hyperplanes are unchanged).
+_QHULL_OPTIONS = b"Qx Q5"
+
+
+def _facet_equations(points: np.ndarray) -> np.ndarray:
+    """One equation ``[a, off]`` (unit ``a``, ``a . y + off <= 0`` inside) per hull facet.
+
+    Qhull's merged (non-simplicial) facets, read directly: scipy's ``ConvexHull`` always
+    triangulates them (``Qt``) and then computes volumes and neighbours, and the triangles of a
+    merged facet carry that facet's hyperplane, so its de-duplicated equations are exactly
+    these rows (tests/test_polytope_fast.py compares them); the triangulation, the extra output
+    and the de-duplication took 30 % of the preparation's hull time. scipy's private
+    ``_Qhull`` is used where available, with ``ConvexHull`` as the fallback (and for the
+    joggled retry on degenerate input).
+    """
+    try:
+        from scipy.spatial import _qhull
+    except ImportError:  # pragma: no cover - scipy without the private module
+        return _unique_rows(_hull(points).equations)
+    pts = np.ascontiguousarray(points, dtype=float)
+    try:
+        qhull = _qhull._Qhull(b"i", pts, _QHULL_OPTIONS, required_options=b"")
+    except QhullError:
+        return _unique_rows(_hull(pts).equations)
+    except (AttributeError, TypeError):  # pragma: no cover - a scipy with another signature
+        return _unique_rows(_hull(pts).equations)
+    try:
+        _, equations = qhull.get_hull_facets()
+    finally:
+        qhull.close()
+    return np.asarray(equations, dtype=float)
+
+
+#: Weights of the sort key of :func:`_unique_rows` (any fixed, irrational-looking values).
+_ROW_KEY = np.array([1.0, 0.7548776662, 0.5698402910, 0.4301597090, 0.3247179572, 0.2451223338])
+
+
 def _unique_rows(rows: np.ndarray, decimals: int = 9) -> np.ndarray:
-    if rows.shape[0] == 0:
+    """Rows without repeats (equal after rounding to ``decimals``), first occurrences in order.
+
+    The rows ``np.unique(..., axis=0, return_index=True)`` picks, without its structured
+    sort (5-10x slower): equal rows share a scalar key (a fixed linear form, computed column
+    by column so that equal rows give bitwise equal keys), so one stable sort of the keys puts
+    them next to each other; if two different rows share a key, a full lexicographic sort
+    decides instead.
+    """
+    if rows.shape[0] <= 1:
         return rows
-    _, idx = np.unique(np.round(rows, decimals), axis=0, return_index=True)
-    return rows[np.sort(idx)]
+    cols = rows.shape[1]
+    if cols <= _ROW_KEY.size:
+        # rows equal after rounding differ by <= 10^-decimals per entry, so their keys by
+        # less than 3.4 * 10^-decimals (sum of the weights < 3.4); every gap between sorted
+        # keys above that rules repeats out (the usual case: Qhull's facets are distinct)
+        key = rows @ _ROW_KEY[:cols]
+        gaps = np.diff(np.sort(key))
+        tol = 4.0 * 10.0 ** (-decimals) + 1e-15 * float(np.max(np.abs(key)))
+        if float(np.min(gaps)) > tol:
+            return rows
+    rounded = np.round(rows, decimals) + 0.0  # + 0.0: -0.0 and 0.0 are one value
+    if cols <= _ROW_KEY.size:
+        key = rounded[:, 0].copy()
+        for j in range(1, cols):
+            key += _ROW_KEY[j] * rounded[:, j]
+        order = np.argsort(key, kind="stable")
+        ranked = rounded[order]
+        differ = np.any(ranked[1:] != ranked[:-1], axis=1)
+        ranked_key = key[order]
+        collision = np.any(differ & (ranked_key[1:] == ranked_key[:-1]))
+    if cols > _ROW_KEY.size or collision:
+        order = np.lexsort(rounded.T[::-1])  # stable: equal rows keep their original order
+        ranked = rounded[order]
+        differ = np.any(ranked[1:] != ranked[:-1], axis=1)
+    first = np.ones(rows.shape[0], dtype=bool)
+    first[1:] = differ
+    return rows[np.sort(order[first])]
 
 
 def _pointing_direction(gens: np.ndarray) -> np.ndarray | None:
@@ -122,14 +201,24 @@ def _pointed_cone_facets(gens: np.ndarray, c: np.ndarray) -> np.ndarray:
     dimension D - 1 instead of the hull of the origin and the generators in dimension D (whose
     facets away from the origin are wasted work): 3-10x faster in the 6-D wrench space.
     """
-    dim = gens.shape[1]
-    q, _ = np.linalg.qr(np.column_stack([c, np.eye(dim)]))
-    basis = q[:, 1:dim]  # orthonormal, orthogonal to c
+    basis = _orthogonal_basis(c)
     points = (gens @ basis) / (gens @ c)[:, None]
-    eq = _hull(points).equations
+    eq = _facet_equations(points)
     normals = eq[:, :-1] @ basis.T + eq[:, -1:] * c[None, :]
-    normals /= np.linalg.norm(normals, axis=1, keepdims=True)
+    normals /= np.sqrt(np.einsum("ij,ij->i", normals, normals))[:, None]
     return _unique_rows(normals)
+
+
+def _orthogonal_basis(c: np.ndarray) -> np.ndarray:
+    """Orthonormal basis (D, D - 1) of the directions orthogonal to the unit vector c.
+
+    The columns 2..D of the Householder reflection that swaps c and -+e_1 (sign chosen
+    against cancellation): orthonormal, and orthogonal to the reflection's first column +-c.
+    """
+    v = c.copy()
+    v[0] += 1.0 if c[0] >= 0.0 else -1.0
+    reflection = np.eye(c.size) - (2.0 / float(v @ v)) * np.outer(v, v)
+    return reflection[:, 1:]
 
 
 def cone_halfspaces(generators) -> tuple[np.ndarray, np.ndarray]:
@@ -148,18 +237,21 @@ def cone_halfspaces(generators) -> tuple[np.ndarray, np.ndarray]:
     """
     gens = as_float_array("generators", generators, (None, None))
     dim = gens.shape[1]
-    norms = np.linalg.norm(gens, axis=1)
+    norms = np.sqrt(np.einsum("ij,ij->i", gens, gens))
     scale = norms.max() if norms.size else 0.0
     keep = norms > 1e-12 * max(scale, 1e-300)
     gens = gens[keep] / norms[keep, None]
+    if dim >= 3 and gens.shape[0] > dim:
+        # the usual stance: full rank (the singular values suffice to tell) and pointed
+        sing = np.linalg.svd(gens, compute_uv=False)
+        if sing[0] > 0.0 and sing[-1] > _RANK_RTOL * sing[0]:
+            c = _pointing_direction(gens)
+            if c is not None:
+                return _pointed_cone_facets(gens, c), np.zeros((0, dim))
     basis, complement = _span(gens)
     rank = basis.shape[1]
     if rank == 0:
         return np.zeros((0, dim)), complement
-    if rank == dim and dim >= 3 and gens.shape[0] > dim:
-        c = _pointing_direction(gens)
-        if c is not None:
-            return _pointed_cone_facets(gens, c), complement
     proj = gens @ basis
     if rank == 1:
         h = proj[:, 0]
@@ -168,8 +260,7 @@ def cone_halfspaces(generators) -> tuple[np.ndarray, np.ndarray]:
         if np.all(h < 0):
             return basis.T.copy(), complement
         return np.zeros((0, dim)), complement
-    hull = _hull(np.vstack([np.zeros(rank), proj]))
-    eq = hull.equations
+    eq = _facet_equations(np.vstack([np.zeros(rank), proj]))
     through_origin = np.abs(eq[:, -1]) <= _ORIGIN_TOL
     normals = eq[through_origin, :-1]
     normals /= np.linalg.norm(normals, axis=1, keepdims=True)
@@ -204,10 +295,13 @@ def _slice(rows: np.ndarray, budget: np.ndarray) -> tuple[np.ndarray, np.ndarray
     of m g). Coefficients within ``_ORIGIN_TOL`` of 0 are therefore set to 0 (the facet is one
     of the unbounded cone's and does not move with the budget).
     """
-    a_w, a_s = rows[:, :6], rows[:, 6:].copy()
-    a_s[np.abs(a_s) <= _ORIGIN_TOL] = 0.0
-    nrm = np.linalg.norm(a_w, axis=1)
+    a_w = rows[:, :6]
+    nrm = np.sqrt(np.einsum("ij,ij->i", a_w, a_w))
     keep = nrm > 1e-9  # rows on the budget alone (s_k >= 0) hold for every w
+    if rows.shape[1] == 6:  # no budget: the unbounded cone's rows
+        return a_w[keep] / nrm[keep, None], np.zeros(int(np.count_nonzero(keep)))
+    a_s = rows[:, 6:].copy()
+    a_s[np.abs(a_s) <= _ORIGIN_TOL] = 0.0
     return a_w[keep] / nrm[keep, None], -(a_s[keep] @ budget) / nrm[keep]
 
 
@@ -248,8 +342,10 @@ class WrenchPolytope:
         else:
             self.reference = as_float_array("reference", reference, (3,)).copy()
         forces, torques, owner = stance_generators(stance)
-        torques = (torques - np.cross(self.reference, forces.T).T) / self.torque_scale
-        columns = np.vstack([forces, torques]).T  # (n, 6) normalized wrench per unit lam_n
+        # (n, 6): normalized wrench about p_ref per unit lam_n, torque tau - p_ref x f
+        columns = np.empty((forces.shape[1], 6))
+        columns[:, :3] = forces.T
+        columns[:, 3:] = (torques - _skew(self.reference) @ forces).T / self.torque_scale
         fmax = effective_normal_force_bounds(stance, self.weight)
         bounded = np.flatnonzero(np.isfinite(fmax))
         if bounded.size > max_bounded_contacts:
@@ -257,6 +353,11 @@ class WrenchPolytope:
                 f"stance {stance}: {bounded.size} contacts with a finite max_normal_force "
                 f"(the polytope path handles at most {max_bounded_contacts})"
             )
+        if bounded.size == 0:  # the cone itself (no lift, no budget)
+            ineq, eq = cone_halfspaces(columns)
+            self.A, self.b = _slice(ineq, fmax[bounded])
+            self.E, self.e = _slice(eq, fmax[bounded])
+            return
         # lifted cone in R^(6+B): generator (g_j, e_k) spends one unit of contact k's normal
         # force budget s_k, (0, e_k) is unused budget; P = {w : (w, fmax_bounded) in cone}
         slot = np.full(len(stance), -1)

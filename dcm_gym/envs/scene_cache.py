@@ -85,6 +85,7 @@ _CODE_MODULES = (
     "dcm_gym.hulls",
     "dcm_gym.planning.rest",
     "dcm_gym.planning.rest_problem",
+    "dcm_gym.planning.rest_qp",
     "dcm_gym.planning.cost",
     "dcm_gym.planning.initial",
 )

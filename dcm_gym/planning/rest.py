@@ -47,10 +47,12 @@ strictly convex regularization ``Q_sigma``). QP (34) alone is not strictly conve
 regularization of 1e-9 the force term depended on which of many optimal distributions piqp
 returned, so a bound that never binds moved the rest VRPs by centimetres (1e6 N on a TORO
 foot: 3.9 cm). With (34') the distribution is unique and (36) is one smooth problem in the CoM
-and the distribution, solved per stance by a few Gauss-Newton steps, each one piqp QP (about 5
+and the distribution, solved per stance by a few Gauss-Newton steps, each one QP (about 3
 QPs per stance instead of the 100-200 objective evaluations, each a QP, of the Nelder-Mead
 search used before, the counterpart of Matlab's fminsearch that the paper used: 0.43 s for its
-four stances). The search starts at the stance's mean foot position raised by dz.
+four stances). Each QP is solved by a small active-set method whose answer is checked against
+the QP's optimality conditions (:mod:`dcm_gym.planning.rest_qp`), by piqp where the check does
+not settle. The search starts at the stance's mean foot position raised by dz.
 """
 
 from __future__ import annotations
@@ -127,7 +129,7 @@ class RestVrps:
         objective: value of eq. (36) (plus the reach term) at each v_i, (n_stances,).
         feasible: whether each v_i is a feasible rest CoM (kinematic and dynamic FEASIBLE
             with the gravity compensation wrench), bool (n_stances,).
-        evaluations: piqp QPs solved per stance, int (n_stances,).
+        evaluations: Gauss-Newton QPs solved per stance (active-set or piqp), int (n_stances,).
         seconds: wall-clock time of the whole solve, s (paper: 0.43 s with fminsearch).
     """
 
@@ -145,10 +147,11 @@ def _reference_height(stance, delta_z: float) -> float:
 
 
 def _start_point(stance, delta_z: float) -> np.ndarray:
+    """The mean foot position (of all contacts without a foot) at height ``z_ref``."""
     feet = [c.position for c in stance.contacts if c.kind == "foot"]
     points = np.array(feet if feet else [c.position for c in stance.contacts])
     start = points.mean(axis=0)
-    start[2] = _reference_height(stance, delta_z)
+    start[2] += delta_z  # the mean height of the same points: _reference_height
     return start
 
 
@@ -222,7 +225,7 @@ def solve_rest_vrps(
         scenario: a :class:`~dcm_gym.scenarios.Scenario` (``.stances``, ``.robot``).
         weights: term weights; default :class:`RestWeights`.
         feasibility: a ``WrenchFeasibility``; default one cached per scenario.
-        max_evaluations: Gauss-Newton steps (one piqp QP each) allowed per stance.
+        max_evaluations: Gauss-Newton steps (one QP each) allowed per stance.
 
     Returns:
         The rest VRPs, their objective values, feasibility flags and the solve time.
@@ -242,8 +245,9 @@ def solve_rest_vrps(
     evaluations = np.zeros(count, dtype=np.int64)
     feasible = np.zeros(count, dtype=bool)
     for k, stance in enumerate(scenario.stances):
-        problem = RestProblem(stance, robot, weights, _reference_height(stance, robot.delta_z))
-        x, w = problem.solve(_start_point(stance, robot.delta_z), max_iterations=max_evaluations)
+        start = _start_point(stance, robot.delta_z)  # its height is the reference z_ref
+        problem = RestProblem(stance, robot, weights, float(start[2]))
+        x, w = problem.solve(start, max_iterations=max_evaluations)
         vrps[k] = x
         objective[k] = problem.objective(x, w)
         evaluations[k] = problem.solves
@@ -258,7 +262,11 @@ def _feasible(x, w, problem: RestProblem, stance, feasibility) -> bool:
     w satisfies the contact constraints, so its residual bounds QP (34)'s from above: within
     the tolerance it settles the answer without a QP (34) solve; otherwise piqp decides.
     """
-    if not feasibility.kinematically_feasible(x, stance):
+    # kinematic feasibility (WrenchFeasibility.kinematically_feasible: every CoM-to-contact
+    # distance within the robot's reach) from the problem's arrays
+    arms = problem.positions - x
+    d = np.sqrt(np.einsum("ki,ki->k", arms, arms))
+    if not bool(np.all((d >= problem.reach_limits[:, 0]) & (d <= problem.reach_limits[:, 1]))):
         return False
     weight = feasibility.robot.weight
     residual = problem.residual(x, w) * weight

@@ -24,26 +24,118 @@ wrench cone in face form (:func:`~dcm_gym.contacts.cones.contact_wrench_faces`, 
 as the generators of QP (34)), ``f_z,k <= f_max,k / (m g)`` for finite bounds.
 
 The search is Gauss-Newton on ``(x, w)`` (the bilinear torque linearized about the current
-iterate, every other term exact), each step one piqp QP that also holds the cone constraints,
+iterate, every other term exact), each step one QP that also holds the cone constraints,
 with a trust region on the CoM step and a backtracking line search on the exact objective. A
 fixed point of the iteration is a KKT point of the exact problem. A handful of QPs per stance
-replace the few hundred of a Nelder-Mead search over x.
+replace the few hundred of a Nelder-Mead search over x. Each QP is strictly convex with a few
+active rows: :func:`~dcm_gym.planning.rest_qp.solve_active_set` solves it from the previous
+step's active rows and checks its optimality conditions (about 0.05 ms, where piqp took
+0.15-0.2 ms); piqp solves the QPs it does not settle, and those with a fixed CoM (radius 0).
 """
 
 from __future__ import annotations
 
+from collections import OrderedDict
+from dataclasses import dataclass
+
 import numpy as np
 import piqp
 
-from dcm_gym.contacts.cones import contact_wrench_faces
+from dcm_gym.contacts.cones import _shape_key, contact_wrench_faces
 from dcm_gym.contacts.qp import effective_normal_force_bounds
 from dcm_gym.errors import SolverError
+from dcm_gym.planning.rest_qp import solve_active_set
 
 __all__ = ["RestProblem"]
 
 
 def _skew(v: np.ndarray) -> np.ndarray:
     return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
+
+
+@dataclass(frozen=True)
+class _Template:
+    """The parts of a :class:`RestProblem` fixed by the contacts' shapes, bounds and weights."""
+
+    qsigma: np.ndarray
+    n_faces: int
+    faces: np.ndarray
+    a: np.ndarray
+    x_l: np.ndarray
+    x_u: np.ndarray
+    upper: np.ndarray
+    lower: np.ndarray
+    p_diagonal: np.ndarray
+    g_all: np.ndarray
+
+
+_TEMPLATES: OrderedDict[tuple, _Template] = OrderedDict()
+_TEMPLATES_SIZE = 256
+
+
+def _template(stance, weight: float, weights) -> _Template:
+    """The shape-only rows of (34') for a stance (cached by contact shapes, bounds, weights).
+
+    Inequality rows: the cone faces in normalized coordinates (``h_f f + h_tau tau <= 0``
+    with ``tau = L tau_n``), the reach rows (``u.dx - s_hi <= high - d0`` and
+    ``-u.dx - s_lo <= d0 - low``, CoM columns filled per iterate), then for the active-set
+    solver the finite bounds as rows (upper: bounded normal forces and the CoM step; lower:
+    the CoM step and the slacks). piqp takes the first two groups as rows and the rest as
+    variable bounds.
+    """
+    fmax = effective_normal_force_bounds(stance, weight)
+    contacts = stance.contacts
+    key = (tuple(_shape_key(c) for c in contacts), fmax.tobytes(), weights)
+    cached = _TEMPLATES.get(key)
+    if cached is not None:
+        _TEMPLATES.move_to_end(key)
+        return cached
+    k = len(contacts)
+    nw = 6 * k
+    nvar = nw + 3 + 2 * k
+    length = float(weights.torque_length)
+    # diagonal Q_sigma on the normalized contact wrenches (strictly convex: all > 0 is
+    # required for uniqueness; RestWeights allows 0, then a floor keeps it PD)
+    diag = np.array([weights.tangential, weights.tangential, weights.normal] + [weights.torque] * 3)
+    qsigma = np.tile(np.maximum(diag, 1e-9), k)
+    scale = np.array([1.0, 1.0, 1.0, length, length, length])
+    faces = [contact_wrench_faces(c) for c in contacts]
+    n_faces = sum(h.shape[0] for h, _ in faces)
+    n_eq = sum(e.shape[0] for _, e in faces)
+    x_l = np.full(nvar, -np.inf)
+    x_u = np.full(nvar, np.inf)
+    bounded = np.flatnonzero(np.isfinite(fmax))
+    x_u[6 * bounded + 2] = fmax[bounded]
+    x_l[nw + 3 :] = 0.0
+    upper = np.concatenate([6 * bounded + 2, np.arange(nw, nw + 3)])
+    lower = np.arange(nw, nvar)
+    n_rows = n_faces + 2 * k
+    g_all = np.zeros((n_rows + upper.size + lower.size, nvar))
+    a = np.zeros((n_eq, nvar))
+    row = eq = 0
+    for i, (h, e) in enumerate(faces):
+        g_all[row : row + h.shape[0], 6 * i : 6 * i + 6] = h * scale
+        a[eq : eq + e.shape[0], 6 * i : 6 * i + 6] = e
+        row += h.shape[0]
+        eq += e.shape[0]
+    slack = np.arange(k)
+    g_all[n_faces + slack, nw + 3 + slack] = -1.0
+    g_all[n_faces + k + slack, nw + 3 + k + slack] = -1.0
+    g_all[n_rows + np.arange(upper.size), upper] = 1.0
+    g_all[n_rows + upper.size + np.arange(lower.size), lower] = -1.0
+    reach_w = weights.reach / weights.height_length**2 if weights.reach > 0 else 0.0
+    p_diagonal = np.concatenate(
+        [qsigma + 1e-12, np.full(3, 1e-12), np.full(2 * k, max(reach_w, 1e-9))]
+    )
+    template = _Template(
+        qsigma, n_faces, g_all[:n_faces, :nw].copy(), a, x_l, x_u, upper, lower, p_diagonal, g_all
+    )
+    for array in (qsigma, template.faces, a, x_l, x_u, upper, lower, p_diagonal, g_all):
+        array.setflags(write=False)
+    _TEMPLATES[key] = template
+    if len(_TEMPLATES) > _TEMPLATES_SIZE:
+        _TEMPLATES.popitem(last=False)
+    return template
 
 
 class RestProblem:
@@ -61,21 +153,17 @@ class RestProblem:
         self.stance = stance
         self.weights = weights
         self.z_ref = float(z_ref)
-        contacts = list(stance)
+        contacts = stance.contacts
         k = len(contacts)
         self.k = k
         length = float(weights.torque_length)
         self.length = length
         self.positions = np.array([c.position for c in contacts], dtype=float)
         self.rotations = np.array([c.rotation for c in contacts], dtype=float)
-        low = []
-        high = []
-        for c in contacts:
-            lo, hi = robot.reach[c.kind]
-            low.append(lo + weights.reach_margin)
-            high.append(hi - weights.reach_margin)
-        self.low = np.array(low)
-        self.high = np.array(high)
+        limits = np.array([robot.reach[c.kind] for c in contacts], dtype=float).reshape(k, 2)
+        self.reach_limits = limits  # (K, 2) unshrunk [low, high] (kinematic feasibility)
+        self.low = limits[:, 0] + weights.reach_margin
+        self.high = limits[:, 1] - weights.reach_margin
         nw = 6 * k
         self.nw = nw
         self.nvar = nw + 3 + 2 * k  # wrenches, CoM step, reach slacks (high, low)
@@ -84,59 +172,48 @@ class RestProblem:
         zeros = np.zeros_like(blocks)
         self.bf = np.concatenate([blocks, zeros], axis=2).reshape(3, nw)
         self.btau = np.concatenate([zeros, blocks], axis=2).reshape(3, nw)
-        # diagonal Q_sigma on the normalized contact wrenches (strictly convex: all > 0 is
-        # required for uniqueness; RestWeights allows 0, then a floor keeps it PD)
-        diag = np.array(
-            [weights.tangential, weights.tangential, weights.normal] + [weights.torque] * 3
-        )
-        self.qsigma = np.tile(np.maximum(diag, 1e-9), k)
-        # cone faces in normalized coordinates: h_f f + h_tau tau <= 0 with tau = L tau_n
-        scale = np.array([1.0, 1.0, 1.0, length, length, length])
-        faces = [contact_wrench_faces(c) for c in contacts]
-        n_faces = sum(h.shape[0] for h, _ in faces)
-        n_eq = sum(e.shape[0] for _, e in faces)
-        self.n_faces = n_faces
-        # rows: faces, then reach rows (filled per iterate):
-        # u.dx - s_hi <= high - d0 and -u.dx - s_lo <= d0 - low
-        self._g = np.zeros((n_faces + 2 * k, self.nvar))
-        self._a = np.zeros((n_eq, self.nvar))
-        row = eq = 0
-        for i, (h, e) in enumerate(faces):
-            self._g[row : row + h.shape[0], 6 * i : 6 * i + 6] = h * scale
-            self._a[eq : eq + e.shape[0], 6 * i : 6 * i + 6] = e
-            row += h.shape[0]
-            eq += e.shape[0]
-        slack = np.arange(k)
-        self._g[n_faces + slack, nw + 3 + slack] = -1.0
-        self._g[n_faces + k + slack, nw + 3 + k + slack] = -1.0
-        self._faces = self._g[:n_faces, :nw].copy()
-        fmax = effective_normal_force_bounds(stance, robot.weight)
-        self.x_l = np.full(self.nvar, -np.inf)
-        self.x_u = np.full(self.nvar, np.inf)
-        for i in range(k):
-            if np.isfinite(fmax[i]):
-                self.x_u[6 * i + 2] = fmax[i]
-        self.x_l[nw + 3 :] = 0.0
+        # the residual (35) is G0 w - [x x (bf w) / L] - w_d, G0 = [bf; btau + [p_k]x R_k / L]
+        # ([p]x R has the columns p x R e_j)
+        pos = self.positions[:, :, None]  # (K, 3, 1) against R_k's columns (K, 3, 3)
+        rot = self.rotations
+        moments = np.empty_like(rot)
+        moments[:, 0] = pos[:, 1] * rot[:, 2] - pos[:, 2] * rot[:, 1]
+        moments[:, 1] = pos[:, 2] * rot[:, 0] - pos[:, 0] * rot[:, 2]
+        moments[:, 2] = pos[:, 0] * rot[:, 1] - pos[:, 1] * rot[:, 0]
+        self._g0 = np.empty((6, nw))
+        self._g0[:3] = self.bf
+        self._g0[3:] = self.btau
+        self._g0[3:].reshape(3, k, 6)[:, :, :3] += moments.transpose(1, 0, 2) / length
+        # everything that depends only on the contacts' shapes, bounds and the weights
+        template = _template(stance, robot.weight, weights)
+        self.qsigma = template.qsigma
+        self.n_faces = template.n_faces
+        self._faces = template.faces
+        self._a = template.a
+        self.x_l = template.x_l
+        self.x_u = template.x_u
+        self._upper = template.upper
+        self._lower = template.lower
+        self._p_diagonal = template.p_diagonal
+        self._g_all = template.g_all.copy()  # the reach rows' CoM columns change per iterate
+        self._g = self._g_all[: self.n_faces + 2 * k]  # a view: one place for them
+        self._h_all = np.zeros(self._g_all.shape[0])
+        self._working: np.ndarray | None = None
         self.eps = eps
         self._solver = None
         self.solves = 0
+        self.piqp_solves = 0
+        self.predicted_change = 0.0
 
     # ------------------------------------------------------------------ exact objective
     def objective(self, x: np.ndarray, w: np.ndarray) -> float:
         """Exact value of (36) with the distribution w (normalized, (6K,)) at the CoM x."""
         wt = self.weights
-        wk = w.reshape(-1, 6)
-        rf = np.einsum("kij,kj->ki", self.rotations, wk[:, :3])  # world forces
-        force = rf.sum(axis=0)
-        arms = self.positions - x
-        moment = arms[:, [1, 2, 0]] * rf[:, [2, 0, 1]] - arms[:, [2, 0, 1]] * rf[:, [1, 2, 0]]
-        moment = moment.sum(axis=0)
-        torque_res = self.btau @ w + moment / self.length
-        force[2] -= 1.0
-        value = wt.residual * float(force @ force + torque_res @ torque_res)
-        value += float(self.qsigma @ (w * w))
+        res = self.residual(x, w)
+        value = wt.residual * float(res @ res) + float(self.qsigma @ (w * w))
         value += wt.height * ((x[2] - self.z_ref) / wt.height_length) ** 2
         if wt.reach > 0:
+            arms = self.positions - x
             d = np.sqrt(np.einsum("ki,ki->k", arms, arms))
             excess = np.maximum(0.0, d - self.high) ** 2 + np.maximum(0.0, self.low - d) ** 2
             value += wt.reach * float(excess.sum()) / wt.height_length**2
@@ -147,13 +224,14 @@ class RestProblem:
 
         Forces over m g, torques about x over ``m g L`` (L = ``weights.torque_length``).
         """
-        wk = w.reshape(-1, 6)
-        rf = np.einsum("kij,kj->ki", self.rotations, wk[:, :3])
-        arms = self.positions - x
-        moment = np.cross(arms, rf).sum(axis=0)
-        force = rf.sum(axis=0)
-        force[2] -= 1.0
-        return np.concatenate([force, self.btau @ w + moment / self.length])
+        res = self._g0 @ w  # force and torque about the world origin (over L)
+        f = res[:3]
+        # torque about x: minus x x f
+        res[3] -= (x[1] * f[2] - x[2] * f[1]) / self.length
+        res[4] -= (x[2] * f[0] - x[0] * f[2]) / self.length
+        res[5] -= (x[0] * f[1] - x[1] * f[0]) / self.length
+        res[2] -= 1.0
+        return res
 
     # ------------------------------------------------------------------ one QP
     def _setup(self, p, c, g, h_u, x_l, x_u, b) -> None:
@@ -197,49 +275,67 @@ class RestProblem:
             ``(w, dx)``: the new distribution and the CoM step.
         """
         wt = self.weights
-        nw, k = self.nw, self.k
-        arms = self.positions - x0
+        nw, k, nvar = self.nw, self.k, self.nvar
+        length = self.length
         sq = np.sqrt(wt.residual)
-        # residual model r = C [dw; dx] + r0 on the 7 coupled rows (force, torque, height)
+        # residual model r = C [dw; dx] + r0 on the 7 coupled rows (force, torque, height);
+        # torque rows about x0: G0's minus [x0]x bf / L, and [f0]x dx / L for the CoM step
         c_mat = np.zeros((7, nw + 3))
-        c_mat[:3, :nw] = self.bf
-        c_mat[3:6, :nw] = self.btau
-        for i in range(k):
-            c_mat[3:6, 6 * i : 6 * i + 3] += _skew(arms[i]) @ self.rotations[i] / self.length
+        c_mat[:6, :nw] = self._g0
+        c_mat[3:6, :nw] -= _skew(x0) @ self.bf / length
         force0 = self.bf @ w0 if force0 is None else force0
-        c_mat[3:6, nw:] = _skew(force0) / self.length
+        c_mat[3:6, nw:] = _skew(force0) / length
         c_mat[:6] *= sq
         c_mat[6, nw + 2] = np.sqrt(wt.height) / wt.height_length
         r0 = c_mat[:, :nw] @ w0
         r0[2] -= sq
         r0[6] = np.sqrt(wt.height) * (x0[2] - self.z_ref) / wt.height_length
-        nvar = self.nvar
         p = np.zeros((nvar, nvar))
         p[: nw + 3, : nw + 3] = c_mat.T @ c_mat
+        p.flat[:: nvar + 1] += self._p_diagonal  # Q_sigma, the reach slacks, 1e-12 floors
         c = np.zeros(nvar)
         c[: nw + 3] = c_mat.T @ r0
-        idx = np.arange(nw)
-        p[idx, idx] += self.qsigma
         c[:nw] += self.qsigma * w0
-        reach_w = wt.reach / wt.height_length**2 if wt.reach > 0 else 0.0
-        tail = np.arange(nw + 3, nvar)
-        p[tail, tail] += max(reach_w, 1e-9)
-        step_idx = np.arange(nw, nw + 3)
-        p[step_idx, step_idx] += 1e-12
-        p[idx, idx] += 1e-12
-        # constraints on w0 + dw: faces, reach rows (u.dx - s_hi <= high - d0, ...)
+        # constraints on w0 + dw: faces, reach rows (u.dx - s_hi <= high - d0, ...), bounds
+        arms = self.positions - x0
         d = np.sqrt(np.einsum("ki,ki->k", arms, arms))
-        u = -arms / np.maximum(d, 1e-12)[:, None]  # d(distance)/dx
+        u = arms / -np.maximum(d, 1e-12)[:, None]  # d(distance)/dx
+        nf = self.n_faces
         g = self._g
-        g[self.n_faces : self.n_faces + k, nw : nw + 3] = u
-        g[self.n_faces + k :, nw : nw + 3] = -u
-        h_u = np.concatenate([-(self._faces @ w0), self.high - d, d - self.low])
-        x_l = self.x_l.copy()
-        x_u = self.x_u.copy()
-        x_u[:nw] -= w0
-        x_l[nw : nw + 3] = -radius
-        x_u[nw : nw + 3] = radius
+        g[nf : nf + k, nw : nw + 3] = u
+        g[nf + k :, nw : nw + 3] = -u
+        h_all = self._h_all
+        h_all[:nf] = self._faces @ -w0
+        h_all[nf : nf + k] = self.high - d
+        h_all[nf + k : nf + 2 * k] = d - self.low
+        n_upper = self._upper.size
+        upper = h_all[nf + 2 * k : nf + 2 * k + n_upper]
+        upper[:-3] = self.x_u[self._upper[:-3]] - w0[self._upper[:-3]]
+        upper[-3:] = radius
+        h_all[nf + 2 * k + n_upper : nf + 2 * k + n_upper + 3] = radius
         b = -(self._a[:, :nw] @ w0) if self._a.shape[0] else None
+        self.solves += 1
+        z = None
+        if radius > 0.0:
+            a_eq = self._a if b is not None else None
+            found = solve_active_set(p, c, self._g_all, h_all, a_eq, b, self._working)
+            if found is not None:
+                z, self._working = found
+        if z is None:
+            self._working = None
+            x_l = self.x_l.copy()
+            x_u = self.x_u.copy()
+            x_u[:nw] -= w0
+            x_l[nw : nw + 3] = -radius
+            x_u[nw : nw + 3] = radius
+            z = self._solve_piqp(p, c, g, h_all[: nf + 2 * k].copy(), x_l, x_u, b, x0)
+        # the model's change of the exact objective (twice the QP's: (36) = 2 x model)
+        self.predicted_change = float(z @ (p @ z) + 2.0 * (c @ z))
+        return w0 + z[:nw], z[nw : nw + 3]
+
+    def _solve_piqp(self, p, c, g, h_u, x_l, x_u, b, x0) -> np.ndarray:
+        """The step QP with piqp (radius 0, or where the active-set check did not settle)."""
+        self.piqp_solves += 1
         if self._solver is None:
             self._setup(p, c, g, h_u, x_l, x_u, b)
         else:
@@ -254,15 +350,13 @@ class RestProblem:
                 **kwargs,
             )
         status = self._solver.solve()
-        self.solves += 1
         if status != piqp.PIQP_SOLVED:
             name = str(status).rsplit(".", 1)[-1]
             raise SolverError(
                 f"piqp failed on the rest-VRP problem (36) at x={np.round(x0, 6).tolist()}: "
                 f"status {name}"
             )
-        z = np.asarray(self._solver.result.x, dtype=float)
-        return w0 + z[:nw], z[nw : nw + 3]
+        return np.asarray(self._solver.result.x, dtype=float)
 
     # ------------------------------------------------------------------ search
     def distribution(self, x: np.ndarray, refinements: int = 2) -> np.ndarray:
@@ -282,7 +376,10 @@ class RestProblem:
 
         The full step, or the minimizer of the parabola through the steps 0, 1/2 and 1 when
         that is better (a Gauss-Newton model that ignores curvature, e.g. of an active reach
-        limit, overshoots and zigzags; the parabola takes the zigzag out), then halving.
+        limit, overshoots and zigzags; the parabola takes the zigzag out), then halving. The
+        full step is taken without trying others where the model predicted it well: at least
+        3/4 of the predicted decrease realized (:attr:`predicted_change` of the step), or a
+        decrease with a CoM step below 1 um (the quadratic-convergence regime).
         """
         full = self.objective(x + dx, w + dw)
         if not np.isfinite(value):
@@ -290,6 +387,9 @@ class RestProblem:
         slack = 1e-12 * abs(value)
         if full <= value + slack and float(np.max(np.abs(dx))) < 1e-6:
             return 1.0, full  # the quadratic-convergence regime: the full step is right
+        predicted = self.predicted_change
+        if predicted < 0.0 and value - full >= 0.75 * -predicted:
+            return 1.0, full  # the model holds along the step: no overshoot to take out
         half = self.objective(x + 0.5 * dx, w + 0.5 * dw)
         candidates = [(full, 1.0), (half, 0.5)]
         curvature = 2.0 * (full - 2.0 * half + value)
