@@ -27,8 +27,9 @@ import piqp
 from scipy.spatial import ConvexHull, QhullError
 
 from dcm_gym._validation import as_float_array
+from dcm_gym.contacts.cones import contact_wrench_generators
 from dcm_gym.contacts.contact import Stance
-from dcm_gym.contacts.qp import effective_normal_force_bounds, stance_generators
+from dcm_gym.contacts.qp import effective_normal_force_bounds
 from dcm_gym.errors import ShapeError, SolverError
 
 __all__ = [
@@ -305,6 +306,61 @@ def _slice(rows: np.ndarray, budget: np.ndarray) -> tuple[np.ndarray, np.ndarray
     return a_w[keep] / nrm[keep, None], -(a_s[keep] @ budget) / nrm[keep]
 
 
+def _wrench_columns(stance: Stance, reference: np.ndarray, torque_scale: float) -> np.ndarray:
+    """Generators of the stance's wrenches about ``reference``, one per row: (n, 6).
+
+    ``[f; (tau - p_ref x f) / L]`` of every contact's cone generator (unit normal force), the
+    columns of :func:`~dcm_gym.contacts.qp.stance_generators` moved to the reference, built
+    per contact from the contact-frame generators (wrench transform with the arm
+    ``p_c - p_ref``; no cache, nothing else needs them about p_ref).
+    """
+    blocks = [contact_wrench_generators(contact) for contact in stance]
+    counts = {b.shape[1] for b in blocks}
+    rot = np.array([contact.rotation for contact in stance])  # (K, 3, 3)
+    arms = stance.positions - reference  # (K, 3)
+    if len(counts) == 1:  # all contacts of one kind (all rectangles): one batched product
+        local = np.array(blocks)  # (K, 6, m)
+        force = rot @ local[:, :3]  # (K, 3, m)
+        torque = rot @ local[:, 3:]
+        torque[:, 0] += arms[:, 1, None] * force[:, 2] - arms[:, 2, None] * force[:, 1]
+        torque[:, 1] += arms[:, 2, None] * force[:, 0] - arms[:, 0, None] * force[:, 2]
+        torque[:, 2] += arms[:, 0, None] * force[:, 1] - arms[:, 1, None] * force[:, 0]
+        out = np.concatenate([force, torque], axis=1).transpose(0, 2, 1).reshape(-1, 6)
+    else:
+        out = np.empty((sum(b.shape[1] for b in blocks), 6))
+        start = 0
+        for k, local in enumerate(blocks):
+            end = start + local.shape[1]
+            force = rot[k] @ local[:3]
+            out[start:end, :3] = force.T
+            out[start:end, 3:] = (rot[k] @ local[3:] + _skew(arms[k]) @ force).T
+            start = end
+    if torque_scale != 1.0:
+        out[:, 3:] /= torque_scale
+    return out
+
+
+def _pointed_stance_rows(columns: np.ndarray) -> np.ndarray | None:
+    """Facet rows of a full-rank pointed stance cone (unbounded contacts), or None.
+
+    The common case of :func:`cone_halfspaces` with fewer steps: the generators have unit
+    normal force (no zero rows), the rank test needs only the singular values, and the rows
+    come out unit-norm (no slicing). None when the cone is lower-dimensional or not pointed
+    (the caller takes the general path).
+    """
+    gens = columns / np.sqrt(np.einsum("ij,ij->i", columns, columns))[:, None]
+    dim = gens.shape[1]
+    if gens.shape[0] <= dim:
+        return None
+    sing = np.linalg.svd(gens, compute_uv=False)
+    if not (sing[0] > 0.0 and sing[-1] > _RANK_RTOL * sing[0]):
+        return None
+    c = _pointing_direction(gens)
+    if c is None:
+        return None
+    return _pointed_cone_facets(gens, c)
+
+
 class WrenchPolytope:
     """Feasible total wrenches of a stance about a reference point, in halfspace form.
 
@@ -341,11 +397,6 @@ class WrenchPolytope:
             self.reference = stance.positions.mean(axis=0)
         else:
             self.reference = as_float_array("reference", reference, (3,)).copy()
-        forces, torques, owner = stance_generators(stance)
-        # (n, 6): normalized wrench about p_ref per unit lam_n, torque tau - p_ref x f
-        columns = np.empty((forces.shape[1], 6))
-        columns[:, :3] = forces.T
-        columns[:, 3:] = (torques - _skew(self.reference) @ forces).T / self.torque_scale
         fmax = effective_normal_force_bounds(stance, self.weight)
         bounded = np.flatnonzero(np.isfinite(fmax))
         if bounded.size > max_bounded_contacts:
@@ -353,11 +404,21 @@ class WrenchPolytope:
                 f"stance {stance}: {bounded.size} contacts with a finite max_normal_force "
                 f"(the polytope path handles at most {max_bounded_contacts})"
             )
+        # (n, 6): normalized wrench about p_ref per unit lam_n, torque tau - p_ref x f
+        columns = _wrench_columns(stance, self.reference, self.torque_scale)
         if bounded.size == 0:  # the cone itself (no lift, no budget)
+            rows = _pointed_stance_rows(columns)
+            if rows is not None:  # the usual stance: full rank and pointed
+                self.A, self.b = rows, np.zeros(rows.shape[0])
+                self.E, self.e = np.zeros((0, 6)), np.zeros(0)
+                return
             ineq, eq = cone_halfspaces(columns)
             self.A, self.b = _slice(ineq, fmax[bounded])
             self.E, self.e = _slice(eq, fmax[bounded])
             return
+        owner = np.concatenate(
+            [np.full(contact_wrench_generators(c).shape[1], k) for k, c in enumerate(stance)]
+        )
         # lifted cone in R^(6+B): generator (g_j, e_k) spends one unit of contact k's normal
         # force budget s_k, (0, e_k) is unused budget; P = {w : (w, fmax_bounded) in cone}
         slot = np.full(len(stance), -1)
