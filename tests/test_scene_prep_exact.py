@@ -293,3 +293,43 @@ def test_rest_vrps_equal_the_piqp_path(name, monkeypatch):
     np.testing.assert_allclose(fast.vrps, ref.vrps, atol=1e-6)
     np.testing.assert_allclose(fast.objective, ref.objective, rtol=1e-6, atol=1e-12)
     np.testing.assert_array_equal(fast.feasible, ref.feasible)
+
+
+@pytest.mark.parametrize("name", ["wall_support", "generate-5002"])
+def test_newton_step_model_is_the_second_order_expansion(name, monkeypatch):
+    # the step QP's objective (times 2: (36) is twice the model) against the exact objective
+    # of (36) along a direction: its error shrinks like t^3 with the exact Hessian (Newton),
+    # like t^2 without it (Gauss-Newton)
+    captured = []
+
+    def capture(p, c, g, h, a=None, b=None, working=None, max_changes=12):
+        captured.append((p.copy(), c.copy()))
+        return solve_active_set(p, c, g, h, a, b, working, max_changes)
+
+    monkeypatch.setattr(rest_problem_module, "solve_active_set", capture)
+    scenario = _scene(name)
+    robot = scenario.robot
+    rng = np.random.default_rng(3)
+    for stance in scenario.stances[1:3]:
+        start = rest._start_point(stance, robot.delta_z)
+        problem = RestProblem(stance, robot, rest.RestWeights(), float(start[2]))
+        x, w = problem.solve(start)
+        x0, w0 = x + rng.uniform(-0.03, 0.03, 3), 1.2 * w  # off the solution, residual != 0
+        direction = rng.normal(size=problem.nw + 3)
+        errors = {}
+        for newton in (True, False):
+            captured.clear()
+            problem.step(x0, w0, 0.5, newton=newton)
+            p, c = captured[-1]
+            value = problem.objective(x0, w0)
+            errs = []
+            for t in (2e-3, 1e-3):
+                z = np.zeros(problem.nvar)
+                z[: problem.nw + 3] = t * direction
+                model = value + z @ p @ z + 2.0 * c @ z
+                exact = problem.objective(x0 + z[problem.nw :][:3], w0 + z[: problem.nw])
+                errs.append(abs(exact - model))
+            errors[newton] = errs
+        assert errors[True][0] / errors[True][1] > 6.0, errors  # ~8: third order
+        assert errors[False][0] / errors[False][1] < 5.0, errors  # ~4: second order
+        assert errors[True][1] < errors[False][1]
