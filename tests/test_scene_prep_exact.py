@@ -320,7 +320,7 @@ def test_newton_step_model_is_the_second_order_expansion(name, monkeypatch):
         for newton in (True, False):
             captured.clear()
             problem.step(x0, w0, 0.5, newton=newton)
-            p, c = captured[-1]
+            p, c = captured[0]  # the step's first QP (a non-convex Newton model is retried)
             value = problem.objective(x0, w0)
             errs = []
             for t in (2e-3, 1e-3):
@@ -333,3 +333,32 @@ def test_newton_step_model_is_the_second_order_expansion(name, monkeypatch):
         assert errors[True][0] / errors[True][1] > 6.0, errors  # ~8: third order
         assert errors[False][0] / errors[False][1] < 5.0, errors  # ~4: second order
         assert errors[True][1] < errors[False][1]
+
+
+def test_a_non_convex_newton_model_falls_back_to_gauss_newton(monkeypatch):
+    # far from the solution (20 % too much force) Newton's model is not convex: the step is
+    # then the Gauss-Newton QP's minimizer (never an indefinite QP handed to a solver)
+    captured = []
+
+    def capture(p, c, g, h, a=None, b=None, working=None, max_changes=12):
+        captured.append(p.copy())
+        return solve_active_set(p, c, g, h, a, b, working, max_changes)
+
+    monkeypatch.setattr(rest_problem_module, "solve_active_set", capture)
+    scenario = _scene("wall_support")
+    robot = scenario.robot
+    seen = 0
+    for stance in scenario.stances:
+        start = rest._start_point(stance, robot.delta_z)
+        problem = RestProblem(stance, robot, rest.RestWeights(), float(start[2]))
+        x, w = problem.solve(start)
+        captured.clear()
+        w_newton, dx_newton = problem.step(x + 0.03, 1.2 * w, 0.5, newton=True)
+        if np.linalg.eigvalsh(captured[0]).min() >= 0.0:
+            continue
+        seen += 1
+        assert len(captured) == 2  # retried with the Gauss-Newton model
+        w_gauss, dx_gauss = problem.step(x + 0.03, 1.2 * w, 0.5, newton=False)
+        np.testing.assert_allclose(w_newton, w_gauss, atol=1e-12)
+        np.testing.assert_allclose(dx_newton, dx_gauss, atol=1e-12)
+    assert seen > 0

@@ -139,8 +139,8 @@ def _unique_rows(rows: np.ndarray, decimals: int = 9) -> np.ndarray:
         # keys above that rules repeats out (the usual case: Qhull's facets are distinct)
         key = rows @ _ROW_KEY[:cols]
         gaps = np.diff(np.sort(key))
-        tol = 4.0 * 10.0 ** (-decimals) + 1e-15 * float(np.max(np.abs(key)))
-        if float(np.min(gaps)) > tol:
+        tol = 4.0 * 10.0 ** (-decimals) + 1e-15 * float(np.abs(key).max())
+        if float(gaps.min()) > tol:
             return rows
     rounded = np.round(rows, decimals) + 0.0  # + 0.0: -0.0 and 0.0 are one value
     if cols <= _ROW_KEY.size:
@@ -171,7 +171,7 @@ def _pointing_direction(gens: np.ndarray) -> np.ndarray | None:
     norm = float(np.linalg.norm(c))
     if norm > 0.0:
         c = c / norm
-        if float(np.min(gens @ c)) >= 0.05:
+        if float((gens @ c).min()) >= 0.05:
             return c
     dim = gens.shape[1]
     solver = piqp.DenseSolver()

@@ -266,7 +266,7 @@ def _feasible(x, w, problem: RestProblem, stance, feasibility) -> bool:
     # distance within the robot's reach) from the problem's arrays
     arms = problem.positions - x
     d = np.sqrt(np.einsum("ki,ki->k", arms, arms))
-    if not bool(np.all((d >= problem.reach_limits[:, 0]) & (d <= problem.reach_limits[:, 1]))):
+    if not bool(((d >= problem.reach_limits[:, 0]) & (d <= problem.reach_limits[:, 1])).all()):
         return False
     weight = feasibility.robot.weight
     residual = problem.residual(x, w) * weight

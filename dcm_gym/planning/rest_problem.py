@@ -36,7 +36,6 @@ step's active rows and checks its optimality conditions (about 0.05 ms, where pi
 from __future__ import annotations
 
 from collections import OrderedDict
-from dataclasses import dataclass
 
 import numpy as np
 import piqp
@@ -53,28 +52,8 @@ def _skew(v: np.ndarray) -> np.ndarray:
     return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
 
 
-@dataclass(frozen=True)
-class _Template:
-    """The parts of a :class:`RestProblem` fixed by the contacts' shapes, bounds and weights."""
-
-    qsigma: np.ndarray
-    n_faces: int
-    faces: np.ndarray
-    a: np.ndarray
-    x_l: np.ndarray
-    x_u: np.ndarray
-    upper: np.ndarray
-    lower: np.ndarray
-    p_diagonal: np.ndarray
-    g_all: np.ndarray
-
-
-_TEMPLATES: OrderedDict[tuple, _Template] = OrderedDict()
-_TEMPLATES_SIZE = 256
-
-
-def _template(stance, weight: float, weights) -> _Template:
-    """The shape-only rows of (34') for a stance (cached by contact shapes, bounds, weights).
+def _rows(stance, weight: float, weights, length: float):
+    """The constant rows of the step QPs of a stance (see :meth:`RestProblem.step`).
 
     Inequality rows: the cone faces in normalized coordinates (``h_f f + h_tau tau <= 0``
     with ``tau = L tau_n``), the reach rows (``u.dx - s_hi <= high - d0`` and
@@ -82,26 +61,18 @@ def _template(stance, weight: float, weights) -> _Template:
     solver the finite bounds as rows (upper: bounded normal forces and the CoM step; lower:
     the CoM step and the slacks). piqp takes the first two groups as rows and the rest as
     variable bounds.
+
+    Returns:
+        ``(n_faces, g_all, a, x_l, x_u, upper, lower)``.
     """
-    fmax = effective_normal_force_bounds(stance, weight)
     contacts = stance.contacts
-    key = (tuple(_shape_key(c) for c in contacts), fmax.tobytes(), weights)
-    cached = _TEMPLATES.get(key)
-    if cached is not None:
-        _TEMPLATES.move_to_end(key)
-        return cached
     k = len(contacts)
     nw = 6 * k
     nvar = nw + 3 + 2 * k
-    length = float(weights.torque_length)
-    # diagonal Q_sigma on the normalized contact wrenches (strictly convex: all > 0 is
-    # required for uniqueness; RestWeights allows 0, then a floor keeps it PD)
-    diag = np.array([weights.tangential, weights.tangential, weights.normal] + [weights.torque] * 3)
-    qsigma = np.tile(np.maximum(diag, 1e-9), k)
-    scale = np.array([1.0, 1.0, 1.0, length, length, length])
-    faces = [contact_wrench_faces(c) for c in contacts]
+    faces = [_scaled_faces(c, length) for c in contacts]
     n_faces = sum(h.shape[0] for h, _ in faces)
     n_eq = sum(e.shape[0] for _, e in faces)
+    fmax = effective_normal_force_bounds(stance, weight)
     x_l = np.full(nvar, -np.inf)
     x_u = np.full(nvar, np.inf)
     bounded = np.flatnonzero(np.isfinite(fmax))
@@ -114,28 +85,35 @@ def _template(stance, weight: float, weights) -> _Template:
     a = np.zeros((n_eq, nvar))
     row = eq = 0
     for i, (h, e) in enumerate(faces):
-        g_all[row : row + h.shape[0], 6 * i : 6 * i + 6] = h * scale
-        a[eq : eq + e.shape[0], 6 * i : 6 * i + 6] = e
+        g_all[row : row + h.shape[0], 6 * i : 6 * i + 6] = h
         row += h.shape[0]
-        eq += e.shape[0]
-    slack = np.arange(k)
+        if e.shape[0]:
+            a[eq : eq + e.shape[0], 6 * i : 6 * i + 6] = e
+            eq += e.shape[0]
+    slack = np.arange(2 * k)
     g_all[n_faces + slack, nw + 3 + slack] = -1.0
-    g_all[n_faces + k + slack, nw + 3 + k + slack] = -1.0
     g_all[n_rows + np.arange(upper.size), upper] = 1.0
     g_all[n_rows + upper.size + np.arange(lower.size), lower] = -1.0
-    reach_w = weights.reach / weights.height_length**2 if weights.reach > 0 else 0.0
-    p_diagonal = np.concatenate(
-        [qsigma + 1e-12, np.full(3, 1e-12), np.full(2 * k, max(reach_w, 1e-9))]
-    )
-    template = _Template(
-        qsigma, n_faces, g_all[:n_faces, :nw].copy(), a, x_l, x_u, upper, lower, p_diagonal, g_all
-    )
-    for array in (qsigma, template.faces, a, x_l, x_u, upper, lower, p_diagonal, g_all):
-        array.setflags(write=False)
-    _TEMPLATES[key] = template
-    if len(_TEMPLATES) > _TEMPLATES_SIZE:
-        _TEMPLATES.popitem(last=False)
-    return template
+    return n_faces, g_all, a, x_l, x_u, upper, lower
+
+
+_SCALED_FACES: OrderedDict[tuple, tuple[np.ndarray, np.ndarray]] = OrderedDict()
+
+
+def _scaled_faces(contact, length: float) -> tuple[np.ndarray, np.ndarray]:
+    """The contact's cone faces on normalized wrenches ``[f; tau / L]`` (cached per shape)."""
+    key = (_shape_key(contact), length)
+    cached = _SCALED_FACES.get(key)
+    if cached is None:
+        h, e = contact_wrench_faces(contact)
+        h = h * np.array([1.0, 1.0, 1.0, length, length, length])
+        for array in (h, e):
+            array.setflags(write=False)
+        cached = (h, e)
+        _SCALED_FACES[key] = cached
+        if len(_SCALED_FACES) > 4096:
+            _SCALED_FACES.popitem(last=False)
+    return cached
 
 
 class RestProblem:
@@ -184,20 +162,28 @@ class RestProblem:
         self._g0[:3] = self.bf
         self._g0[3:] = self.btau
         self._g0[3:].reshape(3, k, 6)[:, :, :3] += moments.transpose(1, 0, 2) / length
-        # everything that depends only on the contacts' shapes, bounds and the weights
-        template = _template(stance, robot.weight, weights)
-        self.qsigma = template.qsigma
-        self.n_faces = template.n_faces
-        self._faces = template.faces
-        self._a = template.a
-        self.x_l = template.x_l
-        self.x_u = template.x_u
-        self._upper = template.upper
-        self._lower = template.lower
-        self._p_diagonal = template.p_diagonal
-        self._g_all = template.g_all.copy()  # the reach rows' CoM columns change per iterate
-        self._g = self._g_all[: self.n_faces + 2 * k]  # a view: one place for them
+        rows = _rows(stance, robot.weight, weights, length)
+        self.n_faces, self._g_all, self._a, self.x_l, self.x_u, self._upper, self._lower = rows
+        self._g = self._g_all[: self.n_faces + 2 * k]  # a view: one place for the reach columns
+        self._faces = self._g[: self.n_faces, :nw].copy()
+        # diagonal Q_sigma on the normalized contact wrenches (strictly convex: all > 0 is
+        # required for uniqueness; RestWeights allows 0, then a floor keeps it PD)
+        diag = np.array(
+            [weights.tangential, weights.tangential, weights.normal] + [weights.torque] * 3
+        )
+        self.qsigma = np.tile(np.maximum(diag, 1e-9), k)
+        reach_w = weights.reach / weights.height_length**2 if weights.reach > 0 else 0.0
+        self._p_diagonal = np.concatenate(
+            [self.qsigma + 1e-12, np.full(3, 1e-12), np.full(2 * k, max(reach_w, 1e-9))]
+        )
         self._h_all = np.zeros(self._g_all.shape[0])
+        # the constant parts of the residual model of step()
+        self._sq = float(np.sqrt(weights.residual))
+        self._sqh = float(np.sqrt(weights.height)) / weights.height_length
+        self._g0_scaled = self._g0 * self._sq
+        self._bf_scaled = self.bf * (self._sq / length)
+        self._c_mat = np.zeros((7, self.nvar))
+        self._c_mat[6, nw + 2] = self._sqh
         self._working: np.ndarray | None = None
         self.eps = eps
         self._solver = None
@@ -283,33 +269,29 @@ class RestProblem:
         Returns:
             ``(w, dx)``: the new distribution and the CoM step.
         """
-        wt = self.weights
         nw, k, nvar = self.nw, self.k, self.nvar
-        length = self.length
-        sq = np.sqrt(wt.residual)
-        # residual model r = C [dw; dx] + r0 on the 7 coupled rows (force, torque, height);
-        # torque rows about x0: G0's minus [x0]x bf / L, and [f0]x dx / L for the CoM step
-        c_mat = np.zeros((7, nw + 3))
-        c_mat[:6, :nw] = self._g0
-        c_mat[3:6, :nw] -= _skew(x0) @ self.bf / length
+        sq = self._sq
+        # residual model r = C [dw; dx; slacks] + r0 on the 7 coupled rows (force, torque,
+        # height), scaled by sqrt(Q_d) and sqrt(Q_z): torque rows about x0 are G0's minus
+        # [x0]x bf / L, and [f0]x dx / L for the CoM step; no slack columns
+        c_mat = self._c_mat
+        c_mat[:6, :nw] = self._g0_scaled
+        c_mat[3:6, :nw] -= _skew(x0) @ self._bf_scaled
         force0 = self.bf @ w0 if force0 is None else force0
-        c_mat[3:6, nw:] = _skew(force0) / length
-        c_mat[:6] *= sq
-        c_mat[6, nw + 2] = np.sqrt(wt.height) / wt.height_length
+        c_mat[3:6, nw : nw + 3] = _skew(force0) * (sq / self.length)
         r0 = c_mat[:, :nw] @ w0
         r0[2] -= sq
-        r0[6] = np.sqrt(wt.height) * (x0[2] - self.z_ref) / wt.height_length
-        p = np.zeros((nvar, nvar))
-        p[: nw + 3, : nw + 3] = c_mat.T @ c_mat
-        p.flat[:: nvar + 1] += self._p_diagonal  # Q_sigma, the reach slacks, 1e-12 floors
+        r0[6] = self._sqh * (x0[2] - self.z_ref)
+        p_gauss = c_mat.T @ c_mat
+        p_gauss.flat[:: nvar + 1] += self._p_diagonal  # Q_sigma, reach slacks, 1e-12 floors
+        p = p_gauss
         if newton:
             # d2/dx dw of Q_d r_tau . (-x x bf w) / L, with r_tau the torque residual at x0
-            torque = r0[3:6] / sq
-            cross = (wt.residual / length) * (_skew(torque) @ self.bf)
+            cross = _skew(r0[3:6]) @ self._bf_scaled  # r0 is sqrt(Q_d) r: Q_d r x bf / L
+            p = p_gauss.copy()
             p[nw : nw + 3, :nw] += cross
             p[:nw, nw : nw + 3] += cross.T
-        c = np.zeros(nvar)
-        c[: nw + 3] = c_mat.T @ r0
+        c = c_mat.T @ r0
         c[:nw] += self.qsigma * w0
         # constraints on w0 + dw: faces, reach rows (u.dx - s_hi <= high - d0, ...), bounds
         arms = self.positions - x0
@@ -334,10 +316,15 @@ class RestProblem:
         if radius > 0.0:
             a_eq = self._a if b is not None else None
             found = solve_active_set(p, c, self._g_all, h_all, a_eq, b, self._working)
+            if found is None and p is not p_gauss:
+                # Newton's model need not be convex far from the solution: Gauss-Newton's is
+                p = p_gauss
+                found = solve_active_set(p, c, self._g_all, h_all, a_eq, b, self._working)
             if found is not None:
                 z, self._working = found
         if z is None:
             self._working = None
+            p = p_gauss  # convex, as piqp requires
             x_l = self.x_l.copy()
             x_u = self.x_u.copy()
             x_u[:nw] -= w0
@@ -400,7 +387,7 @@ class RestProblem:
         if not np.isfinite(value):
             return 1.0, full
         slack = 1e-12 * abs(value)
-        if full <= value + slack and float(np.max(np.abs(dx))) < 1e-6:
+        if full <= value + slack and float(np.abs(dx).max()) < 1e-6:
             return 1.0, full  # the quadratic-convergence regime: the full step is right
         predicted = self.predicted_change
         if predicted < 0.0 and value - full >= 0.75 * -predicted:
@@ -449,6 +436,6 @@ class RestProblem:
                 continue
             x, w, value = x + step * dx, w + step * (w_full - w), new
             force0 = self.bf @ w
-            if float(np.max(np.abs(dx))) < 1e-7:
+            if float(np.abs(dx).max()) < 1e-7:
                 break
         return x, w

@@ -64,9 +64,9 @@ def solve_active_set(
     if info != 0:
         return None
     z_free, info = lapack.dpotrs(factor, -c, lower=1)
-    if info != 0 or not np.all(np.isfinite(z_free)):
+    if info != 0 or not np.isfinite(z_free).all():
         return None
-    scale = max(1.0, float(np.max(np.abs(c))) if c.size else 1.0)
+    scale = max(1.0, float(np.abs(c).max()) if c.size else 1.0)
     dual_tol = DUAL_RTOL * scale
     active = [] if working is None else sorted({int(i) for i in working})
     for _ in range(max_changes + 1):
@@ -78,14 +78,14 @@ def solve_active_set(
             if info != 0:
                 return None
             _, _, nu, info = lapack.dgesv(rows @ y, rows @ z_free - limits)
-            if info != 0 or not np.all(np.isfinite(nu)):
+            if info != 0 or not np.isfinite(nu).all():
                 return None
             z = z_free - y @ nu
         else:
             nu = np.zeros(0)
             z = z_free
         violation = g @ z - h
-        worst = int(np.argmax(violation)) if violation.size else -1
+        worst = int(violation.argmax()) if violation.size else -1
         if worst >= 0 and violation[worst] > PRIMAL_TOL:
             if worst in active:  # an active row violated: the solve is not trustworthy
                 return None
@@ -93,15 +93,18 @@ def solve_active_set(
             continue
         multipliers = nu[q:]
         if multipliers.size:
-            drop = int(np.argmin(multipliers))
+            drop = int(multipliers.argmin())
             if multipliers[drop] < -dual_tol:
                 del active[drop]
                 continue
-        # the certificate, on z itself: stationarity and the active rows' equalities
+        # the certificate, on z itself: stationarity and the active rows' equalities (every
+        # inequality row is within PRIMAL_TOL above)
         gradient = p @ z + c + rows.T @ nu
-        if float(np.max(np.abs(gradient), initial=0.0)) > 1e2 * dual_tol:
+        if float(np.abs(gradient).max(initial=0.0)) > 1e2 * dual_tol:
             return None
-        if rows.shape[0] and float(np.max(np.abs(rows @ z - limits))) > PRIMAL_TOL:
+        if active and float(np.abs(violation[active]).max()) > PRIMAL_TOL:
+            return None
+        if q and float(np.abs(a @ z - b).max()) > PRIMAL_TOL:
             return None
         return z, np.asarray(active, dtype=np.intp)
     return None
