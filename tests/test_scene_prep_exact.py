@@ -212,7 +212,7 @@ def test_active_set_solves_random_qps_exactly():
         ref = _piqp(p, c, g, h, a, b)
         np.testing.assert_allclose(z, ref, atol=1e-6 * max(1.0, np.abs(ref).max()))
         assert np.all(np.abs(g[active] @ z - h[active]) <= 1e-9)
-    assert solved >= 200  # a fallback, not the rule
+    assert solved >= 240  # a fallback, not the rule
 
 
 def test_active_set_from_a_wrong_working_set():

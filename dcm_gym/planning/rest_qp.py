@@ -59,7 +59,7 @@ def solve_active_set(
         the gradient scale, and stationarity ``p z + c + [a; g_W]' nu = 0`` to the same
         relative accuracy.
     """
-    q = 0 if a is None else a.shape[0]
+    n, q = p.shape[0], 0 if a is None else a.shape[0]
     factor, info = lapack.dpotrf(p, lower=1)  # p = L L' (Cholesky; fails if p is not PD)
     if info != 0:
         return None
@@ -86,17 +86,17 @@ def solve_active_set(
             z = z_free
         violation = g @ z - h
         worst = int(violation.argmax()) if violation.size else -1
+        multipliers = nu[q:]
+        drop = int(multipliers.argmin()) if multipliers.size else -1
+        full = q + len(active) >= n  # no room for another independent row
+        if drop >= 0 and multipliers[drop] < -dual_tol and (full or violation[worst] <= PRIMAL_TOL):
+            del active[drop]
+            continue
         if worst >= 0 and violation[worst] > PRIMAL_TOL:
-            if worst in active:  # an active row violated: the solve is not trustworthy
+            if worst in active or full:  # an active row violated: not trustworthy
                 return None
             active.append(worst)
             continue
-        multipliers = nu[q:]
-        if multipliers.size:
-            drop = int(multipliers.argmin())
-            if multipliers[drop] < -dual_tol:
-                del active[drop]
-                continue
         # the certificate, on z itself: stationarity and the active rows' equalities (every
         # inequality row is within PRIMAL_TOL above)
         gradient = p @ z + c + rows.T @ nu
