@@ -12,7 +12,7 @@ from hypothesis import strategies as st
 pytest.importorskip("pybullet")
 
 from dcm_gym import planning, scenarios  # noqa: E402
-from dcm_gym.errors import InfeasibleError, OutOfRangeError  # noqa: E402
+from dcm_gym.errors import OutOfRangeError  # noqa: E402
 from dcm_gym.planning.durations import plan_durations  # noqa: E402
 from dcm_gym.sim import (  # noqa: E402
     Humanoid,
@@ -23,7 +23,7 @@ from dcm_gym.sim import (  # noqa: E402
     world_solids,
 )
 from dcm_gym.sim.clearance import TorsoClearance  # noqa: E402
-from dcm_gym.sim.executability import TORSO_MARGIN  # noqa: E402
+from dcm_gym.sim.executability import TORSO_MARGIN, TORSO_MARGINS  # noqa: E402
 
 
 @pytest.fixture(scope="module")
@@ -99,7 +99,9 @@ def test_margin_must_be_nonnegative(world):
 
 def test_the_rollout_planner_keeps_the_torso_clear():
     """A placement whose CoM path puts the chest into the hand rail: plain durations exist, but
-    with the torso check the planner finds durations with a clear torso or reports none."""
+    with the torso check the planner finds durations with a clear torso. No durations keep
+    the first (3 cm) margin here, so the planner must fall back to the next one, not to the
+    bare no-overlap margin that leaves the chest grazing the rail in PyBullet (10 kN at touch)."""
     # the first held-out scene (of 60) whose Nelder-Mead plan does so with the rest VRPs of
     # the strictly convex distribution (34')
     scenario = scenarios.load("random-1000025")
@@ -108,12 +110,27 @@ def test_the_rollout_planner_keeps_the_torso_clear():
     check = torso_clearance(scenario, margin=TORSO_MARGIN)
     samples = plain.trajectory.sample(np.linspace(0.0, plain.trajectory.duration, 400)).com
     assert not np.all(check.clear(samples))  # the plain plan's torso meets the rail
-    try:
-        plan = plan_for_rollout(V, scenario)
-    except InfeasibleError:
-        return
-    samples = plan.trajectory.sample(np.linspace(0.0, plan.trajectory.duration, 400)).com
+    plan = plan_for_rollout(V, scenario)
+    assert plan.torso_margin in TORSO_MARGINS and plan.torso_margin > 0.0
+    samples = plan.trajectory.sample(np.linspace(0.0, plan.trajectory.duration, 200)).com
     assert np.all(check.clear(samples))
+    # the truth: PyBullet's distance of the standing torso link to the world at each CoM
+    sim = Simulation()
+    try:
+        build_world(sim, scenario)
+        humanoid = Humanoid(sim, check.spec)
+        distance = min(_pybullet_distance(sim, humanoid, check, com) for com in samples)
+    finally:
+        sim.close()
+    assert distance > 0.012  # at least 1.5 cm, less 3 mm for PyBullet's contact margin
+
+
+def test_margins_must_be_nonnegative_numbers():
+    scenario = scenarios.load("flat_walk")
+    V = planning.initial_waypoints(scenario)
+    for bad in (-0.01, (0.03, -0.01), (), "x"):
+        with pytest.raises(OutOfRangeError, match="body_clearance"):
+            plan_for_rollout(V, scenario, body_clearance=bad)
 
 
 def _flip(predicate, lo: float, hi: float, steps: int = 30) -> float:

@@ -16,14 +16,25 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
-from dcm_gym.errors import InfeasibleError
+from dcm_gym.errors import InfeasibleError, OutOfRangeError
 from dcm_gym.sim.clearance import BodyAwareFeasibility, torso_clearance
 
-__all__ = ["RolloutVerdict", "rollout_waypoints", "plan_for_rollout", "VERDICT_FIELDS"]
+__all__ = [
+    "RolloutVerdict",
+    "rollout_waypoints",
+    "plan_for_rollout",
+    "VERDICT_FIELDS",
+    "TORSO_MARGINS",
+]
 
-#: Torso clearance (m) the rollout paths' duration planner keeps from the world's solids: the
-#: planned torso must not overlap them; contact from tracking errors is then the controller's.
-TORSO_MARGIN = 0.0
+#: Torso clearances (m) the rollout paths' duration planner asks for, in turn: it keeps the
+#: first margin for which durations exist. 3 cm absorbs the torso's tracking error (its tilt,
+#: its height relative to the CoM with the arms raised) where the scene leaves room for it; the
+#: smaller ones keep placements that pass close to a rail executable (and the torso off it).
+TORSO_MARGINS = (0.03, 0.015, 0.0)
+
+#: The last (smallest) of :data:`TORSO_MARGINS`: the planned torso must not overlap the world.
+TORSO_MARGIN = TORSO_MARGINS[-1]
 
 
 @dataclass(frozen=True)
@@ -73,24 +84,71 @@ class RolloutVerdict:
 VERDICT_FIELDS = tuple(RolloutVerdict.__dataclass_fields__)
 
 
-def plan_for_rollout(V, scenario, *, body_clearance: float | None = TORSO_MARGIN, **kwargs):
+def plan_for_rollout(V, scenario, *, body_clearance=TORSO_MARGINS, **kwargs):
     """Durations for V that the humanoid can execute (the planner of the rollout paths).
 
     :func:`~dcm_gym.planning.durations.plan_durations` with, unless ``body_clearance`` is
-    ``None``, the torso clearance of :mod:`dcm_gym.sim.clearance` (margin in m) added to its
-    feasibility checks.
+    ``None``, the torso clearance of :mod:`dcm_gym.sim.clearance` added to its feasibility
+    checks. ``body_clearance`` is a margin (m) or a sequence of margins tried in turn (the
+    plan of the first margin for which durations exist is returned, in
+    ``plan.torso_margin``). When the first margin fails, the plan without the torso check is
+    sought before the smaller margins: if it does not exist either, no margin can succeed.
 
     Raises:
-        InfeasibleError: no durations give a feasible motion (with a clear torso).
+        InfeasibleError: no durations give a feasible motion (with a clear torso); its
+            ``torso_clear_only`` attribute is True when durations exist without the torso
+            check.
+        OutOfRangeError: a negative margin.
     """
     from dcm_gym.planning.durations import plan_durations
 
-    if body_clearance is not None:
-        kwargs.setdefault(
-            "feasibility",
-            BodyAwareFeasibility(scenario.robot, torso_clearance(scenario, body_clearance)),
+    if body_clearance is None or "feasibility" in kwargs:
+        plan = plan_durations(V, scenario, **kwargs)
+        _set_margin(plan, None)
+        return plan
+    margins = _margins(body_clearance)
+    first_error = None
+    for k, margin in enumerate(margins):
+        feasibility = BodyAwareFeasibility(scenario.robot, torso_clearance(scenario, margin))
+        try:
+            plan = plan_durations(V, scenario, feasibility=feasibility, **kwargs)
+        except InfeasibleError as error:
+            if first_error is None:
+                first_error = error
+            if k == 0:
+                try:  # a wrench/reach failure: no torso margin can help
+                    plan_durations(V, scenario, **kwargs)
+                except InfeasibleError as plain:
+                    plain.torso_clear_only = False
+                    raise plain from None
+            continue
+        _set_margin(plan, margin)
+        return plan
+    first_error.torso_clear_only = True
+    raise first_error
+
+
+def _margins(body_clearance) -> tuple[float, ...]:
+    """The torso margins to try, m (a number or a non-empty sequence of numbers >= 0)."""
+    try:
+        values = np.atleast_1d(np.asarray(body_clearance, dtype=float))
+    except (TypeError, ValueError):
+        values = np.empty((0,))
+    if values.ndim != 1 or values.size == 0 or not np.all(np.isfinite(values)):
+        raise OutOfRangeError(
+            f"body_clearance: expected a margin or a sequence of margins in m, got "
+            f"{body_clearance!r}"
         )
-    return plan_durations(V, scenario, **kwargs)
+    if np.any(values < 0.0):
+        raise OutOfRangeError(f"body_clearance: margins must be >= 0 m, got {body_clearance!r}")
+    return tuple(float(v) for v in values)
+
+
+def _set_margin(plan, margin: float | None) -> None:
+    try:
+        object.__setattr__(plan, "torso_margin", margin)
+    except AttributeError:  # pragma: no cover - a plan type with slots
+        pass
 
 
 def rollout_waypoints(
@@ -99,7 +157,7 @@ def rollout_waypoints(
     *,
     seed: int = 0,
     hold: float = 0.5,
-    body_clearance: float | None = TORSO_MARGIN,
+    body_clearance=TORSO_MARGINS,
     **kwargs,
 ) -> RolloutVerdict:
     """Plan durations for the waypoints V on a scenario and simulate the motion.
@@ -109,8 +167,9 @@ def rollout_waypoints(
         V: VRP waypoints (n, 3), m.
         seed: seed of the rollout's initial CoM offset.
         hold: simulated time after the motion, s.
-        body_clearance: torso clearance (m) the duration planner keeps from the world's solids
-            (:func:`plan_for_rollout`); ``None`` plans on wrench and reach feasibility alone.
+        body_clearance: torso clearance (m), or margins tried in turn, that the duration
+            planner keeps from the world's solids (:func:`plan_for_rollout`); ``None`` plans
+            on wrench and reach feasibility alone.
         **kwargs: forwarded to :func:`~dcm_gym.sim.rollout.simulate` (gains, disturbance, ...).
 
     Returns:
@@ -126,12 +185,8 @@ def rollout_waypoints(
         plan = plan_for_rollout(V, scenario, body_clearance=body_clearance)
     except InfeasibleError as error:
         detail = str(error).splitlines()[0][:300]
-        if body_clearance is not None:
-            try:  # tell a torso-clearance failure from a wrench/reach one
-                plan_for_rollout(V, scenario, body_clearance=None)
-                detail = "no durations keep the torso clear of the world's solids"
-            except InfeasibleError:
-                pass
+        if getattr(error, "torso_clear_only", False):
+            detail = "no durations keep the torso clear of the world's solids"
         return RolloutVerdict(
             durations_feasible=False,
             success=False,
