@@ -1,11 +1,10 @@
 """The final waypoints of Nelder-Mead and of the shipped policy walk in PyBullet on every
 shipped scene (scenario friction, every link colliding, fixed success criteria).
 
-The truth is the simulation itself; the waypoints come from the optimizers as a user gets them.
-The one known exception is marked ``xfail(strict=True)``: the policy's toro_hemisphere plan
-crouches the CoM to 0.73 m and leans it towards the hand support, and the chest presses on
-the support's edge (or, with a torso margin, no durations keep it clear). When that is fixed
-the strict xfail fails, and the mark must go.
+The truth is the simulation itself; the waypoints come from the optimizers as a user gets them
+(the policy's with its nearest certified step, ``TrainedPolicy.place``'s default). The policy's
+toro_hemisphere plan used to be a strict xfail: its full proposal crouches the CoM and leans it
+towards the hand support until the chest presses on the support's edge.
 """
 
 import pytest
@@ -27,20 +26,7 @@ def test_nelder_mead_waypoints_walk(name):
     assert verdict.success, verdict.events
 
 
-@pytest.mark.parametrize(
-    "name",
-    [
-        pytest.param(
-            "toro_hemisphere",
-            marks=pytest.mark.xfail(
-                strict=True, reason="the plan leans the chest into the hand support"
-            ),
-        ),
-        "wall_support",
-        "flat_walk",
-        "stairs_up",
-    ],
-)
+@pytest.mark.parametrize("name", SHIPPED)
 def test_policy_waypoints_walk(name):
     pytest.importorskip("stable_baselines3")
     from dcm_gym.training.policy import load_shipped_policy

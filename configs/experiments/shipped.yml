@@ -2,14 +2,17 @@
 #   dcm-gym demonstrations --count 600 --out runs/demonstrations/demonstrations.npz
 #   dcm-gym demonstrations --count 0 --variants toro_hemisphere --variants wall_support \
 #       --variants flat_walk --n-variants 100 --out runs/demonstrations/variants.npz
+#   dcm-gym demonstrations --count 0 --families all --n-family 50 \
+#       --out runs/demonstrations/families.npz
 #   dcm-gym train --algo ppo --config configs/ppo.yml --experiment configs/experiments/shipped.yml \
 #       --timesteps 4096 --seed 0 --out runs/shipped
 #
 # One-step episodes (a contextual bandit): from the rest VRPs and the scene geometry the policy
 # proposes all waypoints at once, anywhere in the +-0.3 m box around each rest VRP, without
 # evaluating g(V). The actor is first fitted to the margin-optimal placements of 600 generated
-# training scenarios and of 300 random variants of three shipped scenarios (the shipped scenes
-# themselves are never used), with their mirror images (behaviour cloning,
+# training scenarios, of 300 random variants of three shipped scenarios (the shipped scenes
+# themselves are never used) and of 50 training scenes (seeds 0-49) of each of the 8 scene
+# families (the suites use held-out family seeds), with their mirror images (behaviour cloning,
 # dcm_gym.training.imitation), then
 # fine-tuned with PPO on the reward -g(V): small steps (clip 0.1, constant learning rate 3e-5,
 # exploration std 0.08 of the action range). SAC fine-tuning from the same start wrecked the
@@ -36,6 +39,7 @@ pretrain:
   demonstrations:
     - runs/demonstrations/demonstrations.npz
     - runs/demonstrations/variants.npz
+    - runs/demonstrations/families.npz
   epochs: 300
   weight_decay: !!float 1e-4  # L2 on the weights: fewer validation failures than without
   certified_only: true      # drop the targets whose hulls are not all feasible (28 of 900)

@@ -3,9 +3,9 @@ env_id: dcm_gym/VrpPlacement-v0
 seed: 0
 timesteps: 4096
 n_envs: 4
-train_seconds: 124.83
-commit: 71c3e6a3eb46ecf16907bdb11b23a544282867dc
-created: '2026-12-13T14:45:03+00:00'
+train_seconds: 12.56
+commit: 5eaa6f774985ccc0a4b5045efc56a04849618c9a-dirty
+created: '2026-12-15T19:39:53+00:00'
 command: dcm-gym train --algo ppo --config configs/ppo.yml --timesteps 4096 --seed
   0 --experiment configs/experiments/shipped.yml
 agent_config_file: configs/ppo.yml
@@ -53,6 +53,7 @@ experiment:
     demonstrations:
     - runs/demonstrations/demonstrations.npz
     - runs/demonstrations/variants.npz
+    - runs/demonstrations/families.npz
     epochs: 300
     weight_decay: 0.0001
     certified_only: true
@@ -74,19 +75,20 @@ versions:
 pretrain:
   files:
   - runs/demonstrations/demonstrations.npz
+  - runs/demonstrations/families.npz
   - runs/demonstrations/variants.npz
-  collected: 900
-  n_demonstrations: 1744
+  collected: 1300
+  n_demonstrations: 2094
   seeds:
   - -1
   - 599
   epochs: 300
-  final_loss: 0.00266524477767835
-  seconds: 36.08
+  final_loss: 0.002435549467876767
+  seconds: 56.65
   replayed: 0
 selected_checkpoint: 0
 selection: 'EvalCallback best mean reward (deterministic) on the eval env {''scenario'':
   ''held_out'', ''n_scenarios'': 20, ''split_seed'': 1000, ''max_episode_steps'':
   1, ''max_step'': 0.3}; mean g by step: 0: -0.000, 512: -0.000, 1024: -0.000, 1536:
-  0.001, 2048: -0.000, 2560: 0.002, 3072: 0.001, 3584: -0.000, 4096: -0.000'
-run_folder: runs/shipped
+  -0.000, 2048: -0.000, 2560: -0.000, 3072: 0.001, 3584: 0.000, 4096: 0.004'
+run_folder: runs/shipped-fam
