@@ -8,9 +8,11 @@ rest VRPs, feasibility checker or cost model) and the disk cache is off; process
 that do not depend on the scene (Algorithm 1's coefficient vertices for a given n and duration
 bounds, imports) are warmed once before timing, for both implementations.
 
-- new: ``dcm_gym.envs.sources.prepared`` without the disk cache: rest VRPs (36) by
-  Gauss-Newton on the strictly convex distribution (34'), the wrench polytopes (one
-  cross-section hull each, generators from the per-shape cache), the cost model and g(V_ini);
+- new: ``dcm_gym.envs.sources.prepared`` without the disk cache: rest VRPs (36) by Newton
+  steps on the strictly convex distribution (34'), each step QP solved by the checked
+  active-set method of ``dcm_gym.planning.rest_qp`` (piqp where its check does not settle),
+  the wrench polytopes (one cross-section hull each, Qhull's merged facets read directly,
+  generators from the per-shape cache), the cost model and g(V_ini);
 - previous (reference, kept below as it was at commit aa812ac~1): rest VRPs by Nelder-Mead over
   the objective of (36) with the distribution of QP (34) (cone generators rebuilt with
   ``np.cross`` for every query), polytopes by the hull of the origin and the generators in
@@ -18,7 +20,10 @@ bounds, imports) are warmed once before timing, for both implementations.
 - disk hit: ``prepared`` with the per-user disk cache warm (a new process's first reset).
 
 Times are CPU seconds of this process (``time.process_time``): the 2-core machine is shared
-with other jobs, which inflates wall-clock times unevenly; the ratio is from one run.
+with other jobs, which inflates wall-clock times unevenly; the ratio is from one run. A last
+pass over the same generated scenes (fresh objects) splits the new preparation into its parts
+with timers around the functions that compute them (rest VRPs, wrench polytopes and their
+Qhull calls, g(V_ini)); it does not enter the ratios.
 """
 
 from __future__ import annotations
@@ -279,6 +284,54 @@ def time_commit(commit: str | None, scenes: int) -> float:
         )
 
 
+def breakdown(datas, fresh) -> dict[str, float]:
+    """Median CPU ms per generated scene of each part of ``prepared`` (timers around them)."""
+    totals: dict[str, float] = {}
+    patched = [
+        (rest_module, "solve_rest_vrps", "rest VRPs (36)"),
+        (polytope_module, "_facet_equations", "Qhull"),
+    ]
+    originals = [(obj, name, getattr(obj, name)) for obj, name, _ in patched]
+    polytope_class = polytope_module.WrenchPolytope
+    originals.append((polytope_class, "__init__", polytope_class.__init__))
+    originals.append((planning.CostModel, "evaluate", planning.CostModel.evaluate))
+
+    def timed(function, key):
+        def wrapper(*args, **kwargs):
+            start = time.process_time()
+            try:
+                return function(*args, **kwargs)
+            finally:
+                totals[key] = totals.get(key, 0.0) + time.process_time() - start
+
+        return wrapper
+
+    for obj, name, key in patched:
+        setattr(obj, name, timed(getattr(obj, name), key))
+    polytope_module.WrenchPolytope.__init__ = timed(
+        polytope_module.WrenchPolytope.__init__, "wrench polytopes"
+    )
+    planning.CostModel.evaluate = timed(planning.CostModel.evaluate, "g(V_ini)")
+    rows = []
+    try:
+        for label, data in datas:
+            if not label.startswith("generated"):
+                continue
+            totals.clear()
+            scene = fresh(data)
+            t_all, _ = cpu(lambda sc=scene, k=f"parts:{label}": sources.prepared(k, lambda: sc))
+            rows.append(dict(totals, total=t_all))
+            sources.clear_cache()
+    finally:
+        for obj, name, function in originals:
+            setattr(obj, name, function)
+    keys = ["total", "rest VRPs (36)", "wrench polytopes", "Qhull", "g(V_ini)"]
+    out = {key: 1e3 * float(np.median([r.get(key, 0.0) for r in rows])) for key in keys}
+    rest = [r["total"] - sum(r.get(k, 0.0) for k in keys[1:3] + keys[4:]) for r in rows]
+    out["the rest (cost model, prepared)"] = 1e3 * float(np.median(rest))
+    return out
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--scenes", type=int, default=20)
@@ -320,6 +373,8 @@ def main() -> None:
         shift = float(np.max(np.linalg.norm(new_vrps - old_vrps, axis=1)))
         rows.append((label, t_new, t_old, entry.start_cost, old_g, shift, wall_new, wall_old))
         sources.clear_cache()
+
+    parts = breakdown(datas, fresh)
 
     # disk hits: a new process's first reset of each scene
     folder = tempfile.mkdtemp(prefix="dcm-gym-bench-")
@@ -370,6 +425,13 @@ def main() -> None:
             f"{1e3 * then:.0f} ms then, {1e3 * now:.1f} ms now per cold scene (median CPU): "
             f"**{then / now:.1f}x**."
         )
+    print()
+    print(
+        "Where the new preparation's time goes (median CPU ms per generated scene, a separate "
+        "pass with timers): "
+        + ", ".join(f"{key} {value:.2f}" for key, value in parts.items())
+        + " (Qhull is part of the wrench polytopes)."
+    )
     print()
     print(
         "| scene | new (ms) | previous (ms) | g(V_ini) new | g(V_ini) previous | VRP shift (mm) |"
