@@ -362,3 +362,88 @@ def test_a_non_convex_newton_model_falls_back_to_gauss_newton(monkeypatch):
         np.testing.assert_allclose(w_newton, w_gauss, atol=1e-12)
         np.testing.assert_allclose(dx_newton, dx_gauss, atol=1e-12)
     assert seen > 0
+
+
+# --------------------------------------------------------------------------- cones = everything
+
+
+def _unpointed_stances():
+    """Stances of generated scenes whose wrench cone is not pointed (opposing wall hands)."""
+    out = []
+    for seed in (5000, 5028):
+        for stance in scenarios.generate(seed).stances:
+            gens, points = _cross_section(stance)
+            if points is None:
+                out.append(stance)
+    return out
+
+
+def test_whole_space_cones_admit_every_wrench_by_the_lp():
+    from dcm_gym.contacts import RobotModel
+    from tests._references_lp import wrench_distance
+
+    stances = _unpointed_stances()
+    assert len(stances) >= 4
+    weight = RobotModel().weight
+    rng = np.random.default_rng(21)
+    for stance in stances:
+        poly = polytope.WrenchPolytope(stance, weight)
+        assert poly.A.shape[0] == 0 and poly.E.shape[0] == 0  # certified: no row at all
+        # the corner-force LP: any wrench, at any CoM, up to 3 m g and 3 m g m
+        x = stance.positions.mean(axis=0) + rng.uniform(-0.5, 0.5, (30, 3))
+        w = rng.uniform(-3.0, 3.0, (30, 6)) * weight
+        assert np.all(wrench_distance(stance, x, w, weight) <= 1e-6 * weight)
+
+
+def _squeeze(foot_x):
+    """Two point hands squeezing a bar along y, a point foot at (foot_x, 0, 0) (mu 0.2)."""
+    from dcm_gym.contacts import Contact, Stance
+
+    return Stance(
+        [
+            Contact.from_normal([0.3, 0.3, 1.0], [0, -1, 0], friction=0.6, kind="hand"),
+            Contact.from_normal([0.3, -0.3, 1.0], [0, 1, 0], friction=0.6, kind="hand"),
+            Contact([foot_x, 0.0, 0.0], np.eye(3), friction=0.2),
+        ]
+    )
+
+
+def test_a_synthetic_whole_space_cone_by_the_lp():
+    # the foot under the bar: any wrench (the hands squeeze, the foot's force turns about it)
+    from dcm_gym.contacts import RobotModel
+    from tests._references_lp import wrench_distance
+
+    stance = _squeeze(0.3)
+    weight = RobotModel().weight
+    poly = polytope.WrenchPolytope(stance, weight)
+    assert poly.A.shape[0] == 0 and poly.E.shape[0] == 0
+    rng = np.random.default_rng(23)
+    x = stance.positions.mean(axis=0) + rng.uniform(-0.5, 0.5, (30, 3))
+    w = rng.uniform(-3.0, 3.0, (30, 6)) * weight
+    assert np.all(wrench_distance(stance, x, w, weight) <= 1e-6 * weight)
+
+
+def test_a_cone_with_lines_that_is_not_everything_keeps_its_facets():
+    # the foot away from the bar: lines (the squeeze), full rank, not everything
+    from dcm_gym.contacts import RobotModel
+    from tests._references_lp import classify, wrench_distance
+
+    stance = _squeeze(0.8)
+    forces, torques, _ = stance_generators(stance)
+    gens = np.vstack([forces, torques - np.cross(stance.positions.mean(axis=0), forces.T).T]).T
+    gens /= np.linalg.norm(gens, axis=1, keepdims=True)
+    assert polytope._pointing_direction(gens) is None  # not pointed
+    assert not polytope._spans_everything(gens)
+    weight = RobotModel().weight
+    poly = polytope.WrenchPolytope(stance, weight)
+    assert poly.A.shape[0] > 0
+    rng = np.random.default_rng(22)
+    x = stance.positions.mean(axis=0) + rng.uniform(-0.3, 0.3, (200, 3))
+    w = rng.uniform(-1.5, 1.5, (200, 6)) * weight
+    distance = wrench_distance(stance, x, w, weight)
+    tol = 1e-6 * weight
+    lever = 1.0 + np.linalg.norm(x - poly.reference, axis=1)
+    feasible, infeasible = classify(distance, tol, lever)
+    ours = poly.violation(x, w) <= tol
+    assert feasible.any() and infeasible.any()
+    assert np.all(ours[feasible]) and not np.any(ours[infeasible])

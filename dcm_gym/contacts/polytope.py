@@ -222,6 +222,67 @@ def _orthogonal_basis(c: np.ndarray) -> np.ndarray:
     return reflection[:, 1:]
 
 
+def _min_norm_weights(gens: np.ndarray) -> tuple[np.ndarray, float] | None:
+    """Weights ``lam >= 0``, ``sum(lam) = 1`` minimizing ``|gens' lam|``, and that norm.
+
+    The minimum-norm point of the generators' convex hull (a piqp QP, a 1e-9 regularization
+    of lam spreads the weights): 0 when the cone is not pointed. None if piqp fails.
+    """
+    n, dim = gens.shape
+    solver = piqp.DenseSolver()
+    solver.settings.verbose = False
+    solver.settings.eps_abs = 1e-10
+    solver.settings.eps_rel = 1e-10
+    solver.settings.max_iter = 100
+    # variables (lam, y): min |y|^2 / 2 + 1e-9 |lam|^2 / 2, y = gens' lam, sum(lam) = 1
+    hessian = np.diag(np.concatenate([np.full(n, 1e-9), np.ones(dim)]))
+    equality = np.zeros((dim + 1, n + dim))
+    equality[:dim, :n] = gens.T
+    equality[:dim, n:] = -np.eye(dim)
+    equality[dim, :n] = 1.0
+    rhs = np.zeros(dim + 1)
+    rhs[dim] = 1.0
+    lower = np.concatenate([np.zeros(n), np.full(dim, -np.inf)])
+    solver.setup(
+        np.asfortranarray(hessian),
+        np.zeros(n + dim),
+        A=np.asfortranarray(equality),
+        b=rhs,
+        x_l=lower,
+        x_u=np.full(n + dim, np.inf),
+    )
+    if solver.solve() != piqp.PIQP_SOLVED:
+        return None
+    lam = np.maximum(np.asarray(solver.result.x, dtype=float)[:n], 0.0)
+    return lam, float(np.linalg.norm(gens.T @ lam))
+
+
+def _spans_everything(gens: np.ndarray) -> bool:
+    """True when the cone of the (unit) generators is the whole space, by a certificate.
+
+    With weights ``lam >= 0`` on a set S of generators and ``r = sum_S lam_i g_i``: a unit
+    normal a of a supporting halfspace (``a . g <= 0`` for every generator) has
+    ``a . g_i >= -|r| / lam_i`` on S (the terms ``lam_i a . g_i`` are <= 0 and sum to
+    ``a . r``), so ``|G_S a| <= sqrt(|S|) |r| / min_S lam``; if that is below the smallest
+    singular value of ``G_S``, no such a exists and the cone is everything. This settles the
+    stances whose contacts push against each other from all sides (two opposing wall hands
+    and the feet: any wrench), where the hull of the origin and the generators in 6-D has
+    thousands of facets, none through the origin (8-12 ms).
+    """
+    found = _min_norm_weights(gens)
+    if found is None:
+        return False
+    lam, residual = found
+    if lam.max() <= 0.0:
+        return False
+    support = np.flatnonzero(lam >= 1e-3 * lam.max())
+    if support.size < gens.shape[1]:
+        return False
+    sing = np.linalg.svd(gens[support], compute_uv=False)
+    bound = np.sqrt(support.size) * residual / float(lam[support].min())
+    return bool(sing[-1] > 10.0 * bound + 1e-12)
+
+
 def cone_halfspaces(generators) -> tuple[np.ndarray, np.ndarray]:
     """Halfspace form of the cone spanned by generators: ``{w : A w <= 0, C w = 0}``.
 
@@ -249,6 +310,8 @@ def cone_halfspaces(generators) -> tuple[np.ndarray, np.ndarray]:
             c = _pointing_direction(gens)
             if c is not None:
                 return _pointed_cone_facets(gens, c), np.zeros((0, dim))
+            if _spans_everything(gens):  # contacts that oppose each other from all sides
+                return np.zeros((0, dim)), np.zeros((0, dim))
     basis, complement = _span(gens)
     rank = basis.shape[1]
     if rank == 0:
@@ -341,12 +404,13 @@ def _wrench_columns(stance: Stance, reference: np.ndarray, torque_scale: float) 
 
 
 def _pointed_stance_rows(columns: np.ndarray) -> np.ndarray | None:
-    """Facet rows of a full-rank pointed stance cone (unbounded contacts), or None.
+    """Facet rows of a full-rank stance cone (unbounded contacts), or None.
 
     The common case of :func:`cone_halfspaces` with fewer steps: the generators have unit
     normal force (no zero rows), the rank test needs only the singular values, and the rows
-    come out unit-norm (no slicing). None when the cone is lower-dimensional or not pointed
-    (the caller takes the general path).
+    come out unit-norm (no slicing); a cone that is the whole space has no row
+    (:func:`_spans_everything`). None when the cone is lower-dimensional, or not pointed and
+    not the whole space (the caller takes the general path).
     """
     gens = columns / np.sqrt(np.einsum("ij,ij->i", columns, columns))[:, None]
     dim = gens.shape[1]
@@ -357,7 +421,8 @@ def _pointed_stance_rows(columns: np.ndarray) -> np.ndarray | None:
         return None
     c = _pointing_direction(gens)
     if c is None:
-        return None
+        # not pointed: no row at all when the cone is the whole space (certified), else None
+        return np.zeros((0, dim)) if _spans_everything(gens) else None
     return _pointed_cone_facets(gens, c)
 
 
