@@ -13,6 +13,11 @@ generators' linear span so that lower-dimensional sets
 (a single point contact, two point contacts, coplanar or collinear contacts) are handled exactly:
 directions outside the span become equality rows.
 
+The usual stance (unbounded contacts, a full-rank pointed cone) takes one hull of the cone's
+cross-section in 5-D instead (:func:`_pointed_cone_facets`), read from Qhull's merged facets
+(:func:`_facet_equations`); a cone that is the whole space (contacts pushing against each other
+from all sides) is recognized by a certificate and has no row (:func:`_spans_everything`).
+
 A wrench ``[f; tau]`` needed about the CoM x is moved to the reference,
 ``tau_ref = tau + (x - p_ref) x f``, and tested against all rows by one matrix product.
 Wrenches are normalized by the robot weight m g (torques also by the length scale L), and each
