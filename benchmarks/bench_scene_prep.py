@@ -1,6 +1,7 @@
 """Scene preparation per cold scene: rest VRPs (36) plus the cost model (38), new vs previous.
 
 Run: OPENBLAS_NUM_THREADS=1 .venv/bin/python benchmarks/bench_scene_prep.py [--scenes 20]
+[--rounds 3]
 Prints a markdown section for benchmarks/RESULTS.md ("## Scene preparation").
 
 "Cold" means nothing about the scene is cached: each scene is a fresh object (no per-scenario
@@ -243,12 +244,16 @@ print(statistics.median(times))
 """
 
 
-def time_commit(commit: str | None, scenes: int) -> float:
-    """Median CPU s of ``sources.prepared`` per cold generated scene at a git commit.
+def time_commit(commit: str | None, scenes: int, rounds: int = 1) -> list[tuple[float, float]]:
+    """Median CPU s of ``sources.prepared`` per cold generated scene, at a commit and now.
 
-    ``None`` is this working tree. The commit runs from a temporary ``git worktree`` in a
-    subprocess (same interpreter, same scenes), so the issue's "today" is measured in the
-    same run as HEAD, not quoted.
+    The commit runs from a temporary ``git worktree`` in a subprocess, this working tree in
+    another (same interpreter, same scenes), so the issue's "today" is measured in the same
+    run as HEAD, not quoted. ``rounds`` pairs are run alternately (commit, now, commit, now,
+    ...) so that a change of the machine's load during the run hits both sides alike.
+
+    Returns:
+        ``[(then, now), ...]``, one pair per round (``then`` is None without a commit).
     """
     import subprocess
     import sys
@@ -269,7 +274,7 @@ def time_commit(commit: str | None, scenes: int) -> float:
         return float(out.stdout.split()[-1])
 
     if commit is None:
-        return run(root)
+        return [(None, run(root)) for _ in range(rounds)]
     tree = tempfile.mkdtemp(prefix="dcm-gym-commit-")
     subprocess.run(
         ["git", "-C", str(root), "worktree", "add", "--detach", "-f", tree, commit],
@@ -277,7 +282,7 @@ def time_commit(commit: str | None, scenes: int) -> float:
         check=True,
     )
     try:
-        return run(tree)
+        return [(run(tree), run(root)) for _ in range(rounds)]
     finally:
         subprocess.run(
             ["git", "-C", str(root), "worktree", "remove", "--force", tree], capture_output=True
@@ -339,6 +344,9 @@ def main() -> None:
         "--issue-commit",
         default="5dd2b86",
         help="also time the commit the issue measured, from a git worktree ('' skips it)",
+    )
+    parser.add_argument(
+        "--rounds", type=int, default=3, help="alternating runs of the commit and of now"
     )
     args = parser.parse_args()
 
@@ -417,13 +425,15 @@ def main() -> None:
             f"{wall_ratio:.0f}x | {hit} |"
         )
     if args.issue_commit:
-        then = time_commit(args.issue_commit, args.scenes)
-        now = time_commit(None, args.scenes)
+        pairs = time_commit(args.issue_commit, args.scenes, args.rounds)
+        then = float(np.median([a for a, _ in pairs]))
+        now = float(np.median([b for _, b in pairs]))
+        each = ", ".join(f"{a / b:.1f}x" for a, b in pairs)
         print(
             f"\nAgainst the commit the issue measured ({args.issue_commit}, from a git worktree, "
-            f"same {args.scenes} generated scenes, same run, subprocesses): "
-            f"{1e3 * then:.0f} ms then, {1e3 * now:.1f} ms now per cold scene (median CPU): "
-            f"**{then / now:.1f}x**."
+            f"same {args.scenes} generated scenes, same run, subprocesses, {len(pairs)} "
+            f"alternating rounds): {1e3 * then:.0f} ms then, {1e3 * now:.1f} ms now per cold "
+            f"scene (median CPU, median of the rounds): **{then / now:.1f}x** (rounds: {each})."
         )
     print()
     print(
