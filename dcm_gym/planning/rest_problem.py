@@ -125,6 +125,12 @@ class RestProblem:
         weights: a :class:`~dcm_gym.planning.rest.RestWeights`.
         z_ref: reference CoM height ``mean foot height + dz``, m.
         eps: piqp tolerances.
+
+    Attributes:
+        solves: step QPs solved so far (either solver).
+        piqp_solves: those that piqp solved (radius 0, or the active-set check did not
+            settle).
+        predicted_change: the last step's predicted change of the exact objective (36).
     """
 
     def __init__(self, stance, robot, weights, z_ref: float, eps: float = 1e-10) -> None:
