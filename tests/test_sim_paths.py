@@ -103,6 +103,32 @@ def test_path_over_the_hemisphere_keeps_its_clearance():
         sim.close()
 
 
+def test_the_descent_after_the_hemisphere_keeps_room_for_a_lagging_foot():
+    """A fast foot lags 2-4 cm behind and below its path while it comes down from the apex; the
+    path must keep most of its clearance until the straight approach begins (6 cm above the
+    target), not only in its middle (a heel that clipped the hemisphere in toro_hemisphere)."""
+    centre, radius = np.array([0.33, -0.1, 0.0]), 0.15
+    sim, humanoid = _world(centre, radius)
+    try:
+        state = humanoid.read_state()
+        start, _ = humanoid.end_pose(state, "right_leg")
+        target = _foot_contact([0.62, -0.1, 0.0])
+        half = np.asarray(humanoid.limbs["right_leg"].end_half_extents)
+        planner = LimbPlanner(sim, humanoid, clearance=0.05, approach=0.06)
+        path = planner.plan("right_leg", state, 0.0, 0.8, target, _foot_contact(start))
+        times, poses = _sample(path, 1600)
+        points = np.array([p for p, _, _ in poses])
+        shares = np.array([path.share(t) for t in times])
+        descent = (shares > 0.5) & (points[:, 2] > 0.06 + 1e-6)
+        distances = np.array(
+            [_box_sphere_distance(p, r, half, centre, radius) for p, _, r in poses]
+        )
+        assert descent.sum() > 50
+        assert distances[descent].min() > 0.75 * 0.05
+    finally:
+        sim.close()
+
+
 @settings(max_examples=12, deadline=None)
 @given(
     st.floats(0.15, 0.45),

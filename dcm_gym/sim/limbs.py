@@ -9,9 +9,11 @@ line from its proximal joint to its distal joint on this robot) is probed with s
 shin does not clip a step edge and a forearm does not drag along a wall.
 
 The required clearance tapers to a fraction near lift-off and touch-down, where the limb is
-close to a surface by design. The timing along the path is minimum-jerk in arc length; the
-orientation turns from the start to the target orientation before the approach, so the last
-centimetres are a straight, already aligned descent.
+close to a surface by design: over the first quarter of the path after lift-off, but only over
+its last tenth before the approach point (itself ``approach`` off the target), because a fast
+limb coming down from an obstacle lags centimetres behind its path. The timing along the path
+is minimum-jerk in arc length; the orientation turns from the start to the target orientation
+before the approach, so the last centimetres are a straight, already aligned descent.
 
 The planner decides where and when; :class:`~dcm_gym.sim.controller.WholeBodyController` only
 tracks the :class:`LimbPath`, and asks for a new one when the limb is off its path.
@@ -310,7 +312,9 @@ class LimbPlanner:
             knots = lift + u[:, None] * (approach - lift)
         rotations = [interpolate_rotation(r0, r1, s) for s in u]
         proximal = prox0 + u[:, None] * (prox1 - prox0)
-        taper = np.clip(np.minimum(u, 1.0 - u) / 0.25, 0.35, 1.0)
+        # full clearance from a quarter of the way to the last tenth (a lagging foot coming
+        # down from an obstacle cuts the corner)
+        taper = np.clip(np.minimum(u / 0.25, (1.0 - u) / 0.1), 0.35, 1.0)
         taper[0] = taper[-1] = 0.0  # the lift and approach points themselves are fixed
         worst = np.full(self.knots, np.inf)
         for _ in range(self.iterations):
