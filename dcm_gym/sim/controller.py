@@ -19,8 +19,9 @@ Each control step:
    small spring holding each contact limb on its contact (its reaction is removed from the QP's
    target wrench); task-space PD along the collision-free path that
    :class:`~dcm_gym.sim.limbs.LimbPlanner` plans for each swinging limb;
-   joint-space posture PD for free limbs; light joint damping. Torques are clipped to the
-   joint limits.
+   joint-space posture PD for free limbs; light joint damping. A swinging limb's joints are
+   also pushed off their limits in the null space of its Jacobian (which a limb near the
+   proximal joint's gimbal lock moves along). Torques are clipped to the joint limits.
 
 No force is applied to the robot except through its joint torques; every contact force comes
 from PyBullet's contact solver.
@@ -72,6 +73,10 @@ class ControllerGains:
         support_scale: the controller's QP uses contact rectangles shrunk by this factor (the
             commanded centre of pressure keeps away from the edges of the real feet).
         friction_scale: the controller's QP uses the friction coefficients times this factor.
+        boundary_support_scale: the support scale of the QP's second try, for wrenches that
+            the first leaves a residual on (a plan at the boundary of its contact cones).
+        boundary_friction_scale: the friction scale of that second try.
+        margin_residual: residual norm of the first QP above which the second is tried, N.
         hold_stiffness: stiffness keeping a limb in contact where it touched down, N/m (a
             limb with a small commanded wrench would otherwise drift off, e.g. a hand on a wall).
         hold_damping: damping of that hold, N s/m.
@@ -83,6 +88,18 @@ class ControllerGains:
         hold_tilt_stiffness: stiffness keeping a contact limb's tilt (rotation about the
             contact's tangential axes) at its touch-down rotation, N m/rad.
         hold_tilt_damping: damping of that tilt, N m s/rad.
+        null_stiffness: stiffness pushing a moving (swinging or retreating) limb's revolute
+            joints out of the band ``null_band`` at their limits in the (damped) null space of
+            its Jacobian, N m/rad: near the gimbal lock of the proximal joint (roll at +-90 deg, an
+            arm held out sideways) the yaw and pitch turn against each other without moving
+            the end, drift into their limits on the way, and the limb lands with joints on
+            their stops, which then carry load that no command accounts for (the torso tips
+            over); 0: off. Contact limbs do not get it (it would shift their wrenches).
+        null_damping: damping of that null-space motion, N m s/rad.
+        null_band: width of the band at each revolute joint limit where that push acts, rad.
+        null_regularization: damping of the Jacobian's pseudo-inverse defining the null-space
+            projector ``lambda^2 (J^T J + lambda^2 I)^-1`` (its share along a singular
+            direction of J with singular value s is ``lambda^2 / (s^2 + lambda^2)``).
     """
 
     dcm_gain: float = 5.0
@@ -113,6 +130,14 @@ class ControllerGains:
     hold_twist_damping: float = 2.0
     hold_tilt_stiffness: float = 40.0
     hold_tilt_damping: float = 2.0
+    boundary_support_scale: float = 0.95
+    boundary_friction_scale: float = 0.85
+    margin_residual: float = 5.0
+    null_stiffness: float = 100.0
+    null_damping: float = 3.0
+    null_band: float = 0.3
+    null_centre_stiffness: float = 30.0
+    null_regularization: float = 0.02
 
 
 @dataclass
@@ -178,7 +203,7 @@ class WholeBodyController:
         self._anchors: dict[str, tuple[bytes, np.ndarray, np.ndarray]] = {}
         self._last_time: float | None = None
         self.torso_rotation = np.eye(3)
-        self._generators: dict[bytes, tuple] = {}
+        self._generators: dict[tuple[bytes, bool], tuple] = {}
         # content keys of the schedule's stances and contacts, computed once
         self._stance_keys = [stance.key for stance in schedule.stances]
         self._segment_keys = [frozenset(c.key for c in stance) for stance in schedule.stances]
@@ -217,11 +242,32 @@ class WholeBodyController:
     def _distribute(
         self, com, stance: Stance, wrench, stance_key: bytes | None = None
     ) -> tuple[dict[bytes, np.ndarray], float]:
-        """Contact key -> world wrench (6,) at the contact point, and the residual norm."""
+        """Contact key -> world wrench (6,) at the contact point, and the residual norm.
+
+        The QP (34) runs on the stance with the margins ``support_scale`` and
+        ``friction_scale``; where that leaves a residual above ``margin_residual`` (a plan at
+        the boundary of its cones), it runs again with the slimmer margins
+        ``boundary_support_scale`` and ``boundary_friction_scale``, and the distribution with
+        the smaller residual is used.
+        """
+        g = self.gains
         stance_key = stance.key if stance_key is None else stance_key
-        cached = self._generators.get(stance_key)
+        out, residual = self._solve(com, stance, wrench, stance_key, False)
+        if residual > g.margin_residual and (
+            g.boundary_friction_scale > g.friction_scale
+            or g.boundary_support_scale > g.support_scale
+        ):
+            wide, wide_residual = self._solve(com, stance, wrench, stance_key, True)
+            if wide_residual < residual:
+                return wide, wide_residual
+        return out, residual
+
+    def _solve(
+        self, com, stance: Stance, wrench, stance_key: bytes, boundary: bool
+    ) -> tuple[dict[bytes, np.ndarray], float]:
+        cached = self._generators.get((stance_key, boundary))
         if cached is None:
-            margin = self._control_stance(stance)
+            margin = self._control_stance(stance, boundary)
             qp = self.feasibility.qp(margin)
             gens, start = [], 0
             for original, contact in zip(stance, margin, strict=True):
@@ -231,7 +277,7 @@ class WholeBodyController:
                 gens.append((original.key, world, slice(start, start + gen.shape[1])))
                 start += gen.shape[1]
             cached = (qp, gens)
-            self._generators[stance_key] = cached
+            self._generators[(stance_key, boundary)] = cached
         qp, gens = cached
         try:
             solution = qp.solve(np.asarray(com, dtype=float), np.asarray(wrench, dtype=float))
@@ -242,18 +288,20 @@ class WholeBodyController:
         residual[3:] /= self.feasibility.torque_scale
         return out, float(np.linalg.norm(residual))
 
-    def _control_stance(self, stance: Stance) -> Stance:
+    def _control_stance(self, stance: Stance, boundary: bool = False) -> Stance:
         """The stance with shrunk rectangles and reduced friction used by the controller."""
         g = self.gains
+        support = g.boundary_support_scale if boundary else g.support_scale
+        friction = g.boundary_friction_scale if boundary else g.friction_scale
         contacts = []
         for c in stance:
-            half = None if c.half_extents is None else g.support_scale * np.asarray(c.half_extents)
+            half = None if c.half_extents is None else support * np.asarray(c.half_extents)
             contacts.append(
                 Contact(
                     c.position,
                     c.rotation,
                     half_extents=half,
-                    friction=g.friction_scale * c.friction,
+                    friction=friction * c.friction,
                     max_normal_force=c.max_normal_force,
                     name=c.name,
                     kind=c.kind,
@@ -363,7 +411,34 @@ class WholeBodyController:
         force += g.swing_feedforward * hum.limbs[limb].mass * path.acceleration(t)
         moment = g.swing_rot_stiffness * rotation_error(r_des, rot) - g.swing_rot_damping * omega
         jac = hum.limb_jacobian(state, limb, point)
-        return jac.T @ np.concatenate([force, moment])
+        return jac.T @ np.concatenate([force, moment]) + self._null_task(state, limb, jac)
+
+    def _null_task(self, state, limb: str, jac: np.ndarray) -> np.ndarray:
+        """Joint-limit avoidance torques (6,) of a limb, projected on its Jacobian's null space.
+
+        ``N (K d(q) - D qd)`` with ``N = lambda^2 (J^T J + lambda^2 I)^-1``, where ``d(q)`` is
+        how far each revolute joint is inside the band ``null_band`` at its limits (0 away
+        from them; the extension is left alone): it changes neither the end's motion nor its
+        wrench where J has full rank, and holds the joints off their stops where it has not.
+        """
+        g = self.gains
+        if g.null_stiffness <= 0.0 and g.null_damping <= 0.0:
+            return np.zeros(6)
+        hum = self.humanoid
+        idx = hum.limb_joints[limb]
+        q = state.q[idx]
+        lower, upper = hum.joint_lower[idx], hum.joint_upper[idx]
+        band = g.null_band
+        inside = np.maximum(lower + band - q, 0.0) - np.maximum(q - (upper - band), 0.0)
+        revolute = ~hum.prismatic[idx]
+        mid = 0.5 * (lower + upper)
+        pull = revolute * (
+            g.null_stiffness * inside
+            + g.null_centre_stiffness * (mid - q)
+            - g.null_damping * state.qd[idx]
+        )
+        lam2 = g.null_regularization**2
+        return lam2 * np.linalg.solve(jac.T @ jac + lam2 * np.eye(6), pull)
 
     def _posture_task(self, state, limb: str) -> np.ndarray:
         """Joint-space PD of a free limb to the joint positions it had when it became free."""
