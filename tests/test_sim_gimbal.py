@@ -17,7 +17,7 @@ from dcm_gym import scenarios  # noqa: E402
 from dcm_gym.sim import controller as controller_module  # noqa: E402
 from dcm_gym.sim.executability import rollout_waypoints  # noqa: E402
 
-#: A g(V) = 0 placement (the shipped policy's before its retraining) on a held-out scene: the
+#: A g(V) = 0 placement (the shipped policy's of commit 26c5f03) on a held-out scene: the
 #: left arm starts hovering over the rail h0 in gimbal lock (roll 1.6 rad).
 SCENE = "random-1000038"
 V = [
