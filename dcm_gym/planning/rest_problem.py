@@ -144,7 +144,8 @@ class RestProblem:
         self.length = length
         self.positions = np.array([c.position for c in contacts], dtype=float)
         self.rotations = np.array([c.rotation for c in contacts], dtype=float)
-        limits = np.array([robot.reach[c.kind] for c in contacts], dtype=float).reshape(k, 2)
+        reach = robot.reach  # a fresh dict per access
+        limits = np.array([reach[c.kind] for c in contacts], dtype=float).reshape(k, 2)
         self.reach_limits = limits  # (K, 2) unshrunk [low, high] (kinematic feasibility)
         self.low = limits[:, 0] + weights.reach_margin
         self.high = limits[:, 1] - weights.reach_margin
