@@ -169,8 +169,11 @@ def _unique_rows(rows: np.ndarray, decimals: int = 9) -> np.ndarray:
 def _pointing_direction(gens: np.ndarray) -> np.ndarray | None:
     """A unit c with ``gens @ c >= 1e-3`` for all (unit) generators, or None (cone not pointed).
 
-    Tries the generators' mean direction, then the max-margin direction
-    ``argmin ||c||^2 s.t. gens @ c >= 1`` (a small piqp QP).
+    Tries the generators' mean direction, then the max-margin direction: the minimum-norm
+    point of the generators' convex hull (``min |gens' lam|``, ``lam >= 0``, ``sum(lam) = 1``,
+    by ``scipy.optimize.nnls`` with the sum as a heavily weighted row: 2-3x faster than a QP),
+    and where that does not give a margin of 1e-3 the max-margin QP
+    ``argmin ||c||^2 s.t. gens @ c >= 1`` (piqp), which also tells a cone that is not pointed.
     """
     c = gens.sum(axis=0)
     norm = float(np.linalg.norm(c))
@@ -178,6 +181,9 @@ def _pointing_direction(gens: np.ndarray) -> np.ndarray | None:
         c = c / norm
         if float((gens @ c).min()) >= 0.05:
             return c
+    c = _min_norm_direction(gens)
+    if c is not None and float((gens @ c).min()) >= 1e-3:
+        return c
     dim = gens.shape[1]
     solver = piqp.DenseSolver()
     solver.settings.verbose = False
@@ -196,6 +202,27 @@ def _pointing_direction(gens: np.ndarray) -> np.ndarray | None:
         return None
     c = c / norm
     return c if float(np.min(gens @ c)) >= 1e-3 else None
+
+
+def _min_norm_direction(gens: np.ndarray) -> np.ndarray | None:
+    """Unit direction of the minimum-norm point of the generators' convex hull, or None."""
+    from scipy.optimize import nnls
+
+    n, dim = gens.shape
+    matrix = np.empty((dim + 1, n))
+    matrix[:dim] = gens.T
+    matrix[dim] = 1e3  # sum(lam) = 1 as a row of weight 1e3
+    target = np.zeros(dim + 1)
+    target[dim] = 1e3
+    try:
+        lam, _ = nnls(matrix, target, maxiter=50 * n)
+    except (RuntimeError, ValueError):  # pragma: no cover - iteration limit
+        return None
+    point = gens.T @ lam
+    norm = float(np.linalg.norm(point))
+    if not np.isfinite(norm) or norm <= 1e-9:
+        return None
+    return point / norm
 
 
 def _pointed_cone_facets(gens: np.ndarray, c: np.ndarray) -> np.ndarray:
