@@ -55,3 +55,29 @@ def test_an_arm_starting_in_gimbal_lock_lands_off_its_limits_and_the_plan_walks(
     # their stops (PyBullet's joint states)
     assert np.min(gaps[times > 0.4]) > 0.05
     assert verdict.success, verdict.detail
+
+
+#: Nelder-Mead's g(V) = 0 waypoints on a held-out scene whose left hand lets go of its wall
+#: with the shoulder roll 0.23 rad from its limit (inside the band the null-space push acts in).
+RELEASE_SCENE = "random-1000042"
+RELEASE_V = [
+    [0.0382, 0.0105, 0.8754],
+    [0.0351, 0.008, 0.8811],
+    [0.0695, 0.0546, 0.872],
+    [0.0903, 0.0963, 0.8584],
+    [0.0845, -0.0232, 0.7357],
+    [0.3562, 0.0729, 0.8911],
+    [0.2765, 0.0742, 0.8836],
+    [0.2958, -0.0035, 0.793],
+    [0.3595, 0.0199, 0.9635],
+]
+
+
+def test_a_hand_letting_go_is_not_pushed_back_into_its_wall():
+    """At the release the hand's torques switch from its contact wrench to its retreat path; a
+    null-space push at full strength from the first step presses it back into the wall it left
+    (59 N, an unplanned contact); ramped in, the hand leaves cleanly (PyBullet's forces)."""
+    verdict = rollout_waypoints(scenarios.load(RELEASE_SCENE), np.array(RELEASE_V))
+    assert verdict.durations_feasible
+    assert verdict.max_unplanned_force < 50.0, verdict.detail
+    assert verdict.success, verdict.detail

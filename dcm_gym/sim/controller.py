@@ -94,7 +94,8 @@ class ControllerGains:
             arm held out sideways) the yaw and pitch turn against each other without moving
             the end, drift into their limits on the way, and the limb lands with joints on
             their stops, which then carry load that no command accounts for (the torso tips
-            over); 0: off. Contact limbs do not get it (it would shift their wrenches).
+            over); 0: off. Contact limbs do not get it (it would shift their wrenches); it
+            ramps in over ``blend_time`` from the start of each path.
         null_damping: damping of that null-space motion, N m s/rad.
         null_band: width of the band at each revolute joint limit where that push acts, rad.
         null_regularization: damping of the Jacobian's pseudo-inverse defining the null-space
@@ -411,7 +412,10 @@ class WholeBodyController:
         force += g.swing_feedforward * hum.limbs[limb].mass * path.acceleration(t)
         moment = g.swing_rot_stiffness * rotation_error(r_des, rot) - g.swing_rot_damping * omega
         jac = hum.limb_jacobian(state, limb, point)
-        return jac.T @ np.concatenate([force, moment]) + self._null_task(state, limb, jac)
+        # the null-space push ramps in over a blend: a limb that has just let go of a contact
+        # must not be jerked back into the surface it leaves
+        ramp = float(np.clip((t - path.start) / max(g.blend_time, 1e-9), 0.0, 1.0))
+        return jac.T @ np.concatenate([force, moment]) + ramp * self._null_task(state, limb, jac)
 
     def _null_task(self, state, limb: str, jac: np.ndarray) -> np.ndarray:
         """Joint-limit avoidance torques (6,) of a limb, projected on its Jacobian's null space.
