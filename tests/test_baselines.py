@@ -150,14 +150,22 @@ def test_bad_arguments_are_refused(tmp_path):
 
 def test_rollout_column_counts_the_rolled_out_rows(tmp_path):
     pytest.importorskip("pybullet")
-    from dcm_gym import scenarios
-    from dcm_gym.scenarios.suites import entry_key, entry_scene, suite_entries
+    import yaml
 
-    # a hard-suite scene whose rest-VRP plan does not walk (unplanned contact), so that the
+    from dcm_gym import scenarios
+
+    # toro_hemisphere on icy 60-degree slopes (friction 0.05 on every contact, the feet
+    # tilted): no contact wrench holds the robot up, so no waypoints walk there, and the
     # cell's numerator (successes) differs from its denominator (rollouts)
-    (stairs,) = [e for e in suite_entries("hard") if entry_key(e) == "stairs_up-1001000"]
-    stairs_path = scenarios.save(entry_scene(stairs), tmp_path / "stairs.yaml")
-    scenes = ["toro_hemisphere", str(stairs_path), "wall_support"]
+    data = yaml.safe_load((scenarios.data_dir() / "toro_hemisphere.yaml").read_text())
+    for contact in data["contacts"].values():
+        contact["friction"] = 0.05
+        if contact["kind"] == "foot":
+            contact["normal"] = [0.866, 0.0, 0.5]
+    data["name"] = "toro_on_ice"
+    ice_path = tmp_path / "ice.yaml"
+    ice_path.write_text(yaml.safe_dump(data))
+    scenes = ["toro_hemisphere", str(ice_path), "wall_support"]
     report = run_baselines(
         tmp_path / "out",
         methods=("sac",),
@@ -173,9 +181,9 @@ def test_rollout_column_counts_the_rolled_out_rows(tmp_path):
     )
     rows = json.loads((tmp_path / "out" / "results.json").read_text())["rows"]
     rolled = [r for r in rows if "rollout_success" in r]
-    assert [r["scenario"] for r in rolled] == ["toro_hemisphere", "stairs_up-1001000"]
+    assert [r["scenario"] for r in rolled] == ["toro_hemisphere", "toro_on_ice"]
     successes = sum(bool(r["rollout_success"]) for r in rolled)
-    assert 0 < successes < 2, "expected toro_hemisphere to walk and the stairs scene not to"
+    assert 0 < successes < 2, "expected toro_hemisphere to walk and the icy copy not to"
     table = (tmp_path / "out" / "table_user.md").read_text()
     (line,) = [row for row in table.splitlines() if row.startswith("| SAC")]
     assert line.split("|")[-2].strip() == f"{successes}/2"
