@@ -74,7 +74,7 @@ def prepared(key: str, build: Callable[[], object]) -> PreparedScenario:
     then the per-user disk cache of :mod:`dcm_gym.envs.scene_cache` (rest VRPs (36), wrench
     polytopes and g at the rest VRPs, keyed by the scene's content and the package version;
     ``DCM_GYM_CACHE_DIR`` moves it, ``DCM_GYM_DISK_CACHE=0`` disables it). A miss on both
-    prepares the scene (about 20 ms) and writes it to disk.
+    prepares the scene (about 10 ms, benchmarks/RESULTS.md) and writes it to disk.
 
     Args:
         key: identity of the scenario (same key, same scenario).
