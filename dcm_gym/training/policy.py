@@ -230,8 +230,8 @@ class TrainedPolicy:
         observation = build_observation(scene, scene.rest, base.layout, base.region_half_extents)
         proposal = base.waypoints_after(self.act(observation))
         V, evaluations, step = proposal, 0, 1.0
-        certificate = certificate_for(model)
-        certified = bool(check) and certificate.certify(proposal)
+        certificate = certificate_for(model) if check else None
+        certified = certificate is not None and certificate.certify(proposal)
         if certified:
             proposal_cost = 0.0
             if nearest:
