@@ -15,6 +15,8 @@ from typing import Annotated
 
 import typer
 
+from dcm_gym.jobs._options import exit_on_error
+
 
 def _budgets(values: list[str]) -> dict[str, int]:
     budgets = {}
@@ -63,10 +65,9 @@ def command(
     progress: Annotated[bool, typer.Option(help="Show progress bars.")] = True,
 ) -> None:
     """Train the RL baselines and write their per-suite tables, results.json and curves."""
-    from dcm_gym.errors import DcmGymError
     from dcm_gym.training.baselines import BASELINE_METHODS, run_baselines
 
-    try:
+    with exit_on_error():
         report = run_baselines(
             out,
             methods=tuple(method) if method else BASELINE_METHODS,
@@ -81,9 +82,6 @@ def command(
             workers=workers,
             progress=progress,
         )
-    except DcmGymError as exc:
-        typer.echo(f"error: {exc}", err=True)
-        raise typer.Exit(2) from None
     for table in report["tables"].values():
         typer.echo(table + "\n")
     typer.echo(f"wrote {Path(report['out_dir']) / 'results.json'}")

@@ -2,9 +2,13 @@
 
 from __future__ import annotations
 
+from collections.abc import Iterator
+from contextlib import contextmanager
 from typing import Annotated
 
 import typer
+
+from dcm_gym.errors import DcmGymError
 
 RayAddress = Annotated[
     str | None,
@@ -14,3 +18,16 @@ RayAddress = Annotated[
     ),
 ]
 """``--ray-address`` of the commands that fan out (:mod:`dcm_gym.parallel`)."""
+
+
+@contextmanager
+def exit_on_error() -> Iterator[None]:
+    """Turn a :class:`~dcm_gym.errors.DcmGymError` into ``error: <message>`` on stderr and exit 2.
+
+    The commands' one way of reporting bad input: the message names the argument, no traceback.
+    """
+    try:
+        yield
+    except DcmGymError as exc:
+        typer.echo(f"error: {exc}", err=True)
+        raise typer.Exit(2) from None

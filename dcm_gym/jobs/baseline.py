@@ -14,6 +14,8 @@ from typing import Annotated
 
 import typer
 
+from dcm_gym.jobs._options import exit_on_error
+
 __all__ = ["command", "run_baseline", "format_report", "PAPER", "OPTIMIZERS"]
 
 #: The paper's Section VI figures (Matlab fminsearch, TORO scenario, other hardware).
@@ -223,9 +225,7 @@ def command(
     no_plots: Annotated[bool, typer.Option("--no-plots", help="skip the figures")] = False,
 ) -> None:
     """Rest VRPs, then minimize g(V) (paper Sec. VI); print the report, write figures."""
-    from dcm_gym.errors import DcmGymError
-
-    try:
+    with exit_on_error():
         summary = run_baseline(
             scenario,
             out,
@@ -235,9 +235,6 @@ def command(
             plots=not no_plots,
             progress=True,
         )
-    except DcmGymError as exc:
-        typer.echo(f"error: {exc}", err=True)
-        raise typer.Exit(2) from None
     typer.echo(summary["report"])
     typer.echo("")
     for path in summary["files"] + [str(Path(summary["out_dir"]) / "report.json")]:

@@ -7,7 +7,7 @@ from typing import Annotated
 
 import typer
 
-from dcm_gym.jobs._options import RayAddress
+from dcm_gym.jobs._options import RayAddress, exit_on_error
 
 
 def command(
@@ -42,13 +42,12 @@ def command(
     progress: Annotated[bool, typer.Option(help="Show a progress bar.")] = True,
 ) -> None:
     """Collect (observation, margin-optimal action) pairs; see dcm_gym.training.imitation."""
-    from dcm_gym.errors import DcmGymError
     from dcm_gym.scenarios.families import FAMILIES, family_scenes
     from dcm_gym.scenarios.variants import variants as make_variants
     from dcm_gym.training.config import load_experiment_config
     from dcm_gym.training.imitation import collect_demonstrations_parallel
 
-    try:
+    with exit_on_error():
         settings = load_experiment_config(experiment)
         items: list = list(range(seed, seed + count))
         for name in variants or []:
@@ -66,8 +65,5 @@ def command(
             out=out,
             progress=progress,
         )
-    except DcmGymError as exc:
-        typer.echo(f"error: {exc}", err=True)
-        raise typer.Exit(2) from None
     feasible = float((data["margins"] <= 0.0).mean())
     typer.echo(f"{len(data['seeds'])} demonstrations ({100 * feasible:.0f} % certified) in {out}")

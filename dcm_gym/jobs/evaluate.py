@@ -12,7 +12,7 @@ from typing import Annotated
 
 import typer
 
-from dcm_gym.jobs._options import RayAddress
+from dcm_gym.jobs._options import RayAddress, exit_on_error
 
 
 def command(
@@ -73,11 +73,10 @@ def command(
     Without --suite/--scenario the scenes are toro_hemisphere and N held-out generated ones;
     each suite and the user scenarios get their own table section.
     """
-    from dcm_gym.errors import DcmGymError
     from dcm_gym.jobs._runs import make_run_dir
     from dcm_gym.training import METHODS, run_comparison
 
-    try:
+    with exit_on_error():
         result = run_comparison(
             make_run_dir("evaluate", out),
             policy_path=policy,
@@ -95,8 +94,5 @@ def command(
             ray_address=ray_address,
             methods=tuple(method) if method else METHODS,
         )
-    except DcmGymError as exc:
-        typer.echo(f"error: {exc}", err=True)
-        raise typer.Exit(2) from None
     typer.echo(result["table"])
     typer.echo(f"wrote {result['out_dir']}")

@@ -7,6 +7,8 @@ from typing import Annotated
 
 import typer
 
+from dcm_gym.jobs._options import exit_on_error
+
 
 def command(
     algo: Annotated[str, typer.Option(help="Algorithm: ppo or sac.")] = "ppo",
@@ -33,10 +35,9 @@ def command(
     verbose: Annotated[int, typer.Option(min=0, max=2, help="SB3 verbosity.")] = 0,
 ) -> None:
     """Train an agent; save model.zip, vecnormalize.pkl and config.yml to the run folder."""
-    from dcm_gym.errors import DcmGymError
     from dcm_gym.training import train
 
-    try:
+    with exit_on_error():
         run = train(
             algo,
             config,
@@ -49,9 +50,6 @@ def command(
             progress_bar=progress,
             verbose=verbose,
         )
-    except DcmGymError as exc:
-        typer.echo(f"error: {exc}", err=True)
-        raise typer.Exit(2) from None
     typer.echo(
         f"trained {algo} for {run.timesteps} steps in {run.seconds:.1f} s; saved {run.model_path}"
     )
