@@ -322,3 +322,22 @@ def test_one_step_placement_with_and_without_the_check(pretrained_run):
         assert checked.cost == min(raw.cost, checked.initial_cost)
         assert checked.evaluations == (0 if checked.certified else 1)
         assert checked.certified == (raw.cost == 0.0)
+
+
+def test_demonstrations_command_collects_family_training_scenes(tmp_path):
+    out = tmp_path / "families.npz"
+    args = ["demonstrations", "--count", "0", "--families", "ramp", "--families", "stairs_up"]
+    args += ["--n-family", "2", "--family-seed", "3", "--max-evaluations", "20"]
+    result = runner.invoke(app, args + ["--workers", "1", "--out", str(out), "--no-progress"])
+    assert result.exit_code == 0, result.output
+    with np.load(out) as data:
+        names = data["names"].tolist()
+    assert names == ["ramp-3", "ramp-4", "stairs_up-3", "stairs_up-4"]
+    # the suites' family seeds are held out: refused, naming the scene
+    held = runner.invoke(
+        app, ["demonstrations", "--count", "0", "--families", "all", "--family-seed", "1000000"]
+    )
+    assert held.exit_code == 2 and "turning_walk-1000000" in held.output
+    assert "not in a training split" in held.output
+    unknown = runner.invoke(app, ["demonstrations", "--count", "0", "--families", "bogus"])
+    assert unknown.exit_code == 2 and "family: unknown 'bogus'" in unknown.output
