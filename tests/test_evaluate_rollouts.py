@@ -133,6 +133,8 @@ def test_rollouts_without_pybullet_raise_before_any_work(monkeypatch, tmp_path):
     assert not (tmp_path / "results.csv").exists()
     with pytest.raises(InvalidArgumentError, match="rollout_limit"):
         evaluate.run_comparison(tmp_path, n_scenarios=1, methods=("rest",), rollout_limit=-1)
+    with pytest.raises(InvalidArgumentError, match="cmaes_evaluations"):
+        evaluate.run_comparison(tmp_path, n_scenarios=1, methods=("cmaes",), cmaes_evaluations=0)
 
 
 def test_comparison_with_rollouts_agrees_with_an_independent_rollout(tmp_path):

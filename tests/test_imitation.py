@@ -16,6 +16,7 @@ from dcm_gym.errors import ConfigError, InvalidArgumentError
 from dcm_gym.scenarios.scenario import scenario_from_dict, scenario_to_dict
 from dcm_gym.training.imitation import (
     collect_demonstrations,
+    collect_demonstrations_parallel,
     load_demonstrations,
     mirror_demonstrations,
     pretrain_policy,
@@ -71,6 +72,22 @@ def test_demonstration_inputs_are_checked(tmp_path):
     np.savez(tmp_path / "bad.npz", observations=np.zeros((1, 3)))
     with pytest.raises(ConfigError, match="lacks"):
         load_demonstrations(tmp_path / "bad.npz")
+
+
+def test_parallel_collection_checks_every_item_before_any_worker(monkeypatch):
+    """The first held-out item is named, whatever chunk it is in, and no job is handed out."""
+
+    def no_fan_out(*args, **kwargs):
+        raise AssertionError("work was handed out before the input was checked")
+
+    monkeypatch.setattr("dcm_gym.parallel.map_ordered", no_fan_out)
+    start = scenarios.HELD_OUT_SEED_START
+    items = list(range(25)) + [start + 7, start + 3]  # held-out seeds in the third chunk
+    for _ in range(3):
+        with pytest.raises(InvalidArgumentError, match=f"seeds: {start + 7} is not in a training"):
+            collect_demonstrations_parallel(items, ENV, workers=2, chunk_size=10, progress=False)
+    with pytest.raises(InvalidArgumentError, match="max_step"):
+        collect_demonstrations_parallel([1, 2, 3], {"max_step": 0.03}, workers=2, progress=False)
 
 
 def _without_displacements(obs, layout):

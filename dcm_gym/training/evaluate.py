@@ -159,6 +159,10 @@ def run_comparison(
             "n_scenarios must be >= 0, nm_iterations >= 1 and refine_iterations >= 0, got "
             f"{n_scenarios}, {nm_iterations}, {refine_iterations}"
         )
+    if cmaes_evaluations is not None and int(cmaes_evaluations) < 1:
+        raise InvalidArgumentError(
+            f"cmaes_evaluations: must be >= 1 or None, got {cmaes_evaluations}"
+        )
     if rollout_limit is not None and int(rollout_limit) < 0:
         raise InvalidArgumentError(f"rollout_limit: must be >= 0 or None, got {rollout_limit}")
     workers, ray_address = check_parallel_arguments(workers, ray_address)

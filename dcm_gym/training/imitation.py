@@ -68,33 +68,11 @@ def collect_demonstrations(
     from dcm_gym import scenarios
     from dcm_gym.envs.vrp_placement import VrpPlacementEnv
     from dcm_gym.planning.robust import robust_placement
-    from dcm_gym.scenarios.variants import VARIANT_HELD_OUT_START
 
-    items = [s if isinstance(s, scenarios.Scenario) else int(s) for s in seeds]
-    if not items:
-        raise InvalidArgumentError("seeds: at least one training seed or scenario is needed")
-    for item in items:
-        if isinstance(item, int):
-            held_out = item >= scenarios.HELD_OUT_SEED_START or item < 0
-        else:
-            limit = VARIANT_HELD_OUT_START if "~" in item.name else scenarios.HELD_OUT_SEED_START
-            held_out = item.seed is not None and item.seed >= limit
-        if held_out:
-            raise InvalidArgumentError(
-                f"seeds: {item if isinstance(item, int) else item.name!r} is not in a training "
-                f"split (generator seeds [0, {scenarios.HELD_OUT_SEED_START}), variant seeds "
-                f"[0, {VARIANT_HELD_OUT_START}))"
-            )
-    kwargs = dict(env_kwargs or {})
-    kwargs.pop("max_episode_steps", None)
-    for key in ("scenario", "n_scenarios", "split_seed"):
-        kwargs.pop(key, None)
+    items = check_training_items(seeds)
+    kwargs = _env_kwargs(env_kwargs)
     env = VrpPlacementEnv(scenario="toro_hemisphere", **kwargs)
-    if np.any(env.max_step < env.region_half_extents):
-        raise InvalidArgumentError(
-            "env_kwargs: max_step must be >= region_half_extents for one-step demonstrations, "
-            f"got {env.max_step.tolist()} < {env.region_half_extents.tolist()}"
-        )
+    _check_step(env)
     generator_kwargs = kwargs.get("generator_kwargs") or {}
     rows: dict[str, list] = {key: [] for key in _ALL_KEYS}
     for item in tqdm(items, desc="demonstrations", disable=not progress):
@@ -131,6 +109,53 @@ def collect_demonstrations(
     }
     _save(data, out)
     return data
+
+
+def check_training_items(seeds: Sequence) -> list:
+    """``seeds`` as a list of ints and Scenarios, every one of them in a training split.
+
+    Called before any work is handed to workers, so that the first held-out item named in an
+    error is always the first one in ``seeds`` (not whichever worker's chunk failed first).
+
+    Raises:
+        InvalidArgumentError: nothing to collect, or a held-out seed or scenario (the first).
+    """
+    from dcm_gym import scenarios
+    from dcm_gym.scenarios.variants import VARIANT_HELD_OUT_START
+
+    items = [s if isinstance(s, scenarios.Scenario) else int(s) for s in seeds]
+    if not items:
+        raise InvalidArgumentError("seeds: at least one training seed or scenario is needed")
+    for item in items:
+        if isinstance(item, int):
+            held_out = item >= scenarios.HELD_OUT_SEED_START or item < 0
+        else:
+            limit = VARIANT_HELD_OUT_START if "~" in item.name else scenarios.HELD_OUT_SEED_START
+            held_out = item.seed is not None and item.seed >= limit
+        if held_out:
+            raise InvalidArgumentError(
+                f"seeds: {item if isinstance(item, int) else item.name!r} is not in a training "
+                f"split (generator seeds [0, {scenarios.HELD_OUT_SEED_START}), variant seeds "
+                f"[0, {VARIANT_HELD_OUT_START}))"
+            )
+    return items
+
+
+def _env_kwargs(env_kwargs: dict[str, Any] | None) -> dict[str, Any]:
+    """The policy's env arguments without those that choose scenes or episode lengths."""
+    kwargs = dict(env_kwargs or {})
+    for key in ("max_episode_steps", "scenario", "n_scenarios", "split_seed"):
+        kwargs.pop(key, None)
+    return kwargs
+
+
+def _check_step(env) -> None:
+    """Refuse a policy env whose one step cannot reach the whole box."""
+    if np.any(env.max_step < env.region_half_extents):
+        raise InvalidArgumentError(
+            "env_kwargs: max_step must be >= region_half_extents for one-step demonstrations, "
+            f"got {env.max_step.tolist()} < {env.region_half_extents.tolist()}"
+        )
 
 
 def _save(data: dict[str, np.ndarray], out: str | Path | None) -> None:
@@ -174,17 +199,21 @@ def collect_demonstrations_parallel(
 
     from tqdm.auto import tqdm
 
+    from dcm_gym.envs.vrp_placement import VrpPlacementEnv
     from dcm_gym.parallel import check_parallel_arguments, map_ordered
-    from dcm_gym.scenarios import Scenario
 
-    seeds = [s if isinstance(s, Scenario) else int(s) for s in seeds]
     workers, ray_address = check_parallel_arguments(workers, ray_address)
     if int(chunk_size) < 1:
         raise InvalidArgumentError(f"chunk_size: must be >= 1, got {chunk_size}")
+    # the whole input is checked here, before any worker starts: errors are deterministic
+    seeds = check_training_items(seeds)
     if ray_address is None and (workers == 1 or len(seeds) < 2):
         return collect_demonstrations(
             seeds, env_kwargs, max_evaluations=max_evaluations, out=out, progress=progress
         )
+    check_env = VrpPlacementEnv(scenario="toro_hemisphere", **_env_kwargs(env_kwargs))
+    _check_step(check_env)
+    check_env.close()
     step = int(chunk_size)
     chunks = [seeds[k : k + step] for k in range(0, len(seeds), step)]
     job = partial(
