@@ -23,9 +23,9 @@ import platform
 import numpy as np
 
 from dcm_gym import planning, scenarios
-from dcm_gym.envs.sources import prepared, scenario_key
 from dcm_gym.planning.certificate import certificate_for
 from dcm_gym.planning.robust import robust_placement
+from dcm_gym.planning.scene import prepared, scenario_key
 from dcm_gym.training import load_shipped_policy
 
 try:  # run as a script (benchmarks/ on sys.path) or imported as benchmarks.bench_certificate

@@ -45,8 +45,9 @@ os.environ["DCM_GYM_DISK_CACHE"] = "0"
 from dcm_gym import planning, scenarios  # noqa: E402
 from dcm_gym.contacts import polytope as polytope_module  # noqa: E402
 from dcm_gym.contacts.feasibility import WrenchFeasibility  # noqa: E402
-from dcm_gym.envs import scene_cache, sources  # noqa: E402
+from dcm_gym.envs import sources  # noqa: E402
 from dcm_gym.planning import rest as rest_module  # noqa: E402
+from dcm_gym.planning import scene_cache  # noqa: E402
 
 # --------------------------------------------------------------------------- previous code
 # Kept verbatim in substance from commit aa812ac~1 (dcm_gym/contacts/cones.py, qp.py,

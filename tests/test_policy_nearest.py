@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from dcm_gym import scenarios
+from dcm_gym import planning, scenarios
 from tests._references_lp import cost_bounds, point_verdicts
 
 pytest.importorskip("stable_baselines3")
@@ -33,7 +33,7 @@ def test_nearest_step_is_the_closest_zero_cost_point_of_the_segment(policy):
     env = policy.make_env(toro)
     raw = policy.place(toro, env=env, nearest=False)
     near = policy.place(toro, env=env)
-    rest = env.unwrapped.prepared_scenario.rest
+    rest = planning.initial_waypoints(toro)
     assert raw.certified and near.certified and raw.step == 1.0
     np.testing.assert_array_equal(raw.V, raw.final_V)
     np.testing.assert_array_equal(near.final_V, raw.V)  # the same proposal
@@ -68,3 +68,17 @@ def test_nearest_returns_the_rest_vrps_when_they_already_have_zero_cost(policy):
         np.testing.assert_array_equal(placed.V, entry.rest)
     schedule = [int(k) for k in scene.waypoint_stances]  # input data, not the code tested
     assert cost_bounds(scene, placed.V, schedule)[1] == 0.0
+
+
+def test_policy_places_a_prepared_scene_as_one_env_step_would(policy):
+    """No env reset in the placement: the proposal is the env's step from the reset state."""
+    from dcm_gym.planning.scene import prepare
+
+    for scene in [scenarios.load("toro_hemisphere"), scenarios.generate(5), scenarios.generate(9)]:
+        env = policy.make_env(scene)
+        observation, info = env.reset(options={"scenario": scene})
+        expected = env.unwrapped.waypoints_after(policy.act(observation))
+        placed = policy.propose(prepare(scene), check=False)
+        np.testing.assert_array_equal(placed.final_V, expected)
+        assert placed.initial_cost == info["g"]
+        assert placed.final_cost == pytest.approx(planning.cost(expected, scene), abs=1e-12)

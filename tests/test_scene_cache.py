@@ -9,7 +9,8 @@ import numpy as np
 import pytest
 
 from dcm_gym import planning, scenarios
-from dcm_gym.envs import scene_cache, sources
+from dcm_gym.envs import sources
+from dcm_gym.planning import scene, scene_cache
 
 
 @pytest.fixture
@@ -17,9 +18,9 @@ def disk(tmp_path, monkeypatch):
     """The disk cache on, in tmp_path; the memory cache empty before and after."""
     monkeypatch.setenv(scene_cache.ENV_DIR, str(tmp_path))
     monkeypatch.setenv(scene_cache.ENV_SWITCH, "1")
-    sources.clear_cache()
+    scene.clear_cache()
     yield tmp_path / "scenes"
-    sources.clear_cache()
+    scene.clear_cache()
 
 
 def _files(folder):
@@ -44,15 +45,15 @@ def _random_V(scenario, rng, scale=0.05):
 
 def test_disk_hit_equals_cold_build(disk, monkeypatch):
     seed = scenarios.training_seeds(1, 7)[0]
-    cold = sources.prepared("k", lambda: scenarios.generate(seed))
+    cold = scene.prepared("k", lambda: scenarios.generate(seed))
     assert len(_files(disk)) == 1
     rng = np.random.default_rng(0)
     Vs = [_random_V(cold.scenario, rng) for _ in range(6)]
     cold_costs = [cold.cost_model.evaluate(V) for V in Vs]
     # a new process would see only the file: fresh scenario object, empty memory cache
-    sources.clear_cache()
+    scene.clear_cache()
     _forbid_building(monkeypatch)
-    warm = sources.prepared("k", lambda: scenarios.generate(seed))
+    warm = scene.prepared("k", lambda: scenarios.generate(seed))
     assert warm.scenario is not cold.scenario
     np.testing.assert_array_equal(warm.rest, cold.rest)
     assert warm.start_cost == cold.start_cost
@@ -70,17 +71,17 @@ def test_disk_hit_equals_cold_build(disk, monkeypatch):
 def test_changed_scene_misses_and_unchanged_content_hits(disk):
     base = scenarios.load("toro_hemisphere")
     data = scenarios.scenario_to_dict(base)
-    sources.prepared("a", lambda: scenarios.scenario_from_dict(copy.deepcopy(data)))
+    scene.prepared("a", lambda: scenarios.scenario_from_dict(copy.deepcopy(data)))
     assert len(_files(disk)) == 1
     # another name and description: the same physics, the same file
     renamed = copy.deepcopy(data)
     renamed["name"], renamed["description"] = "other", "same scene, other words"
-    sources.prepared("b", lambda: scenarios.scenario_from_dict(renamed))
+    scene.prepared("b", lambda: scenarios.scenario_from_dict(renamed))
     assert len(_files(disk)) == 1
     # a different friction on one contact: another key, another file, other results
     changed = copy.deepcopy(data)
     changed["contacts"]["c3"]["friction"] = 0.3
-    entry = sources.prepared("c", lambda: scenarios.scenario_from_dict(changed))
+    entry = scene.prepared("c", lambda: scenarios.scenario_from_dict(changed))
     assert len(_files(disk)) == 2
     fresh = planning.CostModel(scenarios.scenario_from_dict(changed))
     assert entry.start_cost == fresh.cost(planning.initial_waypoints(fresh.scenario))
@@ -129,7 +130,7 @@ def test_edited_algorithm_code_changes_the_key(disk, monkeypatch, tmp_path):
 @pytest.mark.parametrize("damage", ["garbage", "truncated", "wrong_shape", "empty"])
 def test_corrupt_file_is_ignored_and_rebuilt(disk, damage):
     seed = scenarios.training_seeds(1, 3)[0]
-    cold = sources.prepared("k", lambda: scenarios.generate(seed))
+    cold = scene.prepared("k", lambda: scenarios.generate(seed))
     (path,) = _files(disk)
     raw = path.read_bytes()
     if damage == "garbage":
@@ -144,8 +145,8 @@ def test_corrupt_file_is_ignored_and_rebuilt(disk, damage):
         arrays["vrps"] = arrays["vrps"][:-1]
         with open(path, "wb") as handle:
             np.savez(handle, **arrays)
-    sources.clear_cache()
-    again = sources.prepared("k", lambda: scenarios.generate(seed))
+    scene.clear_cache()
+    again = scene.prepared("k", lambda: scenarios.generate(seed))
     np.testing.assert_allclose(again.rest, cold.rest, atol=1e-12)
     assert again.start_cost == cold.start_cost
     # the rebuild rewrote a valid file
@@ -156,11 +157,11 @@ def test_corrupt_file_is_ignored_and_rebuilt(disk, damage):
 def test_disabled_disk_cache_writes_nothing(tmp_path, monkeypatch):
     monkeypatch.setenv(scene_cache.ENV_DIR, str(tmp_path))
     monkeypatch.setenv(scene_cache.ENV_SWITCH, "0")
-    sources.clear_cache()
+    scene.clear_cache()
     assert scene_cache.cache_dir() is None
-    sources.prepared("k", lambda: scenarios.load("toro_hemisphere"))
+    scene.prepared("k", lambda: scenarios.load("toro_hemisphere"))
     assert not list(tmp_path.rglob("*.npz"))
-    sources.clear_cache()
+    scene.clear_cache()
 
 
 def test_unwritable_folder_is_not_an_error(tmp_path, monkeypatch):
@@ -168,20 +169,20 @@ def test_unwritable_folder_is_not_an_error(tmp_path, monkeypatch):
     blocker.write_text("a file where the folder should be")
     monkeypatch.setenv(scene_cache.ENV_DIR, str(blocker))
     monkeypatch.setenv(scene_cache.ENV_SWITCH, "1")
-    sources.clear_cache()
-    entry = sources.prepared("k", lambda: scenarios.load("toro_hemisphere"))
+    scene.clear_cache()
+    entry = scene.prepared("k", lambda: scenarios.load("toro_hemisphere"))
     assert entry.rest.shape == (7, 3)
-    sources.clear_cache()
+    scene.clear_cache()
 
 
 def test_memory_cache_holds_the_default_pool():
     # the default env pool has 1000 generated scenes; all of them stay in memory
     source = sources.make_source("training")
-    assert source.pool_size <= sources._CACHE_SIZE
+    assert source.pool_size <= scene._CACHE_SIZE
 
 
 def test_stored_file_holds_only_arrays(disk):
-    sources.prepared("k", lambda: scenarios.load("toro_hemisphere"))
+    scene.prepared("k", lambda: scenarios.load("toro_hemisphere"))
     (path,) = _files(disk)
     with np.load(path, allow_pickle=False) as data:  # raises on any object array
         for name in data.files:

@@ -199,8 +199,9 @@ def test_evaluate_command_on_two_scenarios(ppo_run, tmp_path):
     with (out / "results.csv").open() as handle:
         rows = list(csv.DictReader(handle))
     assert {r["scenario"] for r in rows} == {"toro_hemisphere", "random-1000000"}
-    methods = {"rest", "nelder_mead", "cmaes", "policy", "policy+nm"}
-    assert {r["method"] for r in rows} == methods and len(rows) == 10
+    methods = {"rest", "nelder_mead", "cmaes", "margin_descent", "policy", "policy+nm"}
+    methods |= {"policy+descent"}
+    assert {r["method"] for r in rows} == methods and len(rows) == 14
     for name in {r["scenario"] for r in rows}:
         mine = [r for r in rows if r["scenario"] == name]
         best = min(float(r["g"]) for r in mine)
@@ -213,6 +214,7 @@ def test_evaluate_command_on_two_scenarios(ppo_run, tmp_path):
     assert summary["policy"]["n"] == 1 and summary["policy"]["toro_g"] is not None
     table = (out / "table.md").read_text()
     assert "Nelder-Mead" in table and "policy + Nelder-Mead" in table
+    assert "margin descent" in table and "policy + margin descent" in table
     for figure in ("g_bar.png", "g_vs_time.png", "training_curves.png"):
         assert (out / figure).stat().st_size > 1000, figure
 

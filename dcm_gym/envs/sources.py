@@ -13,14 +13,20 @@ keyed by the scenario's identity.
 from __future__ import annotations
 
 import functools
-from collections import OrderedDict
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
 from dcm_gym.errors import InvalidArgumentError, ScenarioError
+from dcm_gym.planning.scene import (
+    PreparedScenario,
+    clear_cache,
+    prepared,
+    rekeyed,
+    scenario_key,
+)
+from dcm_gym.planning.scene import constant as _constant
 
 __all__ = [
     "SPLITS",
@@ -37,94 +43,6 @@ __all__ = [
 
 #: Names of the seeded generator's splits accepted as a ``scenario`` argument.
 SPLITS = ("training", "held_out")
-
-#: Prepared scenes kept in memory: the whole default pool of 1000 generated scenes (about
-#: 0.5 MB each, mostly the cost model's point data; larger pools fall back to the disk cache).
-_CACHE_SIZE = 1024
-_CACHE: OrderedDict[str, PreparedScenario] = OrderedDict()
-
-
-@dataclass(frozen=True)
-class PreparedScenario:
-    """A scenario with everything the environment reuses across episodes.
-
-    Attributes:
-        key: cache key (scenario name, file path or generator split and seed).
-        scenario: the :class:`dcm_gym.scenarios.Scenario`.
-        cost_model: :class:`dcm_gym.planning.CostModel` of g(V) (38) for the scenario.
-        rest: (n, 3) rest VRP of each waypoint's stance (36), i.e. the starting waypoints.
-        start_cost: g of ``rest``.
-        start_fractions: (n,) per-waypoint feasible fractions at ``rest``.
-        start_n_points: (n,) hull points per waypoint at ``rest``.
-    """
-
-    key: str
-    scenario: object
-    cost_model: object
-    rest: np.ndarray
-    start_cost: float
-    start_fractions: np.ndarray
-    start_n_points: np.ndarray
-
-
-def prepared(key: str, build: Callable[[], object]) -> PreparedScenario:
-    """Return the cached preparation of a scenario, building it on first use.
-
-    Two levels: a process-wide LRU of :data:`_CACHE_SIZE` entries (the whole default pool),
-    then the per-user disk cache of :mod:`dcm_gym.envs.scene_cache` (rest VRPs (36), wrench
-    polytopes and g at the rest VRPs, keyed by the scene's content and the package version;
-    ``DCM_GYM_CACHE_DIR`` moves it, ``DCM_GYM_DISK_CACHE=0`` disables it). A miss on both
-    prepares the scene (about 10 ms, benchmarks/RESULTS.md) and writes it to disk.
-
-    Args:
-        key: identity of the scenario (same key, same scenario).
-        build: zero-argument callable returning the scenario (called only on a cache miss).
-
-    Returns:
-        The :class:`PreparedScenario`.
-    """
-    entry = _CACHE.get(key)
-    if entry is not None:
-        _CACHE.move_to_end(key)
-        return entry
-    from dcm_gym import planning
-    from dcm_gym.envs import scene_cache
-
-    scenario = build()
-    stored = scene_cache.load(scenario)  # installs rest VRPs and polytopes on a hit
-    cost_model = planning.cost_model(scenario)  # shared with planning.cost / the optimizers
-    rest = np.array(planning.initial_waypoints(scenario), dtype=float)
-    rest.setflags(write=False)
-    if stored is None:
-        breakdown = cost_model.evaluate(rest)
-        stored = {
-            "start_cost": float(breakdown.cost),
-            "start_fractions": np.array(breakdown.feasible_fractions, dtype=float),
-            "start_n_points": np.array(breakdown.n_points, dtype=int),
-        }
-        scene_cache.save(scenario, **stored)
-    fractions = np.array(stored["start_fractions"], dtype=float)
-    fractions.setflags(write=False)
-    n_points = np.array(stored["start_n_points"], dtype=int)
-    n_points.setflags(write=False)
-    entry = PreparedScenario(
-        key=key,
-        scenario=scenario,
-        cost_model=cost_model,
-        rest=rest,
-        start_cost=float(stored["start_cost"]),
-        start_fractions=fractions,
-        start_n_points=n_points,
-    )
-    _CACHE[key] = entry
-    if len(_CACHE) > _CACHE_SIZE:
-        _CACHE.popitem(last=False)
-    return entry
-
-
-def clear_cache() -> None:
-    """Forget every prepared scenario (frees memory; the next episodes rebuild them)."""
-    _CACHE.clear()
 
 
 class ScenarioSource:
@@ -307,36 +225,6 @@ def prepare_scenario(scenario: object) -> PreparedScenario:
         )
     key, build = FixedSource([scenario]).draw(np.random.default_rng(0))
     return prepared(key, build)
-
-
-def scenario_key(scenario: object) -> str:
-    """Cache key of a Scenario object (its identity; the cache keeps it alive)."""
-    return f"object:{id(scenario)}:{getattr(scenario, 'name', '')}"
-
-
-class _Constant:
-    """Picklable zero-argument builder returning a fixed scenario (no lambda: envs pickle)."""
-
-    def __init__(self, value: object) -> None:
-        self.value = value
-
-    def __call__(self) -> object:
-        return self.value
-
-
-def _constant(value: object) -> Callable[[], object]:
-    return _Constant(value)
-
-
-def rekeyed(key: str, build: Callable[[], object]) -> str:
-    """The cache key of a draw after unpickling: object keys follow the (new) object's id.
-
-    Keys of Scenario objects are their ``id`` (see :func:`scenario_key`), which a pickled and
-    unpickled copy does not share; names, paths and generator seeds keep their keys.
-    """
-    if key.startswith("object:"):
-        return scenario_key(build())
-    return key
 
 
 def _load(name: str) -> object:

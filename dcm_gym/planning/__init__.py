@@ -6,6 +6,9 @@
 - :class:`FeasibilityCertificate`: exact ``g(V) == 0`` test and continuous margins.
 - :func:`nelder_mead` (the paper's baseline) and :func:`cmaes`: ``argmin_V g(V)``, eq. (39).
 - :func:`robust_placement`: waypoints with all hulls feasible with room to spare.
+- :func:`margin_descent`: the same margin objective with its exact gradient (a bundle method).
+- :func:`place`: one API over every placement method, returning a :class:`Placement`.
+- :class:`PreparedScenario` / :func:`prepare`: a scene with its rest VRPs and cost model.
 - :func:`plan_durations` (in :mod:`dcm_gym.planning.durations`): phase durations for a V.
 """
 
@@ -23,6 +26,7 @@ from dcm_gym.planning.cost import (
     cost,
     cost_model,
 )
+from dcm_gym.planning.descent import MarginDescent, margin_descent
 from dcm_gym.planning.initial import boundary_points, initial_waypoints
 from dcm_gym.planning.optimize import (
     OptimizationResult,
@@ -31,6 +35,7 @@ from dcm_gym.planning.optimize import (
     nelder_mead,
     nelder_mead_steps,
 )
+from dcm_gym.planning.placement import Placement, method_names, place, register_method
 from dcm_gym.planning.rest import (
     RestVrps,
     RestWeights,
@@ -40,6 +45,7 @@ from dcm_gym.planning.rest import (
     solve_rest_vrps,
 )
 from dcm_gym.planning.robust import RobustPlacement, robust_placement
+from dcm_gym.planning.scene import PreparedScenario, prepare, prepared, scenario_key
 
 __all__ = [
     "COST_BACKENDS",
@@ -48,8 +54,11 @@ __all__ = [
     "CostBreakdown",
     "CostModel",
     "FeasibilityCertificate",
+    "MarginDescent",
     "OptimizationResult",
+    "Placement",
     "PointBudgetError",
+    "PreparedScenario",
     "RestVrps",
     "RestWeights",
     "RobustPlacement",
@@ -61,12 +70,19 @@ __all__ = [
     "cost_model",
     "fminsearch_simplex",
     "initial_waypoints",
+    "margin_descent",
+    "method_names",
     "nelder_mead",
     "nelder_mead_steps",
+    "place",
     "plan_durations",
+    "prepare",
+    "prepared",
+    "register_method",
     "rest_objective",
     "rest_vrps",
     "robust_placement",
+    "scenario_key",
     "scenario_feasibility",
     "solve_rest_vrps",
 ]

@@ -204,6 +204,17 @@ class FeasibilityCertificate:
             wrench[self._row_waypoints] = worst - self.limit
         return np.maximum(reach, wrench) + SAFETY
 
+    def margins_and_gradient(self, V) -> tuple[np.ndarray, np.ndarray]:
+        """The margins of :meth:`waypoint_margins` (n,) and their Jacobian (n, n, 3) in V.
+
+        ``J[i, j]`` is the gradient of waypoint i's margin with respect to v_j, exact where
+        the active row (or reach point) is unique and a subgradient where several tie; see
+        :mod:`dcm_gym.planning.margin_gradient`.
+        """
+        from dcm_gym.planning.margin_gradient import margins_and_gradient
+
+        return margins_and_gradient(self, V)
+
     def certify(self, V) -> bool:
         """True only if g(V) of (38) is exactly 0 (every hull point of every waypoint passes)."""
         return bool(np.all(self.waypoint_margins(V) <= 0.0))

@@ -5,12 +5,17 @@ Methods, each started from the rest VRPs ``V_ini`` of (36):
 * ``rest``: ``V_ini`` itself (the paper's starting point);
 * ``nelder_mead``: Nelder-Mead on g(V), ``nm_iterations`` iterations (200 as in the paper);
 * ``cmaes``: CMA-ES on g(V), the stronger black-box baseline;
+* ``margin_descent``: a trust-region bundle method on the certificate margins with their exact
+  gradient (:mod:`dcm_gym.planning.descent`);
 * ``policy``: the trained policy (:meth:`TrainedPolicy.place`). A one-step policy proposes all
   waypoints at once without evaluating g and checks the proposal with the exact certificate
   of :mod:`dcm_gym.planning.certificate`; only a rejected proposal costs one g(V), to return
   the better of it and ``V_ini``. Multi-step policies run one deterministic episode (one g per
   step) and return its best waypoints;
-* ``policy+nm``: the policy's waypoints refined by a short Nelder-Mead run (skipped at g = 0).
+* ``policy+nm``: the policy's waypoints refined by a short Nelder-Mead run (skipped at g = 0);
+* ``policy+descent``: the policy's waypoints refined by margin descent (skipped when certified).
+
+Every method runs through :func:`dcm_gym.planning.place`.
 
 Scenarios: ``toro_hemisphere`` (Section VI) and ``n_scenarios`` held-out generated scenarios.
 Wall times exclude the per-scenario preparation every method shares (rest VRPs (36), the
@@ -52,13 +57,23 @@ __all__ = [
     "read_monitor_logs",
 ]
 
-METHODS = ("rest", "nelder_mead", "cmaes", "policy", "policy+nm")
+METHODS = (
+    "rest",
+    "nelder_mead",
+    "cmaes",
+    "margin_descent",
+    "policy",
+    "policy+nm",
+    "policy+descent",
+)
 _LABELS = {
     "rest": "rest VRPs (36)",
     "nelder_mead": "Nelder-Mead",
     "cmaes": "CMA-ES",
     "policy": "policy",
+    "margin_descent": "margin descent",
     "policy+nm": "policy + Nelder-Mead",
+    "policy+descent": "policy + margin descent",
 }
 _TIE = 1e-9
 
@@ -150,7 +165,11 @@ def run_comparison(
 
     from dcm_gym.jobs._runs import make_run_dir
     from dcm_gym.parallel import check_parallel_arguments, map_ordered
+    from dcm_gym.planning.placement import ALIASES
 
+    if isinstance(methods, str):
+        methods = (methods,)
+    methods = [ALIASES.get(str(m).strip().lower(), m) for m in methods]
     unknown = set(methods) - set(METHODS)
     if unknown:
         raise InvalidArgumentError(f"methods: unknown {sorted(unknown)}; expected {METHODS}")
@@ -173,7 +192,7 @@ def run_comparison(
     out = make_run_dir("evaluate", out_dir)
 
     policy = None
-    if "policy" in chosen or "policy+nm" in chosen:
+    if {"policy", "policy+nm", "policy+descent"} & set(chosen):
         policy = _policy(None if policy_path is None else str(policy_path))
 
     jobs = []
@@ -295,7 +314,6 @@ class _Job:
 
 
 _POLICIES: dict[str | None, Any] = {}
-_POLICY_ENVS: dict[str | None, Any] = {}
 
 
 def _policy(path: str | None):
@@ -313,60 +331,46 @@ def evaluate_case(job: _Job) -> list[dict[str, Any]]:
     A module-level function of one picklable job, so that :func:`dcm_gym.parallel.map_ordered`
     can run it in worker processes or Ray tasks; the rows depend only on the job.
     """
-    from dcm_gym import planning
-    from dcm_gym.envs.sources import _constant, prepared, scenario_key
     from dcm_gym.planning.certificate import certificate_for
+    from dcm_gym.planning.placement import place
+    from dcm_gym.planning.scene import prepare
 
     scenario, chosen = job.scenario, job.methods
     start = time.perf_counter()
-    entry = prepared(scenario_key(scenario), _constant(scenario))
+    entry = prepare(scenario)
     certificate_for(entry.cost_model)  # shared preparation of the policy's check
     prep_seconds = time.perf_counter() - start
-    rest = entry.rest.copy()
-    model = entry.cost_model
     results: dict[str, tuple[float, float, int]] = {}
     finals: dict[str, np.ndarray] = {}  # each method's waypoints, those of its reported g
+    placements = {}
     if "rest" in chosen:
+        placements["rest"] = place(entry, "rest")
         results["rest"] = (entry.start_cost, prep_seconds, 1)
-        finals["rest"] = rest
     nm_evaluations = None
     if "nelder_mead" in chosen:
-        start = time.perf_counter()
-        nm = planning.nelder_mead(
-            scenario, V0=rest, max_iterations=job.nm_iterations, cost_model=model
-        )
-        results["nelder_mead"] = (float(nm.cost), time.perf_counter() - start, nm.evaluations)
-        nm_evaluations = int(nm.evaluations)
-        finals["nelder_mead"] = nm.V
+        placements["nelder_mead"] = place(entry, "nelder_mead", max_iterations=job.nm_iterations)
+        nm_evaluations = placements["nelder_mead"].evaluations
     if "cmaes" in chosen:
         budget = job.cmaes_evaluations or nm_evaluations or 22 * job.nm_iterations // 10
-        start = time.perf_counter()
-        cma = planning.cmaes(
-            scenario, V0=rest, max_evaluations=int(budget), seed=0, cost_model=model
-        )
-        results["cmaes"] = (float(cma.cost), time.perf_counter() - start, cma.evaluations)
-        finals["cmaes"] = cma.V
-    if "policy" in chosen or "policy+nm" in chosen:
+        placements["cmaes"] = place(entry, "cmaes", max_evaluations=int(budget), seed=0)
+    if "margin_descent" in chosen:
+        placements["margin_descent"] = place(entry, "margin_descent")
+    if {"policy", "policy+nm", "policy+descent"} & set(chosen):
         policy = _policy(job.policy_path)
-        if job.policy_path not in _POLICY_ENVS:
-            _POLICY_ENVS[job.policy_path] = policy.make_env(scenario)
-        placed = policy.place(scenario, env=_POLICY_ENVS[job.policy_path])
+        placed = place(entry, "policy", policy=policy)
         if "policy" in chosen:
-            results["policy"] = (placed.cost, placed.seconds, placed.evaluations)
-            finals["policy"] = placed.V
+            placements["policy"] = placed
         if "policy+nm" in chosen:
-            start = time.perf_counter()
-            refined_cost, refined_V, evaluations = placed.cost, placed.V, 0
-            if job.refine_iterations > 0 and placed.cost > 0.0:  # g = 0 is optimal
-                refined = planning.nelder_mead(
-                    scenario, V0=placed.V, max_iterations=job.refine_iterations, cost_model=model
-                )
-                if float(refined.cost) < placed.cost:
-                    refined_cost, refined_V = float(refined.cost), refined.V
-                evaluations = int(refined.evaluations)
-            seconds = placed.seconds + time.perf_counter() - start
-            results["policy+nm"] = (refined_cost, seconds, placed.evaluations + evaluations)
-            finals["policy+nm"] = refined_V
+            placements["policy+nm"] = place(
+                entry, "policy+nm", start=placed, refine_iterations=job.refine_iterations
+            )
+        if "policy+descent" in chosen:
+            placements["policy+descent"] = place(entry, "policy+descent", start=placed)
+    for method in chosen:
+        placed = placements[method]
+        if method != "rest":
+            results[method] = (placed.g, placed.seconds, placed.evaluations)
+        finals[method] = np.array(placed.V)
     best = min(cost for cost, _, _ in results.values())
     rollout = _rollout_function() if job.rollout else None
     rows = []

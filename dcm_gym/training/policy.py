@@ -218,36 +218,61 @@ class TrainedPolicy:
         )
 
     def _propose(self, env, scenario, check: bool, nearest: bool) -> PlacementResult:
+        from dcm_gym.planning.scene import prepare
+
+        return self.propose(prepare(scenario), check=check, nearest=nearest, env=env)
+
+    def propose(self, scene, *, check: bool = True, nearest: bool = True, env=None):
+        """One-step placement of a prepared scene: observe, act, certify (no env reset).
+
+        The observation is :func:`dcm_gym.envs.build_observation` of the rest VRPs, the
+        action moves them by at most ``max_step`` inside ``V_ini +- region_half_extents``
+        (as one env step would), and the proposal goes through the exact certificate; see
+        :meth:`place` for ``check`` and ``nearest``.
+
+        Args:
+            scene: a :class:`dcm_gym.planning.scene.PreparedScenario`.
+            check: certify the proposal.
+            nearest: pull a certified proposal back towards V_ini.
+            env: an env of :meth:`make_env` whose settings to use; default one made once.
+
+        Returns:
+            The :class:`PlacementResult`.
+        """
         from dcm_gym.envs import build_observation
         from dcm_gym.planning.certificate import certificate_for
 
+        base = (self._settings_env() if env is None else env).unwrapped
         start = time.perf_counter()
-        base = env.unwrapped
-        _, info = env.reset(options={"scenario": scenario})
-        initial_cost = float(info["g"])
-        scene = base.prepared_scenario
+        initial_cost = float(scene.start_cost)
+        rest = scene.rest
         model = scene.cost_model
-        observation = build_observation(scene, scene.rest, base.layout, base.region_half_extents)
-        proposal = base.waypoints_after(self.act(observation))
+        observation = build_observation(scene, rest, base.layout, base.region_half_extents)
+        action = np.clip(self.act(observation).reshape(base.max_waypoints, 3), -1.0, 1.0)
+        proposal = np.clip(
+            rest + action[: rest.shape[0]] * base.max_step,
+            rest - base.region_half_extents,
+            rest + base.region_half_extents,
+        )
         V, evaluations, step = proposal, 0, 1.0
         certificate = certificate_for(model) if check else None
         certified = certificate is not None and certificate.certify(proposal)
         if certified:
             proposal_cost = 0.0
             if nearest:
-                step = _nearest_certified_step(certificate, scene.rest, proposal)
-                V = scene.rest + step * (proposal - scene.rest)
+                step = _nearest_certified_step(certificate, rest, proposal)
+                V = rest + step * (proposal - rest)
         elif check:  # rejected: one g(V) decides between the proposal and V_ini
             proposal_cost = model.cost(proposal)
             evaluations = 1
             if proposal_cost >= initial_cost:
-                V = info["V"]
+                V = rest
         seconds = time.perf_counter() - start
         if not check:  # g of the unchecked proposal, for the record only
             proposal_cost = model.cost(proposal)
         cost = min(proposal_cost, initial_cost) if check else proposal_cost
         return PlacementResult(
-            V=V,
+            V=np.array(V, dtype=float),
             cost=float(cost),
             initial_cost=initial_cost,
             final_V=proposal,
@@ -257,8 +282,15 @@ class TrainedPolicy:
             seconds=seconds,
             history=[float(proposal_cost)],
             certified=certified,
-            step=float(step) if V is not info["V"] else 0.0,
+            step=float(step) if V is not rest else 0.0,
         )
+
+    def _settings_env(self):
+        """An env with the policy's settings, made once: its action and observation layout."""
+        env = self.__dict__.get("_env")
+        if env is None:
+            env = self._env = self.make_env()
+        return env
 
 
 def _nearest_certified_step(certificate, rest: np.ndarray, proposal: np.ndarray) -> float:
