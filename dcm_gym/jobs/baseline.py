@@ -27,13 +27,13 @@ PAPER = {
     "seconds": 27.8,
 }
 
-OPTIMIZERS = ("nelder-mead", "cmaes")
+OPTIMIZERS = ("nelder_mead", "cmaes")  # "nelder-mead" and "cma-es" accepted too
 
 
 def run_baseline(
     scenario_name: str,
     out_dir: str | Path | None = None,
-    optimizer: str = "nelder-mead",
+    optimizer: str = "nelder_mead",
     max_iterations: int = 200,
     *,
     seed: int = 0,
@@ -45,7 +45,7 @@ def run_baseline(
     Args:
         scenario_name: a shipped scenario name, a YAML path or ``random-<seed>``.
         out_dir: run folder; default ``runs/baseline-<UTC time>``.
-        optimizer: ``"nelder-mead"`` or ``"cmaes"``.
+        optimizer: ``"nelder_mead"`` (or ``"nelder-mead"``) or ``"cmaes"``.
         max_iterations: optimizer iterations (Nelder-Mead steps or CMA-ES generations).
         seed: CMA-ES seed (Nelder-Mead is deterministic).
         plots: write the figures.
@@ -63,7 +63,9 @@ def run_baseline(
     from dcm_gym.errors import InvalidArgumentError
     from dcm_gym.jobs._runs import make_run_dir
     from dcm_gym.planning import cmaes, cost_model, nelder_mead, solve_rest_vrps
+    from dcm_gym.planning.placement import ALIASES
 
+    optimizer = ALIASES.get(str(optimizer).strip().lower(), optimizer)
     if optimizer not in OPTIMIZERS:
         raise InvalidArgumentError(f"optimizer: must be one of {OPTIMIZERS}, got {optimizer!r}")
     scenario = scenarios.load(scenario_name)
@@ -83,7 +85,7 @@ def run_baseline(
             bar.update(1)
             bar.set_postfix(g=f"{best:.4f}")
 
-    if optimizer == "nelder-mead":
+    if optimizer == "nelder_mead":
         result = nelder_mead(scenario, V0, max_iterations, cost_model=model, callback=tick)
     else:
         result = cmaes(scenario, V0, max_iterations, cost_model=model, seed=seed, callback=tick)
@@ -215,8 +217,8 @@ def command(
         "toro_hemisphere"
     ),
     optimizer: Annotated[
-        str, typer.Option("--optimizer", "-o", help="nelder-mead (paper) or cmaes")
-    ] = "nelder-mead",
+        str, typer.Option("--optimizer", "-o", help="nelder_mead (paper) or cmaes")
+    ] = "nelder_mead",
     out: Annotated[
         Path | None, typer.Option("--out", help="run folder (default runs/baseline-*)")
     ] = None,

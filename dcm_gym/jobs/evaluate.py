@@ -61,8 +61,9 @@ def command(
     method: Annotated[
         list[str] | None,
         typer.Option(
-            help="Run only these methods (repeatable): rest, nelder_mead, cmaes, policy, "
-            "policy+nm; e.g. the baselines alone: --method nelder_mead --method cmaes."
+            help="Run only these methods (repeatable): rest, nelder_mead, cmaes, "
+            "margin_descent, policy, policy+nm, policy+descent; e.g. the baselines alone: "
+            "--method nelder_mead --method cmaes."
         ),
     ] = None,
     workers: Annotated[int, typer.Option(min=1, help="Worker processes (or local Ray CPUs).")] = 1,

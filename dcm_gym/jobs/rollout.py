@@ -1,7 +1,8 @@
 """``dcm-gym rollout``: plan durations for a VRP placement and roll the motion out in PyBullet.
 
 The waypoints V come from the rest VRPs (``--baseline rest``), the paper's Nelder-Mead on g(V)
-(``--baseline nelder-mead``, the default) or a trained policy (``--policy PATH``). The duration
+(``--baseline nelder_mead``, the default), another placement method without a policy, or a
+trained policy (``--policy PATH``). The duration
 planner turns V into phase durations and a contact schedule; the whole-body controller tracks
 the CoM plan on the simulated humanoid. Writes ``rollout.json`` (tracking metrics, planner time
 and motion duration beside the paper's 1.7 s and 3.8 s), ``com_tracking.png`` (planned vs
@@ -23,13 +24,15 @@ from dcm_gym.jobs._runs import make_run_dir
 
 __all__ = ["command", "run_rollout", "format_report", "BASELINES"]
 
-#: Waypoint sources of ``--baseline``.
-BASELINES = ("nelder-mead", "rest")
+#: Waypoint sources of ``--baseline``: the placement methods without a policy
+#: (:func:`dcm_gym.planning.place`; ``nelder-mead`` and the other old spellings accepted).
+BASELINES = ("nelder_mead", "rest", "cmaes", "robust", "margin_descent")
 
 
 def _waypoints(scenario, V, baseline: str, policy: str | Path | None, iterations: int):
     """VRP waypoints and a description of where they came from."""
     from dcm_gym import planning
+    from dcm_gym.planning.placement import ALIASES
 
     if V is not None:
         return np.asarray(V, dtype=float), {"source": "given"}
@@ -37,25 +40,33 @@ def _waypoints(scenario, V, baseline: str, policy: str | Path | None, iterations
         from dcm_gym.training.policy import load_policy
 
         started = time.perf_counter()
-        placed = load_policy(policy).place(scenario)
-        return placed.V, {
+        placed = planning.place(scenario, "policy", policy=load_policy(policy))
+        return np.array(placed.V), {
             "source": f"policy {policy}",
-            "cost": placed.cost,
-            "initial_cost": placed.initial_cost,
+            "cost": placed.g,
+            "initial_cost": placed.details["initial_g"],
             "seconds": time.perf_counter() - started,
         }
-    if baseline == "rest":
-        V0 = planning.initial_waypoints(scenario)
-        return V0, {"source": "rest VRPs (36)", "cost": planning.cost(V0, scenario)}
-    if baseline == "nelder-mead":
-        result = planning.nelder_mead(scenario, max_iterations=iterations)
-        return result.V, {
-            "source": f"Nelder-Mead on g(V), {result.iterations} iterations",
-            "cost": result.cost,
-            "initial_cost": result.initial_cost,
-            "seconds": result.seconds,
-        }
-    raise InvalidArgumentError(f"baseline: must be one of {BASELINES}, got {baseline!r}")
+    method = ALIASES.get(str(baseline).strip().lower(), baseline)
+    if method not in BASELINES:
+        raise InvalidArgumentError(f"baseline: must be one of {BASELINES}, got {baseline!r}")
+    if method == "rest":
+        placed = planning.place(scenario, "rest")
+        return np.array(placed.V), {"source": "rest VRPs (36)", "cost": placed.g}
+    options = {"max_iterations": iterations} if method == "nelder_mead" else {}
+    placed = planning.place(scenario, method, **options)
+    source = {
+        "nelder_mead": f"Nelder-Mead on g(V), {placed.details.get('iterations')} iterations",
+        "cmaes": "CMA-ES on g(V)",
+        "robust": "Nelder-Mead on the certificate margins",
+        "margin_descent": "margin descent (exact margin gradients)",
+    }[method]
+    return np.array(placed.V), {
+        "source": source,
+        "cost": placed.g,
+        "initial_cost": planning.prepare(scenario).start_cost,
+        "seconds": placed.seconds,
+    }
 
 
 def run_rollout(
@@ -64,7 +75,7 @@ def run_rollout(
     V=None,
     gif: bool = True,
     *,
-    baseline: str = "nelder-mead",
+    baseline: str = "nelder_mead",
     policy: str | Path | None = None,
     iterations: int = 200,
     seed: int = 0,
@@ -78,7 +89,8 @@ def run_rollout(
         out_dir: run folder (default ``runs/rollout-<UTC time>``).
         V: VRP waypoints (n, 3) in m; default from ``policy`` or ``baseline``.
         gif: render frames and write ``rollout.gif``.
-        baseline: ``"nelder-mead"`` (default) or ``"rest"``, used when V and policy are None.
+        baseline: a placement method of :data:`BASELINES` (default ``"nelder_mead"``), used
+            when V and policy are None.
         policy: folder of a trained policy (see :func:`dcm_gym.training.load_policy`).
         iterations: Nelder-Mead iterations.
         seed: seed of the rollout's initial CoM offset.
@@ -168,8 +180,11 @@ def command(
         Path | None, typer.Option(help="Trained policy folder placing the VRP waypoints.")
     ] = None,
     baseline: Annotated[
-        str, typer.Option(help="Waypoints without a policy: nelder-mead or rest.")
-    ] = "nelder-mead",
+        str,
+        typer.Option(
+            help="Waypoints without a policy: nelder_mead, rest, cmaes, robust or margin_descent."
+        ),
+    ] = "nelder_mead",
     out: Annotated[Path | None, typer.Option(help="Run folder (default runs/rollout-<time>).")] = (
         None
     ),
@@ -178,10 +193,20 @@ def command(
     seed: Annotated[int, typer.Option(help="Seed of the initial CoM offset.")] = 0,
 ) -> None:
     """Plan durations for a VRP placement and roll the motion out on the PyBullet humanoid."""
-    if baseline not in BASELINES:
+    from dcm_gym.jobs._options import exit_on_error
+    from dcm_gym.planning.placement import ALIASES
+
+    if ALIASES.get(baseline.strip().lower(), baseline) not in BASELINES:
         raise typer.BadParameter(f"must be one of {BASELINES}", param_hint="--baseline")
-    summary = run_rollout(
-        scenario, out, gif=gif, baseline=baseline, policy=policy, iterations=iterations, seed=seed
-    )
+    with exit_on_error():
+        summary = run_rollout(
+            scenario,
+            out,
+            gif=gif,
+            baseline=baseline,
+            policy=policy,
+            iterations=iterations,
+            seed=seed,
+        )
     typer.echo(summary["report"])
     typer.echo(f"[rollout] wrote {summary['out_dir']}")
