@@ -7,7 +7,8 @@ pytest.importorskip("pybullet")
 
 from dcm_gym.errors import InvalidArgumentError  # noqa: E402
 from dcm_gym.sim import Humanoid, HumanoidSpec, Simulation  # noqa: E402
-from dcm_gym.sim.humanoid import LIMB_NAMES, matrix_to_quaternion, quaternion_to_matrix  # noqa: E402
+from dcm_gym.sim.humanoid import matrix_to_quaternion, quaternion_to_matrix  # noqa: E402
+from dcm_gym.sim.spec import LIMB_NAMES  # noqa: E402
 
 
 @pytest.fixture(scope="module")

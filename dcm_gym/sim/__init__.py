@@ -19,20 +19,14 @@ from dcm_gym.sim.client import Simulation
 from dcm_gym.sim.controller import ControllerGains, ControlOutput, WholeBodyController
 from dcm_gym.sim.disturbance import Disturbance
 from dcm_gym.sim.executability import RolloutVerdict, plan_for_rollout, rollout_waypoints
-from dcm_gym.sim.humanoid import Humanoid, HumanoidSpec, HumanoidState, LimbSpec
+from dcm_gym.sim.humanoid import Humanoid, HumanoidState
 from dcm_gym.sim.limbs import LimbPath, LimbPlanner
 from dcm_gym.sim.monitor import FailureEvent, RolloutMonitor
-from dcm_gym.sim.rollout import (
-    RolloutRecord,
-    build_world,
-    ground_height,
-    rollout_plan,
-    segments_from_plan,
-    simulate,
-    surface_frictions,
-)
+from dcm_gym.sim.record import RolloutRecord
+from dcm_gym.sim.rollout import rollout_plan, segments_from_plan, simulate
 from dcm_gym.sim.schedule import LimbSchedule, schedule_from_switch_times
-from dcm_gym.sim.world import Solid, world_solids
+from dcm_gym.sim.spec import HumanoidSpec, LimbSpec
+from dcm_gym.sim.world import Solid, build_world, ground_height, surface_frictions, world_solids
 
 __all__ = [
     "BodyAwareFeasibility",

@@ -4,7 +4,7 @@ g(V) of eq. (38) and the duration planner judge contact wrenches and reach at Co
 do not see the body. A plan may therefore lean the CoM towards a hand support so far that the
 chest or pelvis presses on the rail or wall under the hand. :class:`TorsoClearance` checks, for
 CoM points, whether the humanoid's torso boxes (upright, at their standing offset from the
-CoM, :meth:`~dcm_gym.sim.humanoid.HumanoidSpec.torso_boxes`) keep ``margin`` from every solid
+CoM, :meth:`~dcm_gym.sim.spec.HumanoidSpec.torso_boxes`) keep ``margin`` from every solid
 of the simulated world (:func:`~dcm_gym.sim.world.world_solids`, the same bodies PyBullet gets),
 with the separating-axis test for boxes and the box-point distance for spheres.
 
@@ -22,7 +22,7 @@ import numpy as np
 from dcm_gym._validation import as_float_array, finite_scalar
 from dcm_gym.contacts import WrenchFeasibility
 from dcm_gym.errors import OutOfRangeError
-from dcm_gym.sim.humanoid import HumanoidSpec
+from dcm_gym.sim.spec import HumanoidSpec
 from dcm_gym.sim.world import world_solids
 
 __all__ = ["TorsoClearance", "BodyAwareFeasibility", "torso_clearance"]

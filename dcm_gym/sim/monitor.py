@@ -6,7 +6,7 @@ per cause and place: which limb or link, against which world body, when it first
 threshold and the worst value it reached. The rollout loop (:mod:`dcm_gym.sim.rollout`) only
 calls :meth:`RolloutMonitor.observe`; it does not judge.
 
-Every link of the humanoid collides (:mod:`dcm_gym.sim.humanoid`), so a shin on a step edge or
+Every link of the humanoid collides (:mod:`dcm_gym.sim.spec`), so a shin on a step edge or
 a forearm on a wall is a real contact with a real force, and it is counted here.
 """
 

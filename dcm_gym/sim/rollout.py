@@ -1,22 +1,22 @@
 """Roll a planned DCM/CoM motion out in PyBullet and record how well it was tracked.
 
 :func:`simulate` builds the world of a scenario (ground, obstacles as static bodies, supports
-under raised contacts, each surface with its scenario friction), places the humanoid on the
-first stance with its CoM at the plan's start point (the only pose reset, before the first
-step), then orchestrates: the :class:`~dcm_gym.sim.controller.WholeBodyController` tracks at
-every control step, its :class:`~dcm_gym.sim.limbs.LimbPlanner` plans the swings, and the
-:class:`~dcm_gym.sim.monitor.RolloutMonitor` judges. It returns a :class:`RolloutRecord`: CoM
-and DCM tracking errors, contact slip, the minimum measured normal force of the contacts that
-should be loaded, unplanned contact on any link, fall detection, a success flag, the failure
-events with their causes and optional frames.
+under raised contacts, each surface with its scenario friction, :mod:`dcm_gym.sim.world`),
+places the humanoid on the first stance with its CoM at the plan's start point (the only pose
+reset, before the first step, :mod:`dcm_gym.sim.start`), then orchestrates: the
+:class:`~dcm_gym.sim.controller.WholeBodyController` tracks at every control step, its
+:class:`~dcm_gym.sim.limbs.LimbPlanner` plans the swings, the
+:class:`~dcm_gym.sim.monitor.RolloutMonitor` judges and the
+:class:`~dcm_gym.sim.record.RolloutRecorder` keeps the samples. It returns a
+:class:`~dcm_gym.sim.record.RolloutRecord`: CoM and DCM tracking errors, contact slip, the
+minimum measured normal force of the contacts that should be loaded, unplanned contact on any
+link, fall detection, a success flag, the failure events with their causes and optional frames.
 :func:`rollout_plan` does the same for a :class:`~dcm_gym.planning.durations_plan.DurationPlan`.
 """
 
 from __future__ import annotations
 
-import time as _time
-from dataclasses import dataclass, field
-from pathlib import Path
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -27,190 +27,43 @@ from dcm_gym.errors import InvalidArgumentError, NonFiniteError
 from dcm_gym.sim.client import Simulation
 from dcm_gym.sim.controller import ControllerGains, WholeBodyController
 from dcm_gym.sim.disturbance import Disturbance
-from dcm_gym.sim.humanoid import Humanoid, HumanoidSpec, rotation_error
+from dcm_gym.sim.humanoid import Humanoid
 from dcm_gym.sim.limbs import LimbPlanner
-from dcm_gym.sim.monitor import (
-    SUCCESS_COM_ERROR,
-    SUCCESS_SLIP,
-    SUCCESS_UNPLANNED_FORCE,
-    FailureEvent,
-    RolloutMonitor,
-    primary_cause,
-)
+from dcm_gym.sim.monitor import RolloutMonitor
+from dcm_gym.sim.record import RolloutRecord, RolloutRecorder
 from dcm_gym.sim.schedule import LimbSchedule
-from dcm_gym.sim.world import build_world, ground_height, surface_frictions
+from dcm_gym.sim.spec import HumanoidSpec
+from dcm_gym.sim.start import initial_pose, initial_velocity
+from dcm_gym.sim.world import build_world
 
-__all__ = [
-    "RolloutRecord",
-    "simulate",
-    "rollout_plan",
-    "segments_from_plan",
-    "build_world",
-    "ground_height",
-    "surface_frictions",
-    "SUCCESS_COM_ERROR",
-]
-
-#: Height above its first contact at which a free limb starts when it can reach there, m.
-HOVER_HEIGHT = 0.08
+__all__ = ["LoopSettings", "simulate", "rollout_plan", "segments_from_plan"]
 
 
-@dataclass
-class RolloutRecord:
-    """Result of a rollout (world frame, SI units).
+@dataclass(frozen=True)
+class LoopSettings:
+    """What the control loop of one rollout runs (validated by :func:`simulate`).
 
     Attributes:
-        scenario: scenario name.
-        time: recorded sample times (k,), s.
-        com: measured whole-body CoM (k, 3), m.
-        com_reference: planned CoM (k, 3), m.
-        dcm: measured DCM ``x + b xdot`` (k, 3), m.
-        dcm_reference: planned DCM (k, 3), m.
-        normal_forces: limb -> measured total normal force of its end box (k,), N.
-        segment: active schedule segment index (k,).
-        com_error_rms: RMS of ``|com - com_reference|``, m.
-        com_error_max: maximum of ``|com - com_reference|``, m.
-        dcm_error_rms: RMS DCM error, m.
-        dcm_error_max: maximum DCM error, m.
-        max_slip: largest tangential displacement of a loaded contact from where it settled, m.
-        min_normal_force: smallest measured normal force of a contact that should carry load
-            (outside the force-blend windows), N; the normal-force margin.
-        min_normal_force_ratio: ``min_normal_force`` divided by the robot weight.
-        min_normal_force_contact: name of the contact where that minimum occurred.
-        max_residual: largest wrench-QP residual norm (35) met by the controller, N.
-        max_unplanned_force: largest normal force on the robot outside its planned contacts
-            (a link other than an end box touching anything, or an end box touching a surface
-            other than its contact), N; a swinging limb touching its target surface near the
-            target (within 3 cm of its plane) in the second half of its swing (an early
-            touch-down) is not counted.
-        fell: True when the robot fell (CoM low, torso tilted or CoM error > 0.3 m).
-        fall_time: time of the fall, s (``None`` if it did not fall).
-        success: no fall, CoM error below 5 cm, slip below 2 cm and no unplanned contact force
-            above 50 N.
-        motion_duration: planned motion duration, s.
-        simulated_seconds: simulated time, s.
-        wall_seconds: wall-clock time of the simulation loop, s.
-        cpu_seconds: CPU time of this process during the loop, s (steadier on shared machines).
-        user_constraints: PyBullet user constraints in the world at the end (always 0: nothing
-            fixes the robot to the world).
-        frames: rendered RGB frames ``(h, w, 3)`` uint8 (empty unless requested).
-        frame_fps: frames per simulated second.
-        failures: every violated criterion as a :class:`~dcm_gym.sim.monitor.FailureEvent`
-            (cause, limb or link, world body, time, worst value), earliest first.
+        scenario: the scenario (its ``name``, ``robot`` and ``obstacles`` are used).
+        trajectory: the planned DCM/CoM trajectory.
+        schedule: the limb schedule of the plan's segments.
+        hold: extra simulated time after the motion, holding the final reference, s.
+        record_every: record every k-th physics step (k >= 1).
+        control_every: run the controller every k-th physics step (k >= 1).
+        frame_fps: frames rendered per simulated second (0: none).
+        frame_size: ``(width, height)`` of rendered frames, pixels.
+        disturbance: the mass error and push acting on the robot, if any.
     """
 
-    scenario: str
-    time: np.ndarray
-    com: np.ndarray
-    com_reference: np.ndarray
-    dcm: np.ndarray
-    dcm_reference: np.ndarray
-    normal_forces: dict
-    segment: np.ndarray
-    com_error_rms: float
-    com_error_max: float
-    dcm_error_rms: float
-    dcm_error_max: float
-    max_slip: float
-    min_normal_force: float
-    min_normal_force_ratio: float
-    min_normal_force_contact: str
-    max_residual: float
-    max_unplanned_force: float
-    fell: bool
-    fall_time: float | None
-    success: bool
-    motion_duration: float
-    simulated_seconds: float
-    wall_seconds: float
-    cpu_seconds: float
-    user_constraints: int = 0
-    frames: list = field(default_factory=list)
-    frame_fps: float = 0.0
-    failures: list[FailureEvent] = field(default_factory=list)
-
-    @property
-    def failure_cause(self) -> str:
-        """Primary failure cause (``""`` when the rollout succeeded; see ``primary_cause``)."""
-        return "" if self.success else primary_cause(self.failures)
-
-    @property
-    def real_time_factor(self) -> float:
-        """Simulated seconds per wall-clock second."""
-        return self.simulated_seconds / max(self.wall_seconds, 1e-12)
-
-    def summary(self) -> dict:
-        """JSON-serialisable metrics (no arrays)."""
-        return {
-            "scenario": self.scenario,
-            "success": bool(self.success),
-            "fell": bool(self.fell),
-            "fall_time": self.fall_time,
-            "com_error_rms_m": float(self.com_error_rms),
-            "com_error_max_m": float(self.com_error_max),
-            "dcm_error_rms_m": float(self.dcm_error_rms),
-            "dcm_error_max_m": float(self.dcm_error_max),
-            "max_slip_m": float(self.max_slip),
-            "min_normal_force_N": float(self.min_normal_force),
-            "min_normal_force_ratio": float(self.min_normal_force_ratio),
-            "min_normal_force_contact": self.min_normal_force_contact,
-            "max_qp_residual_N": float(self.max_residual),
-            "max_unplanned_contact_force_N": float(self.max_unplanned_force),
-            "motion_duration_s": float(self.motion_duration),
-            "simulated_seconds": float(self.simulated_seconds),
-            "wall_seconds": float(self.wall_seconds),
-            "cpu_seconds": float(self.cpu_seconds),
-            "user_constraints": int(self.user_constraints),
-            "sim_seconds_per_wall_second": float(self.real_time_factor),
-            "frames": len(self.frames),
-            "failure_cause": self.failure_cause,
-            "failures": [event.to_dict() for event in self.failures],
-        }
-
-    def save_gif(self, path: Path | str) -> Path:
-        """Write the frames as an animated GIF (needs frames; imageio)."""
-        import imageio.v3 as iio
-
-        if not self.frames:
-            raise InvalidArgumentError("frames: this rollout recorded no frames (frame_fps=0)")
-        path = Path(path)
-        duration_ms = 1000.0 / max(self.frame_fps, 1e-6)
-        iio.imwrite(path, np.stack(self.frames), duration=duration_ms, loop=0)
-        return path
-
-    def plot(self, path: Path | str, title: str | None = None) -> Path:
-        """Planned vs tracked CoM per axis over time (like the paper's Fig. 11), saved to path."""
-        import matplotlib
-
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-
-        fig, axes = plt.subplots(4, 1, figsize=(7.0, 8.0), sharex=True)
-        for k, label in enumerate("xyz"):
-            ax = axes[k]
-            ax.plot(self.time, self.com_reference[:, k], "k--", lw=1.2, label="planned CoM")
-            ax.plot(self.time, self.com[:, k], "C0", lw=1.2, label="tracked CoM (PyBullet)")
-            ax.set_ylabel(f"{label} [m]")
-            ax.grid(alpha=0.3)
-        axes[0].legend(loc="best", fontsize=8)
-        err = np.linalg.norm(self.com - self.com_reference, axis=1)
-        axes[3].plot(self.time, 100.0 * err, "C3", lw=1.0, label="CoM error")
-        axes[3].set_ylabel("error [cm]")
-        axes[3].set_xlabel("time [s]")
-        axes[3].grid(alpha=0.3)
-        if self.fell and self.fall_time is not None:
-            for ax in axes:
-                ax.axvline(self.fall_time, color="r", lw=0.8)
-        status = "success" if self.success else ("fell" if self.fell else "tracked, not success")
-        fig.suptitle(
-            title
-            or f"{self.scenario}: CoM tracking ({status}, max {100 * self.com_error_max:.1f} cm)"
-        )
-        fig.tight_layout()
-        path = Path(path)
-        fig.savefig(path, dpi=110)
-        plt.close(fig)
-        return path
+    scenario: object
+    trajectory: Trajectory
+    schedule: LimbSchedule
+    hold: float
+    record_every: int
+    control_every: int
+    frame_fps: float
+    frame_size: tuple[int, int]
+    disturbance: Disturbance | None
 
 
 def segments_from_plan(plan) -> list:
@@ -222,101 +75,6 @@ def segments_from_plan(plan) -> list:
             f"plan: expected a DurationPlan with a contact_schedule, got {type(plan).__name__}"
         ) from None
     return [(s.start, s.end, s.stance) for s in schedule]
-
-
-#: Start guesses (proximal roll, proximal pitch) of the hover IK, rad.
-_IK_STARTS = (
-    (0.0, 0.0),
-    (1.2, 0.0),
-    (-1.2, 0.0),
-    (0.0, 1.0),
-    (0.0, -1.0),
-    (1.2, -1.0),
-    (-1.2, -1.0),
-    (0.0, -1.6),
-    (0.5, -1.6),
-    (-0.5, -1.6),
-)
-
-
-def _hover_ik(humanoid: Humanoid, limb: str, base, q, hovers, rot) -> np.ndarray:
-    """Joint vector with ``limb`` at the first reachable hover point, else hanging."""
-    for hover in hovers:
-        out, ok = _hover_ik_point(humanoid, limb, base, q, hover, rot)
-        if ok:
-            return out
-    return out
-
-
-def _hover_ik_point(humanoid: Humanoid, limb: str, base, q, hover, rot):
-    """IK of one hover point from several starts: (joint vector, reached within 5 mm).
-
-    Among the starts that reach the point, the solution farthest from the joint limits wins
-    (a limb at its limits cannot follow its path, and flips through odd configurations).
-    """
-    idx = humanoid.limb_joints[limb]
-    lower, upper = humanoid.joint_lower[idx], humanoid.joint_upper[idx]
-    best, best_score = None, (False, -np.inf, -np.inf)
-    for roll, pitch in _IK_STARTS:
-        start = np.array(q, dtype=float)
-        start[idx] = 0.0
-        start[idx[1]], start[idx[2]] = roll, pitch
-        trial = humanoid.solve_limb_ik(limb, base, start, hover, rot)
-        humanoid.reset_configuration(base, trial)
-        point, frame = humanoid.end_pose(humanoid.read_state(), limb)
-        error = float(np.linalg.norm(point - hover)) + 0.1 * float(
-            np.linalg.norm(rotation_error(rot, frame))
-        )
-        margin = float(np.min(np.minimum(trial[idx] - lower, upper - trial[idx])))
-        score = (error < 0.005, margin if error < 0.005 else -error, -error)
-        if score > best_score:
-            best, best_score = trial, score
-    out = np.array(q, dtype=float)
-    ok = best_score[0]
-    out[idx] = best[idx] if ok else 0.0
-    return out, ok
-
-
-def _initial_pose(humanoid: Humanoid, schedule: LimbSchedule, x_start: np.ndarray) -> None:
-    """Put the contact limbs of the first segment on their contacts with the CoM at x_start.
-
-    Free limbs that make a contact later start hovering :data:`HOVER_HEIGHT` above it when
-    they can reach there (else they hang). This is the only pose reset, before the first step.
-    """
-    spec = humanoid.spec
-    base = x_start + np.array([0.0, 0.0, spec.hip_height + spec.torso_offset - spec.com_height])
-    q = np.zeros(humanoid.n_joints)
-    holding = schedule.assignment[0]
-    hovering = {}
-    for limb, runs in schedule.intervals.items():
-        if limb not in holding and runs:
-            target = runs[0].contact
-            hovering[limb] = (
-                [
-                    np.asarray(target.position) + height * np.asarray(target.normal)
-                    for height in (HOVER_HEIGHT, 0.5 * HOVER_HEIGHT, 0.25 * HOVER_HEIGHT)
-                ],
-                np.asarray(target.rotation),
-            )
-    for _ in range(8):
-        for limb, contact in holding.items():
-            q = humanoid.solve_limb_ik(limb, base, q, contact.position, contact.rotation)
-        for limb, (hovers, rot) in hovering.items():
-            q = _hover_ik(humanoid, limb, base, q, hovers, rot)
-        humanoid.reset_configuration(base, q)
-        shift = x_start - humanoid.read_state().com
-        if np.linalg.norm(shift) < 1e-5:
-            break
-        base = base + shift
-    humanoid.reset_configuration(base, q)
-    state = humanoid.read_state()
-    for limb, contact in holding.items():
-        point, _ = humanoid.end_pose(state, limb)
-        if np.linalg.norm(point - np.asarray(contact.position)) > 0.01:
-            raise InvalidArgumentError(
-                f"trajectory: the start CoM {np.round(x_start, 3).tolist()} is out of reach of "
-                f"contact {contact.name!r} for the {limb.replace('_', ' ')}"
-            )
 
 
 def _camera_yaw(scenario, trajectory) -> float:
@@ -332,29 +90,6 @@ def _camera_yaw(scenario, trajectory) -> float:
         hands = [c.position[1] for st in scenario.stances for c in st if c.kind == "hand"]
         walls = -np.sign(np.mean(hands) - middle) if hands else 1.0
     return 30.0 if walls > 0 else 140.0
-
-
-def _initial_velocity(humanoid: Humanoid, schedule: LimbSchedule, velocity: np.ndarray) -> None:
-    """Start with the plan's CoM velocity: the torso translates, contact limbs stay at rest.
-
-    The leg (and contact arm) joint velocities cancel the torso's motion at the contacts; free
-    limbs move with the torso. Before the first step only.
-    """
-    holding = schedule.assignment[0]
-    base = np.array(velocity, dtype=float)
-    for _ in range(4):
-        state = humanoid.read_state()
-        qd = np.zeros(humanoid.n_joints)
-        for limb in holding:
-            idx = humanoid.limb_joints[limb]
-            point, _ = humanoid.end_pose(state, limb)
-            jac = humanoid.limb_jacobian(state, limb, point)
-            qd[idx] = np.linalg.lstsq(jac, -np.concatenate([base, np.zeros(3)]), rcond=None)[0]
-        humanoid.reset_velocity(base, qd)
-        error = velocity - humanoid.read_state().com_velocity
-        if np.linalg.norm(error) < 1e-6:
-            break
-        base = base + error
 
 
 def _check_reach(trajectory, schedule: LimbSchedule, robot, margin: float = 0.15) -> None:
@@ -417,7 +152,7 @@ def simulate(
             that the controller does not know of.
 
     Returns:
-        The :class:`RolloutRecord`.
+        The :class:`~dcm_gym.sim.record.RolloutRecord`.
 
     Raises:
         InvalidArgumentError: a trajectory that does not match the scenario or schedule, a
@@ -470,6 +205,17 @@ def simulate(
     if check_reach:
         _check_reach(trajectory, schedule, robot)
 
+    settings = LoopSettings(
+        scenario=scenario,
+        trajectory=trajectory,
+        schedule=schedule,
+        hold=hold,
+        record_every=record_every,
+        control_every=max(int(control_every), 1),
+        frame_fps=frame_fps,
+        frame_size=frame_size,
+        disturbance=disturbance,
+    )
     rng = np.random.default_rng(seed)
     offset = rng.normal(0.0, float(initial_offset_std), 3) if initial_offset_std > 0 else 0.0
     spec = HumanoidSpec.for_scenario(scenario)
@@ -480,10 +226,10 @@ def simulate(
         humanoid = Humanoid(sim, spec)
         if disturbance is not None:
             disturbance.prepare(humanoid)
-        _initial_pose(humanoid, schedule, x_start + offset)
+        initial_pose(humanoid, schedule, x_start + offset)
         if start_moving:
             start = trajectory.sample([0.0])
-            _initial_velocity(humanoid, schedule, start.com_velocity[0])
+            initial_velocity(humanoid, schedule, start.com_velocity[0])
         feasibility = WrenchFeasibility(robot, regularization=1e-4)
         duration = trajectory.duration
 
@@ -492,43 +238,14 @@ def simulate(
 
         planner = LimbPlanner(sim, humanoid, com_reference=com_reference)
         controller = WholeBodyController(humanoid, schedule, feasibility, gains, planner)
-        return _run(
-            sim,
-            humanoid,
-            controller,
-            scenario,
-            trajectory,
-            schedule,
-            hold,
-            frame_fps,
-            frame_size,
-            record_every,
-            max(int(control_every), 1),
-            disturbance,
-        )
+        return _run(sim, humanoid, controller, settings)
     finally:
         sim.close()
 
 
-def _run(
-    sim,
-    humanoid,
-    controller,
-    scenario,
-    trajectory,
-    schedule,
-    hold,
-    frame_fps,
-    frame_size,
-    every,
-    control_every,
-    disturbance,
-):
-    dt = sim.time_step
-    robot = scenario.robot
+def _references(trajectory: Trajectory, times: np.ndarray):
+    """Planned CoM, DCM and DCM velocity at the loop's times (held at rest after the motion)."""
     duration = trajectory.duration
-    steps = int(round((duration + hold) / dt))
-    times = np.arange(steps) * dt
     ref = trajectory.sample(np.minimum(times, duration))
     ref_com, ref_dcm = ref.com.copy(), ref.dcm.copy()
     xi_dot_ref = ref.dcm_velocity.copy()
@@ -540,42 +257,49 @@ def _run(
         ref_dcm[after] = xi_end
         ref_com[after] = xi_end + (x_end - xi_end) * decay
         xi_dot_ref[after] = 0.0
-    limbs = list(humanoid.limbs)
+    return ref_com, ref_dcm, xi_dot_ref
+
+
+def _run(
+    sim: Simulation,
+    humanoid: Humanoid,
+    controller: WholeBodyController,
+    settings: LoopSettings,
+) -> RolloutRecord:
+    """The control loop: track, disturb, observe and record until the end or a fall."""
+    dt = sim.time_step
+    scenario, trajectory, schedule = settings.scenario, settings.trajectory, settings.schedule
+    every, control_every = settings.record_every, settings.control_every
+    frame_fps, frame_size = settings.frame_fps, settings.frame_size
+    disturbance = settings.disturbance
+    robot = scenario.robot
+    duration = trajectory.duration
+    steps = int(round((duration + settings.hold) / dt))
+    times = np.arange(steps) * dt
+    ref_com, ref_dcm, xi_dot_ref = _references(trajectory, times)
     body_names = {body: name for name, body in sim.bodies.items()}
     monitor = RolloutMonitor(
         humanoid, schedule, body_names, robot.delta_z, controller.gains.blend_time, duration
     )
-    rec_t, rec_com, rec_ref, rec_dcm, rec_dref, rec_seg = [], [], [], [], [], []
-    rec_fn = {limb: [] for limb in limbs}
-    max_res = 0.0
-    frames = []
-    next_frame = 0.0
+    recorder = RolloutRecorder(list(humanoid.limbs), robot.b, every, dt, frame_fps)
     camera_yaw = _camera_yaw(scenario, trajectory)
-    wall0 = _time.perf_counter()
-    cpu0 = _time.process_time()
+    recorder.start()
     for i in range(steps):
         t = times[i]
         if i % control_every == 0 or i % every == 0 or frame_fps > 0:
             state = humanoid.read_state()
         if i % control_every == 0:
             out = controller.compute(t, state, ref_dcm[i], xi_dot_ref[i])
-            max_res = max(max_res, out.residual_norm)
+            recorder.add_residual(out.residual_norm)
         else:  # PyBullet clears TORQUE_CONTROL forces after every step: hold them
             humanoid.apply_torques(out.torques)
         if disturbance is not None:
             disturbance.apply(humanoid, t)
         if i % every == 0:
             forces = monitor.observe(t, state, sim.contact_points(humanoid.body), ref_com[i])
-            rec_t.append(t)
-            rec_com.append(state.com)
-            rec_ref.append(ref_com[i])
-            rec_dcm.append(state.com + robot.b * state.com_velocity)
-            rec_dref.append(ref_dcm[i])
-            rec_seg.append(schedule.segment_index(t))
-            for limb in limbs:
-                rec_fn[limb].append(forces[limb])
-        if frame_fps > 0 and t >= next_frame - 1e-12:
-            frames.append(
+            recorder.add_sample(t, state, ref_com[i], ref_dcm[i], schedule.segment_index(t), forces)
+        if recorder.frame_due(t):
+            recorder.add_frame(
                 sim.render(
                     frame_size[0],
                     frame_size[1],
@@ -584,59 +308,16 @@ def _run(
                     pitch=-25.0,
                 )
             )
-            next_frame += 1.0 / frame_fps
         if monitor.fell:
             break
         sim.step()
-    wall = _time.perf_counter() - wall0
-    cpu = _time.process_time() - cpu0
-    constraints = int(sim.physics.getNumConstraints())
-    com = np.array(rec_com)
-    com_ref = np.array(rec_ref)
-    dcm = np.array(rec_dcm)
-    dcm_ref = np.array(rec_dref)
-    com_err = np.linalg.norm(com - com_ref, axis=1)
-    dcm_err = np.linalg.norm(dcm - dcm_ref, axis=1)
-    min_fn = monitor.min_normal_force
-    min_fn = 0.0 if not np.isfinite(min_fn) else float(min_fn)
-    com_max = float(com_err.max())
-    failures = monitor.finish(np.array(rec_t), com_err)
-    success = (
-        (not monitor.fell)
-        and com_max < SUCCESS_COM_ERROR
-        and monitor.max_slip < SUCCESS_SLIP
-        and monitor.max_unplanned < SUCCESS_UNPLANNED_FORCE
-    )
-    return RolloutRecord(
+    recorder.stop()
+    return recorder.record(
         scenario=str(getattr(scenario, "name", "")),
-        time=np.array(rec_t),
-        com=com,
-        com_reference=com_ref,
-        dcm=dcm,
-        dcm_reference=dcm_ref,
-        normal_forces={limb: np.array(v) for limb, v in rec_fn.items()},
-        segment=np.array(rec_seg, dtype=int),
-        com_error_rms=float(np.sqrt(np.mean(com_err**2))),
-        com_error_max=com_max,
-        dcm_error_rms=float(np.sqrt(np.mean(dcm_err**2))),
-        dcm_error_max=float(dcm_err.max()),
-        max_slip=float(monitor.max_slip),
-        min_normal_force=min_fn,
-        min_normal_force_ratio=min_fn / robot.weight,
-        min_normal_force_contact=monitor.min_normal_force_contact,
-        max_residual=float(max_res),
-        max_unplanned_force=float(monitor.max_unplanned),
-        fell=monitor.fell,
-        fall_time=monitor.fall_time,
-        success=bool(success),
-        failures=failures,
-        motion_duration=float(duration),
-        simulated_seconds=float(len(rec_t) * every * dt),
-        wall_seconds=float(wall),
-        cpu_seconds=float(cpu),
-        user_constraints=constraints,
-        frames=frames,
-        frame_fps=float(frame_fps),
+        monitor=monitor,
+        weight=robot.weight,
+        duration=duration,
+        user_constraints=int(sim.physics.getNumConstraints()),
     )
 
 

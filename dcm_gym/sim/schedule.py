@@ -213,10 +213,6 @@ class LimbSchedule:
                 return swing
         return None
 
-    def used_limbs(self) -> set[str]:
-        """Limbs that hold a contact at some time."""
-        return set(self.intervals)
-
 
 def schedule_from_switch_times(stances, switch_times, duration: float):
     """Segments ``(start, end, stance)`` of a stance sequence switching at the given times.
