@@ -35,12 +35,12 @@ from scipy.optimize import minimize  # noqa: E402
 
 from dcm_gym import planning, scenarios  # noqa: E402
 from dcm_gym.hulls import com_coefficient_bounds  # noqa: E402
-from dcm_gym.planning.cost import (  # noqa: E402
-    _VERTEX_CACHE,
+from dcm_gym.planning.costmodel import (  # noqa: E402
     DEFAULT_MAX_POINTS,
     PointBudgetError,
     algorithm1_point_count,
 )
+from dcm_gym.planning.costmodel.points import _VERTEX_CACHE  # noqa: E402
 from dcm_gym.scenarios import generator  # noqa: E402
 
 

@@ -21,7 +21,7 @@ import pytest
 from dcm_gym import planning, scenarios
 from dcm_gym.errors import DcmGymError, InvalidArgumentError
 from dcm_gym.hulls import bounded_simplex_vertices, com_coefficient_bounds
-from dcm_gym.planning.cost import (
+from dcm_gym.planning.costmodel import (
     DEFAULT_MAX_POINTS,
     CostModel,
     PointBudgetError,

@@ -20,7 +20,7 @@ import pytest
 from scipy.optimize import minimize
 
 from dcm_gym import planning, scenarios
-from dcm_gym.planning.cost import CostModel
+from dcm_gym.planning.costmodel import CostModel
 from dcm_gym.planning.optimize import fminsearch_simplex, nelder_mead_steps
 from dcm_gym.scenarios import generator
 

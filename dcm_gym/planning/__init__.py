@@ -2,7 +2,8 @@
 
 - :func:`rest_vrps` / :func:`solve_rest_vrps`: one rest CoM per stance, eq. (36).
 - :func:`initial_waypoints`: V_ini, the rest VRPs repeated by the waypoint-to-stance map.
-- :class:`CostModel` / :func:`cost`: g(V) of eq. (38) on the Algorithm-1 hull points.
+- :class:`CostModel` / :func:`cost`: g(V) of eq. (38) on the Algorithm-1 hull points (in the
+  package :mod:`dcm_gym.planning.costmodel`).
 - :class:`FeasibilityCertificate`: exact ``g(V) == 0`` test and continuous margins.
 - :func:`nelder_mead` (the paper's baseline) and :func:`cmaes`: ``argmin_V g(V)``, eq. (39).
 - :func:`robust_placement`: waypoints with all hulls feasible with room to spare.
@@ -14,8 +15,11 @@
 
 from __future__ import annotations
 
+import sys
+
+from dcm_gym.planning import costmodel
 from dcm_gym.planning.certificate import FeasibilityCertificate, certificate_for
-from dcm_gym.planning.cost import (
+from dcm_gym.planning.costmodel import (
     COST_BACKENDS,
     DEFAULT_MAX_POINTS,
     POINT_SETS,
@@ -46,6 +50,10 @@ from dcm_gym.planning.rest import (
 )
 from dcm_gym.planning.robust import RobustPlacement, robust_placement
 from dcm_gym.planning.scene import PreparedScenario, prepare, prepared, scenario_key
+
+# the former module dcm_gym.planning.cost (now the package costmodel): an import alias for old
+# code (``from dcm_gym.planning.cost import CostModel``); ``planning.cost`` is the function g(V)
+sys.modules.setdefault(f"{__name__}.cost", costmodel)
 
 __all__ = [
     "COST_BACKENDS",

@@ -32,8 +32,7 @@ import weakref
 import numpy as np
 
 from dcm_gym.errors import InvalidArgumentError
-from dcm_gym.planning.cost import _greedy_support as _support
-from dcm_gym.planning.cost import stance_reach
+from dcm_gym.planning.costmodel.prune import greedy_support as _support
 
 __all__ = ["FeasibilityCertificate", "bounded_simplex_support", "certificate_for"]
 
@@ -101,29 +100,20 @@ class FeasibilityCertificate:
         self.model = model
         self.n = model.n
         self.limit = model.feasibility.absolute_tolerance / model.robot.weight
-        # points in the model's stance-grouped order; within a stance, one waypoint after another
+        # the model's stance groups (its StanceGroup layout), each with its wrench rows
         self._groups = []
         row_owner = []
-        for (s, waypoints, *_), rows in zip(model._stance_groups, model._slices, strict=True):
-            data = model._fused_by_stance.get(s)
+        for group in model.stance_groups:
+            data = group.fused
             if data is None:  # no polytope: reach rows only here, wrench point by point
                 table = None
             else:
-                parts = [data["Ab"]] if data["b"].size else []
-                table = (parts, data["E"], data["e"])
+                parts = [data.Ab] if data.b.size else []
+                table = (parts, data.E, data.e)
             if table is not None:
                 width = sum(Ab.shape[1] for Ab in table[0]) + 2 * table[2].size
-                row_owner += [np.repeat(waypoints, width)]
-            self._groups.append(
-                {
-                    "stance": s,
-                    "waypoints": waypoints,
-                    "rows": rows,
-                    "starts": np.searchsorted(model._all_owner[rows], waypoints),
-                    "table": table,
-                    **stance_reach(model.scenario.stances[s], model.robot.reach),
-                }
-            )
+                row_owner += [np.repeat(group.waypoints, width)]
+            self._groups.append((group, table))
 
         # every wrench row of every waypoint, in group order: its bounded simplex Lambda_i
         owner = np.concatenate(row_owner) if row_owner else np.zeros(0, dtype=np.int64)
@@ -158,32 +148,31 @@ class FeasibilityCertificate:
         basis = np.vstack([np.zeros(3), np.eye(3)])  # q = 0, e_x, e_y, e_z
         coefficients: list[np.ndarray] = []
         offsets: list[np.ndarray] = []
-        for group in self._groups:
-            rows = group["rows"]
+        for group, wrench_rows in self._groups:
+            reach_of = group.reach
             # nearest and farthest point of each waypoint's Q_i, per contact; the points in
             # component-major layout P^T @ O_i^T (the cost model's, no BLAS stalls)
-            positions = group["positions_T"].T
-            for i in group["waypoints"]:
-                q = PT @ model._vertices_T[i]  # (3, M_i)
+            positions = reach_of.positions_T.T
+            for i in group.waypoints:
+                q = PT @ model.coefficient_vertices_T(i)  # (3, M_i)
                 d = q[None, :, :] - positions[:, :, None]  # (contacts, 3, M_i)
                 dist_sq = np.einsum("cdm,cdm->cm", d, d)
                 near = np.sqrt(np.maximum(dist_sq.min(axis=1), 0.0))
                 far = np.sqrt(np.maximum(dist_sq.max(axis=1), 0.0))
-                worst = np.maximum(group["low"] - near, far - group["high"])
+                worst = np.maximum(reach_of.low - near, far - reach_of.high)
                 reach[i] = np.max(worst)
-            waypoints = group["waypoints"]
-            if group["table"] is None:
-                stance = model.scenario.stances[group["stance"]]
-                relative = model._all_relative[rows] @ P
-                ok = model._check(model._all_points[rows] @ P, relative, stance, "qp")
-                owner = model._all_owner[rows]
+            waypoints = group.waypoints
+            if wrench_rows is None:
+                stance = model.scenario.stances[group.stance]
+                q, relative, owner = model.group_points(group, P)
+                ok = model.check(q, relative, stance, "qp")
                 failed = np.bincount(owner, weights=1.0 - ok, minlength=self.n)[waypoints]
                 wrench[waypoints] = np.where(failed > 0, 1.0, -np.inf)
                 continue
-            parts, E, e = group["table"]
+            parts, E, e = wrench_rows
             # wrench of (37) at q = 0, e_x, e_y, e_z for each v_i: affine in q, (w, 4, 7)
             q_basis = np.tile(basis, (waypoints.size, 1))
-            w = model._origin_wrenches(q_basis, q_basis - np.repeat(P[waypoints], 4, axis=0))
+            w = model.origin_wrenches(q_basis, q_basis - np.repeat(P[waypoints], 4, axis=0))
             w = w.reshape(waypoints.size, 4, 7)
             values = [w @ Ab for Ab in parts]
             if e.size:

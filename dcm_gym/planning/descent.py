@@ -99,7 +99,7 @@ def margin_descent(
         ShapeError, NonFiniteError: bad V0.
     """
     from dcm_gym.planning.certificate import certificate_for
-    from dcm_gym.planning.cost import cost_model as default_model
+    from dcm_gym.planning.costmodel import cost_model as default_model
     from dcm_gym.planning.initial import initial_waypoints
 
     for name, value in (("region", region), ("radius", radius)):

@@ -53,28 +53,26 @@ def _greedy_vertex(c: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> np.nd
     return lam
 
 
-def _row_table(data: dict) -> np.ndarray | None:
-    """Every polytope row of a stance as one (7, r) matrix on ``[f; tau; -1]`` (origin)."""
-    parts = [data["Ab"]] if data["b"].size else []
-    if data["e"].size:
-        equality = np.vstack([data["E"], data["e"][None, :]])
+def _row_table(data) -> np.ndarray | None:
+    """Every polytope row of a ``FusedStance`` as one (7, r) matrix on ``[f; tau; -1]``."""
+    parts = [data.Ab] if data.b.size else []
+    if data.e.size:
+        equality = np.vstack([data.E, data.e[None, :]])
         parts += [equality, -equality]
     return np.hstack(parts) if parts else None
 
 
-def _pointwise_wrench(certificate, P: np.ndarray) -> np.ndarray:
+def _pointwise_wrench(model, groups, P: np.ndarray) -> np.ndarray:
     """Wrench terms of waypoints whose stance has no polytope: 1 if a point fails, else -inf."""
-    model = certificate.model
     out = np.full(model.n, -np.inf)
-    for group in certificate._groups:
-        if group["table"] is not None:
+    for group in groups:
+        if group.fused is not None:
             continue
-        rows = group["rows"]
-        stance = model.scenario.stances[group["stance"]]
-        relative = model._all_relative[rows] @ P
-        ok = model._check(model._all_points[rows] @ P, relative, stance, "qp")
-        failed = np.bincount(model._all_owner[rows], weights=1.0 - ok, minlength=model.n)
-        waypoints = group["waypoints"]
+        stance = model.scenario.stances[group.stance]
+        q, relative, owner = model.group_points(group, P)
+        ok = model.check(q, relative, stance, "qp")
+        failed = np.bincount(owner, weights=1.0 - ok, minlength=model.n)
+        waypoints = group.waypoints
         out[waypoints] = np.where(failed[waypoints] > 0, 1.0, -np.inf)
     return out
 
@@ -99,19 +97,20 @@ def margins_and_gradient(certificate, V) -> tuple[np.ndarray, np.ndarray]:
     e_z = np.array([0.0, 0.0, 1.0])
     margins = np.full(n, -np.inf)
     jacobian = np.zeros((n, n, 3))
-    wrench_only = _pointwise_wrench(certificate, P)  # stances without a polytope
-    for group in certificate._groups:
-        positions = group["positions_T"].T  # (c, 3)
-        data = model._fused_by_stance.get(group["stance"])
-        table = None if data is None else _row_table(data)
-        for i in group["waypoints"]:
-            OT = model._vertices_T[i]  # (n + 2, M_i)
+    groups = model.stance_groups  # the model's StanceGroup layout
+    wrench_only = _pointwise_wrench(model, groups, P)  # stances without a polytope
+    for group in groups:
+        reach = group.reach
+        positions = reach.positions_T.T  # (c, 3)
+        table = None if group.fused is None else _row_table(group.fused)
+        for i in group.waypoints:
+            OT = model.coefficient_vertices_T(i)  # (n + 2, M_i)
             Q = (P.T @ OT).T  # (M_i, 3)
             # reach: the worst point and contact, either limit
             d = Q[:, None, :] - positions[None, :, :]  # (M, c, 3)
             dist = np.sqrt(np.maximum(np.einsum("mcd,mcd->mc", d, d), 0.0))
-            low = group["low"][None, :] - dist
-            high = dist - group["high"][None, :]
+            low = reach.low[None, :] - dist
+            high = dist - reach.high[None, :]
             use_low = low >= high
             worst = np.where(use_low, low, high)
             m_star, c_star = np.unravel_index(int(np.argmax(worst)), worst.shape)
@@ -124,7 +123,7 @@ def margins_and_gradient(certificate, V) -> tuple[np.ndarray, np.ndarray]:
                 v = P[i]
                 # row value at q: h + q @ G, with w(q) = [f; q x f; -1] affine in q
                 basis = np.vstack([np.zeros(3), np.eye(3)])
-                w = model._origin_wrenches(basis, basis - v)  # (4, 7)
+                w = model.origin_wrenches(basis, basis - v)  # (4, 7)
                 values = w @ table  # (4, r)
                 h, G = values[0], values[1:] - values[:1]
                 C = P @ G  # (n + 2, r)

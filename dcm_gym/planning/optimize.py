@@ -278,8 +278,8 @@ def nelder_mead_steps(
 
 
 def _setup(scenario, V0, cost_model, max_iterations):
-    from dcm_gym.planning.cost import CostModel
-    from dcm_gym.planning.cost import cost_model as default_model
+    from dcm_gym.planning.costmodel import CostModel
+    from dcm_gym.planning.costmodel import cost_model as default_model
     from dcm_gym.planning.initial import initial_waypoints
 
     if isinstance(max_iterations, bool) or not isinstance(max_iterations, int | np.integer):

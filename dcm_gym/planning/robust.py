@@ -76,7 +76,7 @@ def robust_placement(
         ShapeError, NonFiniteError: bad V0.
     """
     from dcm_gym.planning.certificate import certificate_for
-    from dcm_gym.planning.cost import cost_model as default_model
+    from dcm_gym.planning.costmodel import cost_model as default_model
     from dcm_gym.planning.initial import initial_waypoints
 
     if not np.isfinite(region) or region <= 0.0:

@@ -86,7 +86,7 @@ _CODE_MODULES = (
     "dcm_gym.planning.rest",
     "dcm_gym.planning.rest_problem",
     "dcm_gym.planning.rest_qp",
-    "dcm_gym.planning.cost",
+    "dcm_gym.planning.costmodel",
     "dcm_gym.planning.initial",
 )
 _CODE_DIGEST: list[str] = []
