@@ -23,9 +23,9 @@ import time
 import numpy as np
 
 from dcm_gym.contacts import WrenchFeasibility
-from dcm_gym.planning.durations import evaluate_durations, plan_durations, plan_report
 from dcm_gym.planning.rest import rest_vrps
 from dcm_gym.scenarios import load
+from dcm_gym.timing import evaluate_durations, plan_durations, plan_report
 
 GRIDS = {
     "toro_hemisphere": (0.1, 0.2, 0.4, 0.8),

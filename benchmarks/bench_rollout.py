@@ -17,8 +17,8 @@ import time
 import numpy as np
 
 from dcm_gym import planning, scenarios
-from dcm_gym.planning.durations import plan_durations
 from dcm_gym.sim import Humanoid, HumanoidSpec, Simulation, build_world, rollout_plan
+from dcm_gym.timing import plan_durations
 
 SCENARIOS = ("flat_walk", "toro_hemisphere")
 

@@ -25,9 +25,10 @@ from dcm_gym.errors import (
     ScenarioError,
     ShapeError,
 )
-from dcm_gym.planning import durations as planner
-from dcm_gym.planning.durations import evaluate_durations, plan_durations, plan_report
 from dcm_gym.scenarios import load, scenario_from_dict
+from dcm_gym.timing import TimingSettings, evaluate_durations, plan_durations, plan_report
+from dcm_gym.timing.evaluate import choose_switch
+from dcm_gym.timing.phases import PhaseSpec
 
 CHECK_STEP = 0.001  # s
 
@@ -327,6 +328,41 @@ def test_bad_input_is_rejected(toro):
         plan_durations(V, scenario, duration_safety=0.5)
 
 
+def test_one_settings_object_equals_the_keyword_options(toro):
+    scenario, V = toro
+    settings = TimingSettings(shortest_duration=scenario.t_min, restart_durations=[1.0])
+    assert settings.restart_durations == (1.0,)
+    by_object = plan_durations(V, scenario, settings=settings)
+    by_keywords = plan_durations(
+        V, scenario, shortest_duration=scenario.t_min, restart_durations=(1.0,)
+    )
+    np.testing.assert_array_equal(by_object.durations, by_keywords.durations)
+    assert by_object.evaluations == by_keywords.evaluations
+    # keywords override the object's fields; unknown ones are unknown keyword arguments
+    plain = plan_durations(V, scenario, settings=settings, shortest_duration=0.3)
+    np.testing.assert_array_equal(plain.durations, plan_durations(V, scenario).durations)
+    with pytest.raises(TypeError, match="unexpected keyword argument 'bogus'"):
+        plan_durations(V, scenario, bogus=1)
+    with pytest.raises(TypeError, match="'shorten'"):
+        evaluate_durations(V, scenario, np.full(6, 0.5), shorten=False)
+    with pytest.raises(InvalidArgumentError, match="settings"):
+        plan_durations(V, scenario, settings={"dt": 0.01})
+    with pytest.raises(OutOfRangeError, match="switch_margin"):
+        TimingSettings(switch_margin=-0.01)
+    with pytest.raises(InvalidArgumentError, match="restart_durations"):
+        TimingSettings(restart_durations=0.5)
+
+
+def test_old_module_paths_name_the_same_planner():
+    import dcm_gym.timing as timing
+    from dcm_gym import planning
+    from dcm_gym.planning import durations, durations_plan
+
+    assert durations.plan_durations is planning.plan_durations is timing.plan_durations
+    assert durations_plan.DurationPlan is planning.DurationPlan is timing.DurationPlan
+    assert durations.evaluate_durations is timing.evaluate_durations
+
+
 def test_schedule_queries_reject_times_outside_the_motion(toro):
     scenario, V = toro
     plan = plan_durations(V, scenario, shorten=False)
@@ -385,13 +421,13 @@ def test_switch_choice_matches_brute_force(masks, margin, kind):
     fa, fi, fb = (np.array(m, dtype=bool) for m in masks)
     broken = (0,) if kind in ("break", "both") else ()
     made = (1,) if kind in ("make", "both") else ()
-    spec = planner._PhaseSpec(0, 0, 1, None, None, None, broken, made, False, False, kind == "both")
+    spec = PhaseSpec(0, 0, 1, None, None, None, broken, made, False, False, kind == "both")
     step, min_swing = 0.01, 0.03
     if kind == "make":  # the swing support equals the start stance
         fi = fa
     if kind == "break":  # ... or the end stance
         fi = fb
-    got, lift, touch = planner._choose_switch(
+    got, lift, touch = choose_switch(
         spec, {"before": fa, "swing": fi, "after": fb}, step, margin, min_swing
     )
     if kind == "make":

@@ -13,7 +13,6 @@ pytest.importorskip("pybullet")
 
 from dcm_gym import planning, scenarios  # noqa: E402
 from dcm_gym.errors import OutOfRangeError  # noqa: E402
-from dcm_gym.planning.durations import plan_durations  # noqa: E402
 from dcm_gym.sim import (  # noqa: E402
     Humanoid,
     Simulation,
@@ -24,6 +23,7 @@ from dcm_gym.sim import (  # noqa: E402
 )
 from dcm_gym.sim.clearance import TorsoClearance  # noqa: E402
 from dcm_gym.sim.executability import TORSO_MARGIN, TORSO_MARGINS  # noqa: E402
+from dcm_gym.timing import plan_durations  # noqa: E402
 
 
 @pytest.fixture(scope="module")

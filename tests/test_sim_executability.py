@@ -13,7 +13,6 @@ pytest.importorskip("pybullet")
 from dcm_gym import planning, scenarios  # noqa: E402
 from dcm_gym.contacts import Contact, Stance  # noqa: E402
 from dcm_gym.dcm import Trajectory  # noqa: E402
-from dcm_gym.planning.durations import plan_durations  # noqa: E402
 from dcm_gym.scenarios.scenario import Scenario  # noqa: E402
 from dcm_gym.sim import (  # noqa: E402
     Disturbance,
@@ -26,6 +25,7 @@ from dcm_gym.sim import (  # noqa: E402
     simulate,
     surface_frictions,
 )
+from dcm_gym.timing import plan_durations  # noqa: E402
 
 
 @pytest.fixture(scope="module")

@@ -15,8 +15,8 @@ from dcm_gym import planning, scenarios  # noqa: E402
 from dcm_gym.contacts import Contact, Stance  # noqa: E402
 from dcm_gym.dcm import Trajectory  # noqa: E402
 from dcm_gym.errors import InvalidArgumentError, NonFiniteError  # noqa: E402
-from dcm_gym.planning.durations import plan_durations  # noqa: E402
 from dcm_gym.sim import rollout_plan, simulate  # noqa: E402
+from dcm_gym.timing import plan_durations  # noqa: E402
 
 
 @pytest.fixture(scope="module")

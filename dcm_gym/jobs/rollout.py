@@ -107,13 +107,9 @@ def run_rollout(
         feasible durations. InvalidArgumentError: bad V or options.
     """
     from dcm_gym import scenarios
-    from dcm_gym.planning.durations_plan import (
-        PAPER_MOTION_SECONDS,
-        PAPER_PLANNER_SECONDS,
-        plan_report,
-    )
     from dcm_gym.sim.executability import plan_for_rollout
     from dcm_gym.sim.rollout import rollout_plan
+    from dcm_gym.timing import PAPER_MOTION_SECONDS, PAPER_PLANNER_SECONDS, plan_report
 
     run_dir = make_run_dir("rollout", out_dir)
     scenario = scenarios.load(scenario_name)

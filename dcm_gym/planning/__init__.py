@@ -97,9 +97,9 @@ __all__ = [
 
 
 def __getattr__(name: str):
-    # the duration planner lives in its own module (another owner); import it on first use
+    # the duration planner lives in its own package, dcm_gym.timing; import it on first use
     if name in ("plan_durations", "DurationPlan"):
-        from dcm_gym.planning import durations
+        from dcm_gym import timing
 
-        return getattr(durations, name)
+        return getattr(timing, name)
     raise AttributeError(f"module 'dcm_gym.planning' has no attribute {name!r}")

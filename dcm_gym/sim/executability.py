@@ -100,7 +100,7 @@ def plan_for_rollout(V, scenario, *, body_clearance=TORSO_MARGINS, **kwargs):
             check.
         OutOfRangeError: a negative margin.
     """
-    from dcm_gym.planning.durations import plan_durations
+    from dcm_gym.timing import plan_durations
 
     if body_clearance is None or "feasibility" in kwargs:
         plan = plan_durations(V, scenario, **kwargs)
