@@ -163,9 +163,9 @@ def run_comparison(
     """
     from tqdm.auto import tqdm
 
-    from dcm_gym.jobs._runs import make_run_dir
     from dcm_gym.parallel import check_parallel_arguments, map_ordered
     from dcm_gym.planning.placement import ALIASES
+    from dcm_gym.runs import make_run_dir
 
     if isinstance(methods, str):
         methods = (methods,)

@@ -116,7 +116,7 @@ def train(
     from stable_baselines3.common.utils import set_random_seed
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecNormalize
 
-    from dcm_gym.jobs._runs import make_run_dir
+    from dcm_gym.runs import make_run_dir
 
     algo = str(algo).lower()
     if algo not in ALGOS:
