@@ -1,4 +1,4 @@
-"""Registration of the Gymnasium environments (imported by ``import dcm_gym``).
+"""Registration of the Gymnasium environments (``import dcm_gym`` registers them).
 
 - ``dcm_gym/VrpPlacement-v0``: the default setting, 20-step episodes of small steps
   (``max_step`` 0.03 m) on the generator's training split (1,000 scenes).
@@ -6,22 +6,17 @@
   (``dcm_gym/policies/vrp_placement``) was trained with, one-step episodes in which the action
   places every waypoint anywhere in its box (``max_step`` 0.3 m = ``region_half_extents``) on
   the first 150 scenes of the training split. Its agents use gamma 0 (``configs/ppo.yml``).
+
+The ids, their settings and :func:`register_envs` live in :mod:`dcm_gym._registration`, which
+``import dcm_gym`` uses without importing Gymnasium (the ids are registered when Gymnasium is
+imported); this module holds the entry point :func:`make_vrp_placement`.
 """
 
 from __future__ import annotations
 
-import gymnasium as gym
+from dcm_gym._registration import ENV_IDS, ONE_STEP_KWARGS, register_envs
 
 __all__ = ["ENV_IDS", "ONE_STEP_KWARGS", "make_vrp_placement", "register_envs"]
-
-#: Every environment id registered by ``import dcm_gym``.
-ENV_IDS = ("dcm_gym/VrpPlacement-v0", "dcm_gym/VrpPlacementOneStep-v0")
-
-#: Keyword arguments of ``dcm_gym/VrpPlacementOneStep-v0`` (the shipped policy's
-#: ``env_kwargs`` in ``dcm_gym/policies/vrp_placement/config.yml``, less its episode length).
-ONE_STEP_KWARGS = {"scenario": "training", "n_scenarios": 150, "max_step": 0.3}
-
-_ENTRY_POINT = "dcm_gym.envs.registration:make_vrp_placement"
 
 
 def make_vrp_placement(**kwargs):
@@ -40,16 +35,3 @@ def make_vrp_placement(**kwargs):
 
         return RenderCollection(VrpPlacementEnv(**{**kwargs, "render_mode": "rgb_array"}))
     return VrpPlacementEnv(**kwargs)
-
-
-def register_envs() -> None:
-    """Register every dcm_gym environment id once (idempotent)."""
-    if "dcm_gym/VrpPlacement-v0" not in gym.registry:
-        gym.register(id="dcm_gym/VrpPlacement-v0", entry_point=_ENTRY_POINT, max_episode_steps=20)
-    if "dcm_gym/VrpPlacementOneStep-v0" not in gym.registry:
-        gym.register(
-            id="dcm_gym/VrpPlacementOneStep-v0",
-            entry_point=_ENTRY_POINT,
-            max_episode_steps=1,
-            kwargs=dict(ONE_STEP_KWARGS),
-        )

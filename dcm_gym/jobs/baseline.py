@@ -126,11 +126,6 @@ def run_baseline(
 
 
 def _write_figures(scenario, V0, result, model, run_dir: Path) -> list[Path]:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
     from dcm_gym.scenarios.plot import plot_cost_history, plot_scenario
 
     files = []
@@ -141,7 +136,6 @@ def _write_figures(scenario, V0, result, model, run_dir: Path) -> list[Path]:
     )
     path = run_dir / "fig9_initial.png"
     fig.savefig(path, dpi=120, bbox_inches="tight")
-    plt.close(fig)
     files.append(path)
     fig, _ = plot_scenario(
         scenario,
@@ -154,7 +148,6 @@ def _write_figures(scenario, V0, result, model, run_dir: Path) -> list[Path]:
     )
     path = run_dir / "fig10_optimal.png"
     fig.savefig(path, dpi=120, bbox_inches="tight")
-    plt.close(fig)
     files.append(path)
     paper = (
         (PAPER["initial_cost"], PAPER["final_cost"]) if scenario.name == "toro_hemisphere" else None
@@ -162,7 +155,6 @@ def _write_figures(scenario, V0, result, model, run_dir: Path) -> list[Path]:
     fig, _ = plot_cost_history({result.method: result.history}, paper=paper)
     path = run_dir / "cost_history.png"
     fig.savefig(path, dpi=120, bbox_inches="tight")
-    plt.close(fig)
     files.append(path)
     return files
 

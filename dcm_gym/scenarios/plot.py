@@ -1,8 +1,12 @@
 """3-D figures of scenarios: contacts with normals, obstacles, VRP waypoints (paper Figs. 9-10).
 
 The drawing functions take a matplotlib 3-D axes so that the environment's ``render`` can reuse
-them on its own figure; :func:`plot_scenario` makes a complete figure. Callers choose the
-backend (jobs use Agg); this module imports matplotlib only inside its functions.
+them on its own figure; :func:`plot_scenario` makes a complete figure. New figures are
+:class:`matplotlib.figure.Figure` objects with an Agg canvas, not pyplot figures: nothing here
+touches pyplot or its global backend, a figure is freed with its last reference (no
+``plt.close``), ``fig.savefig`` writes it and Jupyter displays it; to show one in a window, draw
+into axes of a pyplot figure (``ax=``). This module imports matplotlib only inside its
+functions.
 """
 
 from __future__ import annotations
@@ -133,7 +137,7 @@ def plot_scenario(
         waypoints: label -> V (n, 3), for example ``{"V_ini": V0, "V_opt": V}``.
         hull_points: optional points to scatter (the waypoint hulls' Algorithm-1 points).
         title: figure title; default the scenario name.
-        ax: existing 3-D axes to draw into; default a new figure.
+        ax: existing 3-D axes to draw into; default a new (non-pyplot) Figure.
         elev: camera elevation, deg.
         azim: camera azimuth, deg; default -60, or 60 when wall contacts face +y (so that the
             camera looks from the free side, not through the wall).
@@ -141,10 +145,8 @@ def plot_scenario(
     Returns:
         ``(figure, axes)``.
     """
-    import matplotlib.pyplot as plt
-
     if ax is None:
-        fig = plt.figure(figsize=(7, 6))
+        fig = _new_figure(figsize=(7, 6))
         ax = fig.add_subplot(projection="3d")
     else:
         fig = ax.figure
@@ -180,16 +182,15 @@ def plot_cost_history(histories: dict, *, ax=None, paper: tuple[float, float] | 
 
     Args:
         histories: label -> history array (iterations + 1,).
-        ax: existing axes; default a new figure.
+        ax: existing axes; default a new (non-pyplot) Figure.
         paper: optional ``(initial, final)`` of the paper to draw as dashed lines.
 
     Returns:
         ``(figure, axes)``.
     """
-    import matplotlib.pyplot as plt
-
     if ax is None:
-        fig, ax = plt.subplots(figsize=(6, 3.5))
+        fig = _new_figure(figsize=(6, 3.5))
+        ax = fig.add_subplot(1, 1, 1)
     else:
         fig = ax.figure
     for label, history in histories.items():
@@ -202,3 +203,13 @@ def plot_cost_history(histories: dict, *, ax=None, paper: tuple[float, float] | 
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
     return fig, ax
+
+
+def _new_figure(figsize: tuple[float, float]):
+    """A :class:`matplotlib.figure.Figure` on an Agg canvas (pyplot left alone)."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=figsize)
+    FigureCanvasAgg(fig)
+    return fig

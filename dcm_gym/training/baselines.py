@@ -344,13 +344,17 @@ def _duration(seconds: float) -> str:
 
 
 def _curve_figure(path: Path, methods, results) -> str:
-    """Training return (running mean) and validation return against env steps."""
-    import matplotlib
+    """Training return (running mean) and validation return against env steps.
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    Drawn on a :class:`matplotlib.figure.Figure` with an Agg canvas: pyplot and its global
+    backend are left alone.
+    """
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
 
-    fig, ax = plt.subplots(figsize=(7, 4))
+    fig = Figure(figsize=(7, 4))
+    FigureCanvasAgg(fig)
+    ax = fig.add_subplot(1, 1, 1)
     for method in methods:
         curve = results[method]["curve"]
         label = results[method]["label"]
@@ -378,5 +382,4 @@ def _curve_figure(path: Path, methods, results) -> str:
         ax.legend(fontsize=8)
     fig.tight_layout()
     fig.savefig(path, dpi=120)
-    plt.close(fig)
     return str(path)
