@@ -12,7 +12,6 @@ from dcm_gym.contacts.cones import (
     contact_wrench_faces,
     contact_wrench_generators,
     friction_pyramid_faces,
-    friction_pyramid_generators,
     rectangle_wrench_cone_faces,
 )
 from dcm_gym.contacts.contact import CONTACT_KINDS, Contact, Stance, rotation_from_normal
@@ -35,7 +34,6 @@ __all__ = [
     "contact_wrench_faces",
     "contact_wrench_generators",
     "friction_pyramid_faces",
-    "friction_pyramid_generators",
     "grasp_matrix",
     "rectangle_wrench_cone_faces",
     "rotation_from_normal",

@@ -19,25 +19,11 @@ from dcm_gym.contacts.contact import Contact
 from dcm_gym.errors import OutOfRangeError
 
 __all__ = [
-    "friction_pyramid_generators",
     "friction_pyramid_faces",
     "contact_wrench_generators",
     "rectangle_wrench_cone_faces",
     "contact_wrench_faces",
 ]
-
-
-def friction_pyramid_generators(friction: float) -> np.ndarray:
-    """Edges of the friction pyramid ``|f_x|, |f_y| <= mu f_z``, unit normal force.
-
-    Args:
-        friction: friction coefficient mu > 0.
-
-    Returns:
-        (4, 3) array; rows ``(±mu, ±mu, 1)`` in the contact frame.
-    """
-    mu = positive_scalar("friction", friction)
-    return np.array([[mu, mu, 1.0], [-mu, mu, 1.0], [-mu, -mu, 1.0], [mu, -mu, 1.0]])
 
 
 def friction_pyramid_faces(friction: float) -> np.ndarray:
@@ -74,7 +60,7 @@ def _remember(cache: OrderedDict, key: bytes, value):
 
 def _local_generators(friction: float, corners: np.ndarray) -> np.ndarray:
     mu = positive_scalar("friction", friction)
-    # pyramid edges (±mu, ±mu, 1), the same order as friction_pyramid_generators
+    # pyramid edges (mu, mu, 1), (-mu, mu, 1), (-mu, -mu, 1), (mu, -mu, 1), unit normal force
     ex = np.array([mu, -mu, -mu, mu])
     ey = np.array([mu, mu, -mu, -mu])
     count = corners.shape[0]

@@ -42,7 +42,6 @@ __all__ = [
     "PolytopeTooLargeError",
     "WrenchPolytope",
     "cone_halfspaces",
-    "extreme_points",
 ]
 
 #: Default bound on the number of contacts with finite normal force (see WrenchPolytope).
@@ -93,33 +92,80 @@ def _hull(points: np.ndarray) -> ConvexHull:
 _QHULL_OPTIONS = b"Qx Q5"
 
 
+def _private_qhull():
+    """The private ``scipy.spatial._qhull._Qhull`` class, or None where it is missing."""
+    try:
+        from scipy.spatial import _qhull
+    except ImportError:
+        return None
+    return getattr(_qhull, "_Qhull", None)
+
+
+#: Whether the slower ``ConvexHull`` path of :func:`_facet_equations` has been warned about.
+_FALLBACK_WARNED = False
+
+
+def _warn_fallback(reason: str) -> None:
+    """Warn, once per process, that the private-Qhull fast path is lost (results unchanged)."""
+    global _FALLBACK_WARNED
+    if _FALLBACK_WARNED:
+        return
+    _FALLBACK_WARNED = True
+    import warnings
+
+    warnings.warn(
+        f"dcm_gym.contacts: {reason}; wrench polytopes fall back to scipy's ConvexHull (the "
+        "same facets, with about 40 % more hull time). Please report this scipy version.",
+        RuntimeWarning,
+        stacklevel=3,
+    )
+
+
+def _fast_facet_equations(points: np.ndarray) -> np.ndarray | None:
+    """The fast path of :func:`_facet_equations`; None where it is unavailable (warned once).
+
+    Raises:
+        QhullError: Qhull failed on the input (degenerate points; the caller retries joggled).
+    """
+    qhull_class = _private_qhull()
+    if qhull_class is None:
+        _warn_fallback("scipy.spatial._qhull._Qhull is not available")
+        return None
+    try:
+        qhull = qhull_class(b"i", points, _QHULL_OPTIONS, required_options=b"")
+    except (AttributeError, TypeError) as exc:  # a scipy with another signature
+        _warn_fallback(f"scipy.spatial._qhull._Qhull has another signature ({exc})")
+        return None
+    try:
+        _, equations = qhull.get_hull_facets()
+    except (AttributeError, TypeError, ValueError) as exc:
+        _warn_fallback(f"scipy.spatial._qhull._Qhull.get_hull_facets failed ({exc!r})")
+        return None
+    finally:
+        qhull.close()
+    return np.asarray(equations, dtype=float)
+
+
 def _facet_equations(points: np.ndarray) -> np.ndarray:
     """One equation ``[a, off]`` (unit ``a``, ``a . y + off <= 0`` inside) per hull facet.
 
     Qhull's merged (non-simplicial) facets, read directly: scipy's ``ConvexHull`` always
     triangulates them (``Qt``) and then computes volumes and neighbours, and the triangles of a
     merged facet carry that facet's hyperplane, so its de-duplicated equations are exactly
-    these rows (tests/test_polytope_fast.py compares them); the triangulation, the extra output
-    and the de-duplication took 30 % of the preparation's hull time. scipy's private
-    ``_Qhull`` is used where available, with ``ConvexHull`` as the fallback (and for the
-    joggled retry on degenerate input).
+    these rows (tests/test_scene_prep_exact.py compares them); the triangulation, the extra
+    output and the de-duplication took 30 % of the preparation's hull time. scipy's private
+    ``_Qhull`` is used where available (tests/test_contacts_qhull_fastpath.py checks that it is
+    on the installed scipy), with ``ConvexHull`` as the fallback, which warns once per process
+    (and, silently, for the joggled retry on degenerate input).
     """
-    try:
-        from scipy.spatial import _qhull
-    except ImportError:  # pragma: no cover - scipy without the private module
-        return _unique_rows(_hull(points).equations)
     pts = np.ascontiguousarray(points, dtype=float)
     try:
-        qhull = _qhull._Qhull(b"i", pts, _QHULL_OPTIONS, required_options=b"")
+        equations = _fast_facet_equations(pts)
     except QhullError:
         return _unique_rows(_hull(pts).equations)
-    except (AttributeError, TypeError):  # pragma: no cover - a scipy with another signature
+    if equations is None:
         return _unique_rows(_hull(pts).equations)
-    try:
-        _, equations = qhull.get_hull_facets()
-    finally:
-        qhull.close()
-    return np.asarray(equations, dtype=float)
+    return equations
 
 
 #: Weights of the sort key of :func:`_unique_rows` (any fixed, irrational-looking values).
@@ -362,24 +408,6 @@ def cone_halfspaces(generators) -> tuple[np.ndarray, np.ndarray]:
     normals /= np.linalg.norm(normals, axis=1, keepdims=True)
     normals = _unique_rows(normals)
     return normals @ basis.T, complement
-
-
-def extreme_points(points) -> np.ndarray:
-    """Extreme points of a finite point set (rows), in its affine span; (k, D) -> (j, D)."""
-    pts = as_float_array("points", points, (None, None))
-    if pts.shape[0] <= 1:
-        return pts.copy()
-    center = pts.mean(axis=0)
-    basis, _ = _span(pts - center)
-    rank = basis.shape[1]
-    if rank == 0:
-        return pts[:1].copy()
-    proj = (pts - center) @ basis
-    if rank == 1:
-        return pts[[int(np.argmin(proj[:, 0])), int(np.argmax(proj[:, 0]))]]
-    if proj.shape[0] <= rank + 1:
-        return pts.copy()
-    return pts[np.sort(_hull(proj).vertices)]
 
 
 def _slice(rows: np.ndarray, budget: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -81,12 +81,8 @@ class Trajectory:
         """Total duration Σ T_i, in s."""
         return float(self.phase_start_times[-1])
 
-    def phase_index(self, times) -> np.ndarray:
-        """Index of the phase containing each time (the last phase owns the end time)."""
-        times = self._check_times(times)
-        return self._phase_index(times)
-
     def _phase_index(self, times: np.ndarray) -> np.ndarray:
+        """Index of the phase containing each time (the last phase owns the end time)."""
         inner = self.phase_start_times[1:-1]
         return np.searchsorted(inner, times, side="right")
 

@@ -294,10 +294,6 @@ class Scenario:
         """Time constant ``b = sqrt(delta_z / g)`` of the robot, s."""
         return float(self.robot.b)
 
-    def waypoint_stance(self, i: int):
-        """Stance of VRP waypoint ``i`` (0-based)."""
-        return self.stances[int(self.waypoint_stances[i])]
-
     def __repr__(self) -> str:
         return (
             f"Scenario(name={self.name!r}, n_stances={self.n_stances}, "
