@@ -18,6 +18,13 @@ Kiwiel, "Methods of Descent for Nondifferentiable Optimization", 1985).
 
 ``h < 0`` proves g(V) = 0 (eq. (38)); the method stops as soon as ``max_i m_i <= -target``
 unless ``stop_at_zero`` is off.
+
+Off the feasible set the margins say little about g: the worst point of a hull can be far out
+while most of its points pass. When the margin phase ends without proving g = 0, a second
+phase minimizes the smoothed count of :mod:`dcm_gym.planning.smoothed_cost` (every kept hull
+point's violation through a sigmoid, with its exact gradient) by L-BFGS-B in the same box, at
+decreasing temperatures, starting from the lowest-g V so far. The result is the lowest-g V
+that either phase reached (g evaluated exactly by the cost model).
 """
 
 from __future__ import annotations
@@ -43,8 +50,8 @@ class MarginDescent:
         margins: (n,) certificate margins at V (``<= 0``: every hull point feasible).
         objective: h(V).
         cost: g(V) of (38).
-        evaluations: margin-and-gradient evaluations.
-        iterations: linear programs solved.
+        evaluations: margin-and-gradient evaluations, plus the smoothed count's.
+        iterations: linear programs solved (margin phase).
         seconds: wall time, s.
         history: h after each accepted step, starting with h(V0).
     """
@@ -64,13 +71,16 @@ def margin_descent(
     V0=None,
     *,
     region: float = 0.3,
-    max_iterations: int = 60,
+    max_iterations: int = 20,
     weight: float = 0.1,
     cap: float = 0.05,
     radius: float = 0.05,
     target: float = 0.0,
     stop_at_zero: bool = True,
     start=None,
+    smooth_iterations: int = 10,
+    temperatures: tuple[float, ...] = (0.05, 0.01, 0.003),
+    smooth_points: int = 200,
     cost_model=None,
 ) -> MarginDescent:
     """Minimize the margin objective h(V) inside ``V0 +- region`` with exact (sub)gradients.
@@ -86,6 +96,10 @@ def margin_descent(
         target: stop once every margin is ``<= -target`` (with ``stop_at_zero``), >= 0.
         stop_at_zero: stop at the first V whose margins prove g = 0 (and reach ``target``).
         start: the first iterate, (n, 3), clipped into the box; default V0.
+        smooth_iterations: L-BFGS-B iterations per temperature of the second phase (0: no
+            second phase), >= 0.
+        temperatures: the smoothed count's temperatures, in order, each > 0.
+        smooth_points: hull points per waypoint in the smoothed count, >= 1.
         cost_model: a default-point, batch-backend CostModel; default the cached one.
 
     Returns:
@@ -110,6 +124,13 @@ def margin_descent(
     for name, value in (("weight", weight), ("cap", cap), ("target", target)):
         if not np.isfinite(value) or value < 0.0:
             raise InvalidArgumentError(f"{name}: must be finite and >= 0, got {value}")
+    if isinstance(smooth_iterations, bool) or int(smooth_iterations) < 0:
+        raise InvalidArgumentError(f"smooth_iterations: must be >= 0, got {smooth_iterations}")
+    temperatures = tuple(float(t) for t in temperatures)
+    if not all(np.isfinite(t) and t > 0.0 for t in temperatures):
+        raise InvalidArgumentError(f"temperatures: each must be > 0, got {temperatures}")
+    if isinstance(smooth_points, bool) or int(smooth_points) < 1:
+        raise InvalidArgumentError(f"smooth_points: must be >= 1, got {smooth_points}")
     model = default_model(scenario) if cost_model is None else cost_model
     certificate = certificate_for(model)
     V0 = initial_waypoints(scenario) if V0 is None else as_float_array("V0", V0, (model.n, 3))
@@ -160,6 +181,13 @@ def margin_descent(
             if len(cuts) > 8:
                 cuts = cuts[:1] + cuts[-7:]
             rho *= 0.5
+    if best_g[0] > 0.0 and int(smooth_iterations) > 0 and temperatures:
+        smoothed = _smoothed_descent(
+            model, best_g[2], low, high, int(smooth_iterations), temperatures, int(smooth_points)
+        )
+        evaluations += smoothed[2]
+        if smoothed[0] < best_g[0]:
+            best_g = [smoothed[0], np.inf, smoothed[1]]
     if best_g[2] is not V:  # an earlier V had the lower g (h and g disagree off g = 0)
         V = best_g[2]
         margins = certificate.waypoint_margins(V)
@@ -175,6 +203,43 @@ def margin_descent(
         seconds=seconds,
         history=history,
     )
+
+
+def _smoothed_descent(model, V, low, high, iterations, temperatures, points):
+    """L-BFGS-B on the smoothed count at each temperature, from the previous end point.
+
+    Returns ``(g, V, evaluations)`` of the lowest g(V) among V and the end points, each g
+    exact (by the cost model).
+    """
+    from scipy.optimize import minimize
+
+    from dcm_gym.planning.smoothed_cost import SmoothedCost
+
+    smoothed = SmoothedCost(model, max_points=points)
+    shape = V.shape
+    bounds = list(zip(low.ravel(), high.ravel(), strict=True))
+    best = (float(model.cost(V)), V)
+    evaluations = 0
+    for temperature in temperatures:
+
+        def objective(x: np.ndarray, temperature=temperature):
+            value, gradient, _ = smoothed(x.reshape(shape), temperature=temperature)
+            return value, gradient.ravel()
+
+        found = minimize(
+            objective,
+            V.ravel(),
+            jac=True,
+            method="L-BFGS-B",
+            bounds=bounds,
+            options={"maxiter": iterations},
+        )
+        evaluations += int(found.nfev)
+        V = np.clip(found.x.reshape(shape), low, high)
+        g = float(model.cost(V))
+        if g < best[0]:
+            best = (g, V)
+    return best[0], best[1], evaluations
 
 
 def _model_step(cuts, V, low, high, rho, weight, cap, n):

@@ -279,10 +279,11 @@ def _margin_descent(
     scene,
     *,
     region: float = 0.3,
-    max_iterations: int = 60,
+    max_iterations: int = 20,
     weight: float = 0.1,
     cap: float = 0.05,
     radius: float = 0.05,
+    smooth_iterations: int = 10,
     V0=None,
 ) -> Placement:
     from dcm_gym.planning.descent import margin_descent
@@ -296,6 +297,7 @@ def _margin_descent(
         weight=weight,
         cap=cap,
         radius=radius,
+        smooth_iterations=smooth_iterations,
         cost_model=scene.cost_model,
     )
     return result(

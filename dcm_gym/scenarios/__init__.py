@@ -10,6 +10,7 @@
   stepping stones).
 - :func:`suite` (in :mod:`dcm_gym.scenarios.suites`): the shipped benchmark suites ``easy``,
   ``standard`` and ``hard``.
+- :func:`best_known`: the best-known g of every suite scene (``benchmarks/best_known.py``).
 - :func:`variants` (in :mod:`dcm_gym.scenarios.variants`): seeded random variants of a
   scenario, its contacts moved and tilted a little.
 - :class:`Scenario` and the YAML schema (:mod:`dcm_gym.scenarios.scenario`).
@@ -21,6 +22,7 @@ from importlib import resources
 from pathlib import Path
 
 from dcm_gym.errors import ScenarioError
+from dcm_gym.scenarios.best_known import best_known, best_known_waypoints
 from dcm_gym.scenarios.families import FAMILIES, family_scene, family_scenes
 from dcm_gym.scenarios.generator import (
     HELD_OUT_SEED_START,
@@ -45,6 +47,8 @@ __all__ = [
     "HELD_OUT_SEED_START",
     "SUITES",
     "Scenario",
+    "best_known",
+    "best_known_waypoints",
     "contact_frame",
     "data_dir",
     "family_scene",

@@ -1,0 +1,131 @@
+"""Best-known g(V) per suite scene: every placement method, long budgets, restarts (issue 19).
+
+Run: OPENBLAS_NUM_THREADS=1 .venv/bin/python benchmarks/best_known.py [--suites easy standard hard]
+     [--workers 2] [--restarts 3]
+Writes ``dcm_gym/scenarios/data/best_known/<suite>.json`` (read by
+``dcm_gym.scenarios.best_known``) and prints a markdown summary for benchmarks/RESULTS.md.
+
+Per scene, all from the rest VRPs V_ini (36) and inside the box V_ini +- 0.3 m where the method
+has one: Nelder-Mead 1,000 iterations; CMA-ES with 3,000 evaluations for each of
+``--restarts`` seeds; margin descent from V_ini and from ``--restarts`` seeded random points
+of the box, with 60 margin steps and 30 smoothed-count iterations per temperature; the shipped
+policy and policy + margin descent. The lowest g is kept with its waypoints; an existing entry
+is replaced only by a strictly lower g, so the file never gets worse. A g of 0 is proven (the
+certificate, or the cost model's point-by-point count); a g above 0 is an upper bound on the
+scene's optimum ("unsolved": no proof of infeasibility in the box is attempted).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import time
+from pathlib import Path
+
+import numpy as np
+
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
+DATA = Path(__file__).resolve().parents[1] / "dcm_gym" / "scenarios" / "data" / "best_known"
+
+
+def _runs(restarts: int):
+    runs = [("nelder_mead", {"max_iterations": 1000}, None)]
+    runs += [("cmaes", {"max_evaluations": 3000, "seed": seed}, None) for seed in range(restarts)]
+    long_descent = {"max_iterations": 60, "smooth_iterations": 30}
+    runs += [("margin_descent", long_descent, None)]
+    runs += [("margin_descent", long_descent, seed) for seed in range(restarts)]
+    runs += [("policy", {}, None), ("policy+descent", {}, None)]
+    return runs
+
+
+def scene_job(job: tuple) -> dict:
+    """Every run on one scene (module level: it runs in worker processes)."""
+    from dcm_gym import planning
+    from dcm_gym.scenarios.suites import suite
+
+    suite_name, index, restarts = job
+    scenario = suite(suite_name)[index]
+    scene = planning.prepare(scenario)
+    best = {"g": float(scene.start_cost), "V": scene.rest.tolist(), "method": "rest"}
+    per_method: dict[str, float] = {"rest": float(scene.start_cost)}
+    for method, options, seed in _runs(restarts):
+        label = method if seed is None else f"{method}@random{seed}"
+        if seed is not None:  # a seeded random start in the box
+            rng = np.random.default_rng(seed)
+            start = scene.rest + rng.uniform(-0.3, 0.3, scene.rest.shape)
+            from dcm_gym.planning.descent import margin_descent
+
+            found = margin_descent(
+                scenario, scene.rest, start=start, cost_model=scene.cost_model, **options
+            )
+            g, V = float(found.cost), found.V
+        else:
+            placed = planning.place(scene, method, **options)
+            g, V = float(placed.g), np.asarray(placed.V)
+        per_method[label] = min(g, per_method.get(label, np.inf))
+        if g < best["g"]:
+            best = {"g": g, "V": V.tolist(), "method": label}
+    best["certified"] = bool(
+        best["g"] == 0.0
+        and planning.certificate_for(scene.cost_model).certify(np.asarray(best["V"]))
+    )
+    best["status"] = "solved" if best["g"] == 0.0 else "unsolved"
+    best["methods"] = per_method
+    return {"name": scenario.name, **best}
+
+
+def main() -> None:
+    from dcm_gym.parallel import map_ordered
+    from dcm_gym.scenarios.suites import suite
+
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--suites", nargs="+", default=["easy", "standard", "hard"])
+    parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--restarts", type=int, default=3)
+    args = parser.parse_args()
+    if args.restarts < 0 or args.workers < 1:
+        parser.error("--restarts must be >= 0 and --workers >= 1")
+    for name in args.suites:
+        suite(name)  # an unknown suite fails here, before any worker starts
+    DATA.mkdir(parents=True, exist_ok=True)
+    print("## Best-known g per suite scene (`benchmarks/best_known.py`)\n")
+    print(
+        f"Machine: {platform.machine()}, {os.cpu_count()} cores, Python "
+        f"{platform.python_version()}; {time.strftime('%Y-%m-%d')}; {args.workers} workers, "
+        f"{args.restarts} restarts\n"
+    )
+    print("| suite | scenes | mean best-known g | solved (g = 0) | certified | wall s |")
+    print("|---|---|---|---|---|---|")
+    for name in args.suites:
+        started = time.perf_counter()
+        jobs = [(name, k, args.restarts) for k in range(len(suite(name)))]
+        rows = list(map_ordered(scene_job, jobs, workers=args.workers))
+        path = DATA / f"{name}.json"
+        old = json.loads(path.read_text())["scenes"] if path.is_file() else {}
+        scenes = {}
+        for row in rows:
+            entry = {k: v for k, v in row.items() if k != "name"}
+            previous = old.get(row["name"])
+            if previous is not None and previous["g"] <= entry["g"]:
+                previous["methods"] = {
+                    k: min(v, previous.get("methods", {}).get(k, np.inf))
+                    for k, v in entry["methods"].items()
+                }
+                entry = previous
+            scenes[row["name"]] = entry
+        tmp = path.with_suffix(".json.tmp")
+        tmp.write_text(json.dumps({"suite": name, "scenes": scenes}, indent=1) + "\n")
+        tmp.replace(path)
+        g = np.array([e["g"] for e in scenes.values()])
+        certified = sum(bool(e["certified"]) for e in scenes.values())
+        print(
+            f"| `{name}` | {len(g)} | {g.mean():.3f} | {int((g == 0).sum())}/{len(g)} | "
+            f"{certified}/{len(g)} | {time.perf_counter() - started:.0f} |"
+        )
+
+
+if __name__ == "__main__":
+    main()
