@@ -9,7 +9,8 @@ Per scene, all from the rest VRPs V_ini (36) and inside the box V_ini +- 0.3 m w
 has one: Nelder-Mead 1,000 iterations; CMA-ES with 3,000 evaluations for each of
 ``--restarts`` seeds; margin descent from V_ini and from ``--restarts`` seeded random points
 of the box, with 60 margin steps and 30 smoothed-count iterations per temperature; the shipped
-policy and policy + margin descent. The lowest g is kept with its waypoints; an existing entry
+policy and policy + margin descent, in that order, stopping at the first g = 0 (the optimum).
+The lowest g is kept with its waypoints; an existing entry
 is replaced only by a strictly lower g, so the file never gets worse. A g of 0 is proven (the
 certificate, or the cost model's point-by-point count); a g above 0 is an upper bound on the
 scene's optimum ("unsolved": no proof of infeasibility in the box is attempted).
@@ -52,6 +53,8 @@ def scene_job(job: tuple) -> dict:
     best = {"g": float(scene.start_cost), "V": scene.rest.tolist(), "method": "rest"}
     per_method: dict[str, float] = {"rest": float(scene.start_cost)}
     for method, options, seed in _runs(restarts):
+        if best["g"] == 0.0:  # g = 0 is the optimum: nothing left to find
+            break
         label = method if seed is None else f"{method}@random{seed}"
         if seed is not None:  # a seeded random start in the box
             rng = np.random.default_rng(seed)

@@ -76,6 +76,8 @@ _LABELS = {
     "policy+descent": "policy + margin descent",
 }
 _TIE = 1e-9
+#: A scene counts as solved to its best-known g when a method's g is within this of it.
+SOLVED_GAP = 1e-3
 
 #: Columns a rolled-out row gets (rows that were not rolled out have none of these keys).
 ROLLOUT_COLUMNS = (
@@ -372,6 +374,7 @@ def evaluate_case(job: _Job) -> list[dict[str, Any]]:
             results[method] = (placed.g, placed.seconds, placed.evaluations)
         finals[method] = np.array(placed.V)
     best = min(cost for cost, _, _ in results.values())
+    reference = _best_known(job.group).get(scenario.name)
     rollout = _rollout_function() if job.rollout else None
     rows = []
     for method, (cost, seconds, evaluations) in results.items():
@@ -386,11 +389,28 @@ def evaluate_case(job: _Job) -> list[dict[str, Any]]:
             "evaluations": int(evaluations),
             "best": bool(cost <= best + _TIE),
         }
+        if reference is not None:
+            row["best_known_g"] = float(reference)
+            row["gap"] = float(cost - reference)
         if rollout is not None:
             verdict = rollout(scenario, finals[method], seed=job.rollout_seed)
             row.update(_rollout_columns(verdict))
         rows.append(row)
     return rows
+
+
+def _best_known(group: str) -> dict[str, float]:
+    """The shipped best-known g of a suite's scenes ({} for other groups or no file)."""
+    from dcm_gym.errors import ScenarioError
+    from dcm_gym.scenarios import best_known
+    from dcm_gym.scenarios.suites import SUITES
+
+    if group not in SUITES:
+        return {}
+    try:
+        return best_known(group)
+    except ScenarioError:
+        return {}
 
 
 def summarize(
@@ -411,6 +431,8 @@ def summarize(
     Returns:
         method -> ``{"mean_g", "median_g", "best_share", "seconds_mean", "seconds_median",
         "evaluations_mean", "n", "toro_g", "toro_seconds"}`` (NaN-free; None when missing),
+        plus, on a suite with shipped best-known g, ``"mean_gap"`` (g minus the best-known
+        g, averaged) and ``"solved_to_best"`` (share within :data:`SOLVED_GAP` of it),
         plus, with rollouts, ``"n_rollouts"``, ``"rollout_successes"``,
         ``"rollout_success_rate"``, ``"falls"`` (count), ``"causes"`` (cause -> count over
         the failed rollouts, in :data:`ROLLOUT_CAUSES` order, ``"planner"`` included),
@@ -439,6 +461,10 @@ def summarize(
             "toro_seconds": toro[0]["seconds"] if toro else None,
             "over": group if held else "toro",
         }
+        gaps = [r["gap"] for r in pool if "gap" in r]
+        if gaps:  # a suite with shipped best-known g (dcm_gym.scenarios.best_known)
+            summary[method]["mean_gap"] = float(np.mean(gaps))
+            summary[method]["solved_to_best"] = float(np.mean(np.array(gaps) <= SOLVED_GAP))
         groups = ("held_out", "toro") if group == "held_out" else (group,)
         rolled = [
             r
@@ -464,11 +490,15 @@ def markdown_table(summary: dict[str, dict[str, Any]]) -> str:
     follow; without them the table is the g-only one.
     """
     with_rollouts = any("n_rollouts" in stats for stats in summary.values())
+    with_gaps = any("mean_gap" in stats for stats in summary.values())
     header = (
         "| Method | mean g | median g | best on | s / scenario | g evals | vs NM time "
         "| g toro_hemisphere |"
     )
     rule = "|---|---|---|---|---|---|---|---|"
+    if with_gaps:
+        header += " gap to best-known g | solved to best-known |"
+        rule += "---|---|"
     if with_rollouts:
         header += (
             " rollout success | falls | failure causes | durations feasible "
@@ -493,9 +523,16 @@ def markdown_table(summary: dict[str, dict[str, Any]]) -> str:
             f"| {stats['evaluations_mean']:.3g} "
             f"| {versus} "
             f"| {'-' if toro is None else f'{toro:.4f}'} |"
+            + (_gap_cells(stats) if with_gaps else "")
             + (_rollout_cells(stats) if with_rollouts else "")
         )
     return "\n".join(lines)
+
+
+def _gap_cells(stats: dict[str, Any]) -> str:
+    if "mean_gap" not in stats:
+        return " - | - |"
+    return f" {stats['mean_gap']:.4f} | {100 * stats['solved_to_best']:.0f} % |"
 
 
 def read_monitor_logs(folder: str | Path) -> list[dict[str, np.ndarray]]:
