@@ -23,18 +23,29 @@ A wrench ``[f; tau]`` needed about the CoM x is moved to the reference,
 Wrenches are normalized by the robot weight m g (torques also by the length scale L), and each
 row is scaled to unit norm, so a row's value is the signed distance to that facet in units of
 m g.
+
+Layout: the pointedness test and the whole-space certificate are in
+:mod:`dcm_gym.contacts.pointed_cones`, the stance's wrench generators about p_ref in
+:mod:`dcm_gym.contacts.stance_wrenches`; the Qhull facet path (:func:`_facet_equations`, its
+private-Qhull fast path and the ``ConvexHull`` fallback), the double description and
+:class:`WrenchPolytope` are here.
 """
 
 from __future__ import annotations
 
 import numpy as np
-import piqp
 from scipy.spatial import ConvexHull, QhullError
 
 from dcm_gym._validation import as_float_array
 from dcm_gym.contacts.cones import contact_wrench_generators
 from dcm_gym.contacts.contact import Stance
+from dcm_gym.contacts.pointed_cones import (
+    _orthogonal_basis,
+    _pointing_direction,
+    _spans_everything,
+)
 from dcm_gym.contacts.qp import effective_normal_force_bounds
+from dcm_gym.contacts.stance_wrenches import _wrench_columns
 from dcm_gym.errors import ShapeError, SolverError
 
 __all__ = [
@@ -55,11 +66,6 @@ class PolytopeTooLargeError(SolverError):
 _RANK_RTOL = 1e-9
 _ORIGIN_TOL = 1e-9
 _CHUNK = 1 << 22  # entries of the (points x rows) product evaluated at once
-
-
-def _skew(v: np.ndarray) -> np.ndarray:
-    """Cross-product matrix: ``_skew(v) @ u = v x u``."""
-    return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
 
 
 def _span(points: np.ndarray, rtol: float = _RANK_RTOL) -> tuple[np.ndarray, np.ndarray]:
@@ -212,65 +218,6 @@ def _unique_rows(rows: np.ndarray, decimals: int = 9) -> np.ndarray:
     return rows[np.sort(order[first])]
 
 
-def _pointing_direction(gens: np.ndarray) -> np.ndarray | None:
-    """A unit c with ``gens @ c >= 1e-3`` for all (unit) generators, or None (cone not pointed).
-
-    Tries the generators' mean direction, then the max-margin direction: the minimum-norm
-    point of the generators' convex hull (``min |gens' lam|``, ``lam >= 0``, ``sum(lam) = 1``,
-    by ``scipy.optimize.nnls`` with the sum as a heavily weighted row: 2-3x faster than a QP),
-    and where that does not give a margin of 1e-3 the max-margin QP
-    ``argmin ||c||^2 s.t. gens @ c >= 1`` (piqp), which also tells a cone that is not pointed.
-    """
-    c = gens.sum(axis=0)
-    norm = float(np.linalg.norm(c))
-    if norm > 0.0:
-        c = c / norm
-        if float((gens @ c).min()) >= 0.05:
-            return c
-    c = _min_norm_direction(gens)
-    if c is not None and float((gens @ c).min()) >= 1e-3:
-        return c
-    dim = gens.shape[1]
-    solver = piqp.DenseSolver()
-    solver.settings.verbose = False
-    solver.settings.max_iter = 100
-    solver.setup(
-        np.asfortranarray(np.eye(dim)),
-        np.zeros(dim),
-        G=np.asfortranarray(-gens),
-        h_u=-np.ones(gens.shape[0]),
-    )
-    if solver.solve() != piqp.PIQP_SOLVED:
-        return None
-    c = np.asarray(solver.result.x, dtype=float)
-    norm = float(np.linalg.norm(c))
-    if norm <= 0.0:
-        return None
-    c = c / norm
-    return c if float(np.min(gens @ c)) >= 1e-3 else None
-
-
-def _min_norm_direction(gens: np.ndarray) -> np.ndarray | None:
-    """Unit direction of the minimum-norm point of the generators' convex hull, or None."""
-    from scipy.optimize import nnls
-
-    n, dim = gens.shape
-    matrix = np.empty((dim + 1, n))
-    matrix[:dim] = gens.T
-    matrix[dim] = 1e3  # sum(lam) = 1 as a row of weight 1e3
-    target = np.zeros(dim + 1)
-    target[dim] = 1e3
-    try:
-        lam, _ = nnls(matrix, target, maxiter=50 * n)
-    except (RuntimeError, ValueError):  # pragma: no cover - iteration limit
-        return None
-    point = gens.T @ lam
-    norm = float(np.linalg.norm(point))
-    if not np.isfinite(norm) or norm <= 1e-9:
-        return None
-    return point / norm
-
-
 def _pointed_cone_facets(gens: np.ndarray, c: np.ndarray) -> np.ndarray:
     """Facet normals of the full-dimensional pointed cone spanned by unit generators.
 
@@ -286,79 +233,6 @@ def _pointed_cone_facets(gens: np.ndarray, c: np.ndarray) -> np.ndarray:
     normals = eq[:, :-1] @ basis.T + eq[:, -1:] * c[None, :]
     normals /= np.sqrt(np.einsum("ij,ij->i", normals, normals))[:, None]
     return _unique_rows(normals)
-
-
-def _orthogonal_basis(c: np.ndarray) -> np.ndarray:
-    """Orthonormal basis (D, D - 1) of the directions orthogonal to the unit vector c.
-
-    The columns 2..D of the Householder reflection that swaps c and -+e_1 (sign chosen
-    against cancellation): orthonormal, and orthogonal to the reflection's first column +-c.
-    """
-    v = c.copy()
-    v[0] += 1.0 if c[0] >= 0.0 else -1.0
-    reflection = np.eye(c.size) - (2.0 / float(v @ v)) * np.outer(v, v)
-    return reflection[:, 1:]
-
-
-def _min_norm_weights(gens: np.ndarray) -> tuple[np.ndarray, float] | None:
-    """Weights ``lam >= 0``, ``sum(lam) = 1`` minimizing ``|gens' lam|``, and that norm.
-
-    The minimum-norm point of the generators' convex hull (a piqp QP, a 1e-9 regularization
-    of lam spreads the weights): 0 when the cone is not pointed. None if piqp fails.
-    """
-    n, dim = gens.shape
-    solver = piqp.DenseSolver()
-    solver.settings.verbose = False
-    solver.settings.eps_abs = 1e-10
-    solver.settings.eps_rel = 1e-10
-    solver.settings.max_iter = 100
-    # variables (lam, y): min |y|^2 / 2 + 1e-9 |lam|^2 / 2, y = gens' lam, sum(lam) = 1
-    hessian = np.diag(np.concatenate([np.full(n, 1e-9), np.ones(dim)]))
-    equality = np.zeros((dim + 1, n + dim))
-    equality[:dim, :n] = gens.T
-    equality[:dim, n:] = -np.eye(dim)
-    equality[dim, :n] = 1.0
-    rhs = np.zeros(dim + 1)
-    rhs[dim] = 1.0
-    lower = np.concatenate([np.zeros(n), np.full(dim, -np.inf)])
-    solver.setup(
-        np.asfortranarray(hessian),
-        np.zeros(n + dim),
-        A=np.asfortranarray(equality),
-        b=rhs,
-        x_l=lower,
-        x_u=np.full(n + dim, np.inf),
-    )
-    if solver.solve() != piqp.PIQP_SOLVED:
-        return None
-    lam = np.maximum(np.asarray(solver.result.x, dtype=float)[:n], 0.0)
-    return lam, float(np.linalg.norm(gens.T @ lam))
-
-
-def _spans_everything(gens: np.ndarray) -> bool:
-    """True when the cone of the (unit) generators is the whole space, by a certificate.
-
-    With weights ``lam >= 0`` on a set S of generators and ``r = sum_S lam_i g_i``: a unit
-    normal a of a supporting halfspace (``a . g <= 0`` for every generator) has
-    ``a . g_i >= -|r| / lam_i`` on S (the terms ``lam_i a . g_i`` are <= 0 and sum to
-    ``a . r``), so ``|G_S a| <= sqrt(|S|) |r| / min_S lam``; if that is below the smallest
-    singular value of ``G_S``, no such a exists and the cone is everything. This settles the
-    stances whose contacts push against each other from all sides (two opposing wall hands
-    and the feet: any wrench), where the hull of the origin and the generators in 6-D has
-    thousands of facets, none through the origin (8-12 ms).
-    """
-    found = _min_norm_weights(gens)
-    if found is None:
-        return False
-    lam, residual = found
-    if lam.max() <= 0.0:
-        return False
-    support = np.flatnonzero(lam >= 1e-3 * lam.max())
-    if support.size < gens.shape[1]:
-        return False
-    sing = np.linalg.svd(gens[support], compute_uv=False)
-    bound = np.sqrt(support.size) * residual / float(lam[support].min())
-    return bool(sing[-1] > 10.0 * bound + 1e-12)
 
 
 def cone_halfspaces(generators) -> tuple[np.ndarray, np.ndarray]:
@@ -427,40 +301,6 @@ def _slice(rows: np.ndarray, budget: np.ndarray) -> tuple[np.ndarray, np.ndarray
     a_s = rows[:, 6:].copy()
     a_s[np.abs(a_s) <= _ORIGIN_TOL] = 0.0
     return a_w[keep] / nrm[keep, None], -(a_s[keep] @ budget) / nrm[keep]
-
-
-def _wrench_columns(stance: Stance, reference: np.ndarray, torque_scale: float) -> np.ndarray:
-    """Generators of the stance's wrenches about ``reference``, one per row: (n, 6).
-
-    ``[f; (tau - p_ref x f) / L]`` of every contact's cone generator (unit normal force), the
-    columns of :func:`~dcm_gym.contacts.qp.stance_generators` moved to the reference, built
-    per contact from the contact-frame generators (wrench transform with the arm
-    ``p_c - p_ref``; no cache, nothing else needs them about p_ref).
-    """
-    blocks = [contact_wrench_generators(contact) for contact in stance]
-    counts = {b.shape[1] for b in blocks}
-    rot = np.array([contact.rotation for contact in stance])  # (K, 3, 3)
-    arms = stance.positions - reference  # (K, 3)
-    if len(counts) == 1:  # all contacts of one kind (all rectangles): one batched product
-        local = np.array(blocks)  # (K, 6, m)
-        force = rot @ local[:, :3]  # (K, 3, m)
-        torque = rot @ local[:, 3:]
-        torque[:, 0] += arms[:, 1, None] * force[:, 2] - arms[:, 2, None] * force[:, 1]
-        torque[:, 1] += arms[:, 2, None] * force[:, 0] - arms[:, 0, None] * force[:, 2]
-        torque[:, 2] += arms[:, 0, None] * force[:, 1] - arms[:, 1, None] * force[:, 0]
-        out = np.concatenate([force, torque], axis=1).transpose(0, 2, 1).reshape(-1, 6)
-    else:
-        out = np.empty((sum(b.shape[1] for b in blocks), 6))
-        start = 0
-        for k, local in enumerate(blocks):
-            end = start + local.shape[1]
-            force = rot[k] @ local[:3]
-            out[start:end, :3] = force.T
-            out[start:end, 3:] = (rot[k] @ local[3:] + _skew(arms[k]) @ force).T
-            start = end
-    if torque_scale != 1.0:
-        out[:, 3:] /= torque_scale
-    return out
 
 
 def _pointed_stance_rows(columns: np.ndarray) -> np.ndarray | None:

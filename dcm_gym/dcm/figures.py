@@ -1,4 +1,8 @@
-"""Figures of VRP/DCM/CoM trajectories (like the paper's Figs. 2-4); matplotlib only."""
+"""Figures of VRP/DCM/CoM trajectories (like the paper's Figs. 2-4); matplotlib only.
+
+Drawn on a :class:`matplotlib.figure.Figure` with an Agg canvas: no pyplot and no global
+backend change (nothing here calls ``matplotlib.use``), no display needed.
+"""
 
 from __future__ import annotations
 
@@ -25,14 +29,13 @@ def plot_trajectory(trajectory: Trajectory, path: Path | str, samples: int = 600
     Returns:
         The written path.
     """
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
 
     times = np.linspace(0.0, trajectory.duration, samples)
     s = trajectory.sample(times)
-    fig = plt.figure(figsize=(13, 6.5), constrained_layout=True)
+    fig = Figure(figsize=(13, 6.5), constrained_layout=True)
+    FigureCanvasAgg(fig)
     grid = fig.add_gridspec(3, 2, width_ratios=(1.1, 1.0))
     ax = fig.add_subplot(grid[:, 0])
     for key, label in (("vrp", "VRP v"), ("dcm", "DCM ξ"), ("com", "CoM x")):
@@ -57,5 +60,4 @@ def plot_trajectory(trajectory: Trajectory, path: Path | str, samples: int = 600
     sub.set_xlabel("t [s]")
     path = Path(path)
     fig.savefig(path, dpi=110)
-    plt.close(fig)
     return path
