@@ -1,6 +1,7 @@
 """Placement methods on the shipped suites through ``dcm_gym.planning.place`` (issue 19).
 
-Run: OPENBLAS_NUM_THREADS=1 .venv/bin/python benchmarks/bench_placement.py [--suites standard hard]
+Run: OPENBLAS_NUM_THREADS=1 .venv/bin/python benchmarks/bench_placement.py
+     [--suites standard hard fresh]
 Prints a markdown section for benchmarks/RESULTS.md ("Placement methods on the suites").
 
 Every method starts from the rest VRPs (36) of each scene and moves inside the same box
@@ -9,6 +10,10 @@ model, certificate) before any method is timed, so the times are the methods' ow
 a fixed budget of 440 g(V) evaluations (what ``dcm-gym evaluate`` gives it when it does not
 run Nelder-Mead first: 2.2 x the 200 Nelder-Mead iterations), seed 0. The ratios of mean wall
 time are against CMA-ES measured in the same run, scene by scene, in the same process.
+
+``fresh`` is a report group of scenes no commit was tuned on: 3 scenes of each family, the
+first with g(V_ini) > 0 from family seed :data:`FRESH_SEED` on (margin descent was developed on
+the first 12 scenes of ``hard``, which makes ``hard`` partly a development figure).
 """
 
 from __future__ import annotations
@@ -33,9 +38,29 @@ METHODS = {
 }
 
 
+#: First family seed of the ``fresh`` group: scenes no commit tuned on (drawn for the report).
+FRESH_SEED = 1_700_000
+
+
+def fresh_scenes(per_family: int = 3) -> list:
+    """Family scenes of seeds never used in development, those with g(V_ini) > 0."""
+    out = []
+    for family in scenarios.FAMILIES:
+        seed = FRESH_SEED
+        found = 0
+        while found < per_family:
+            scene = scenarios.family_scene(family, seed)
+            seed += 1
+            if planning.prepare(scene).start_cost > 0.0:
+                out.append(scene)
+                found += 1
+    return out
+
+
 def run(suite: str, methods: list[str]) -> dict[str, dict[str, list[float]]]:
     out = {m: {"g": [], "seconds": [], "certified": []} for m in methods}
-    for scenario in scenarios.suite(suite):
+    scenes = fresh_scenes() if suite == "fresh" else scenarios.suite(suite)
+    for scenario in scenes:
         scene = planning.prepare(scenario)
         certificate_for(scene.cost_model)
         for method in methods:
@@ -50,7 +75,7 @@ def run(suite: str, methods: list[str]) -> dict[str, dict[str, list[float]]]:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--suites", nargs="+", default=["standard", "hard"])
+    parser.add_argument("--suites", nargs="+", default=["standard", "hard", "fresh"])
     parser.add_argument("--methods", nargs="+", default=list(METHODS))
     args = parser.parse_args()
     planning.place("toro_hemisphere", "policy")  # load the policy and torch once, untimed
@@ -65,7 +90,8 @@ def main() -> None:
         results = run(suite, args.methods)
         reference = np.mean(results["cmaes"]["seconds"]) if "cmaes" in results else np.nan
         count = len(results[args.methods[0]]["g"])
-        print(f"### Suite `{suite}` ({count} scenes)\n")
+        title = "Fresh family scenes" if suite == "fresh" else f"Suite `{suite}`"
+        print(f"### {title} ({count} scenes)\n")
         print("| method | mean g | g = 0 certified | mean s | median s | time / CMA-ES |")
         print("|---|---|---|---|---|---|")
         for method, values in results.items():

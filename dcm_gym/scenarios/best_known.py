@@ -5,7 +5,9 @@ restarts, the lowest g kept, never replaced by a worse one) into
 ``dcm_gym/scenarios/data/best_known/<suite>.json``. A best-known g of 0 is proven: the exact
 certificate (:mod:`dcm_gym.planning.certificate`) or the cost model's point-by-point check
 found every hull point feasible. A best-known g above 0 is an upper bound on the optimum;
-whether a better V exists in the box is not known (the file says ``"status": "unsolved"``).
+whether a better V exists is not known (the file says ``"status": "unsolved"``). Nelder-Mead
+and CMA-ES search all of R^(n x 3), the other methods the box ``V_ini +- 0.3 m``, so the
+best-known waypoints need not lie in that box.
 """
 
 from __future__ import annotations

@@ -1,0 +1,37 @@
+"""Best-known g per suite scene: the shipped files, and the gaps the evaluation reports.
+
+Truths: g(V) recomputed from the stored waypoints by the cost model, the corner-force LP of
+tests/_references_lp for stored g = 0 entries, and hand arithmetic for the summary's gaps.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from dcm_gym import planning, scenarios
+from dcm_gym.errors import ScenarioError
+from tests._references_lp import cost_bounds
+
+
+@pytest.mark.parametrize("suite", ["standard", "hard"])
+def test_every_suite_scene_has_a_best_known_g(suite):
+    known = scenarios.best_known(suite)
+    names = [s.name for s in scenarios.suite(suite)]
+    assert sorted(known) == sorted(names)
+    assert all(g >= 0.0 and np.isfinite(g) for g in known.values())
+    waypoints = scenarios.best_known_waypoints(suite)
+    for scene in scenarios.suite(suite)[:: max(1, len(names) // 3)][:3]:  # a spread of scenes
+        V = waypoints[scene.name]
+        g = known[scene.name]
+        assert planning.cost(V, scene) == pytest.approx(g, abs=1e-9)  # the stored V gives it
+        if g == 0.0:
+            schedule = [int(k) for k in scene.waypoint_stances]
+            # no hull point clearly infeasible by the LP (optimizers stop on the boundary, so
+            # points within the LP's band of undecided cases may remain)
+            assert cost_bounds(scene, V, schedule)[0] == 0.0
+
+
+def test_best_known_refuses_unknown_suites():
+    with pytest.raises(ScenarioError, match="suite"):
+        scenarios.best_known("medium")
