@@ -58,8 +58,9 @@ def fresh_scenes(per_family: int = 3) -> list:
 
 
 def run(suite: str, methods: list[str]) -> dict[str, dict[str, list[float]]]:
-    out = {m: {"g": [], "seconds": [], "certified": []} for m in methods}
+    out = {m: {"g": [], "seconds": [], "certified": [], "gap": []} for m in methods}
     scenes = fresh_scenes() if suite == "fresh" else scenarios.suite(suite)
+    known = {} if suite == "fresh" else scenarios.best_known(suite)
     for scenario in scenes:
         scene = planning.prepare(scenario)
         certificate_for(scene.cost_model)
@@ -70,6 +71,8 @@ def run(suite: str, methods: list[str]) -> dict[str, dict[str, list[float]]]:
             out[method]["g"].append(placed.g)
             out[method]["seconds"].append(placed.seconds if method.startswith("policy") else wall)
             out[method]["certified"].append(float(placed.certified))
+            if scenario.name in known:
+                out[method]["gap"].append(placed.g - known[scenario.name])
     return out
 
 
@@ -92,14 +95,21 @@ def main() -> None:
         count = len(results[args.methods[0]]["g"])
         title = "Fresh family scenes" if suite == "fresh" else f"Suite `{suite}`"
         print(f"### {title} ({count} scenes)\n")
-        print("| method | mean g | g = 0 certified | mean s | median s | time / CMA-ES |")
-        print("|---|---|---|---|---|---|")
+        print(
+            "| method | mean g | g = 0 certified | gap to best-known | solved to best-known "
+            "| mean s | median s | time / CMA-ES |"
+        )
+        print("|---|---|---|---|---|---|---|---|")
         for method, values in results.items():
             mean_s = float(np.mean(values["seconds"]))
+            gaps = np.array(values["gap"])
+            gap = f"{gaps.mean():.3f}" if gaps.size else "-"
+            solved = f"{int(np.sum(gaps <= 1e-3))}/{gaps.size}" if gaps.size else "-"
             print(
                 f"| {method} | {np.mean(values['g']):.3f} | "
-                f"{int(np.sum(values['certified']))}/{count} | {mean_s:.3f} | "
-                f"{np.median(values['seconds']) * 1e3:.1f} ms | {mean_s / reference:.2f} |"
+                f"{int(np.sum(values['certified']))}/{count} | {gap} | {solved} | "
+                f"{mean_s:.3f} | {np.median(values['seconds']) * 1e3:.1f} ms | "
+                f"{mean_s / reference:.2f} |"
             )
         print()
 

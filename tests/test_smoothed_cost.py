@@ -90,3 +90,15 @@ def test_smoothed_inputs_are_checked(toro):
     ]:
         with pytest.raises(InvalidArgumentError, match=name):
             margin_descent(scenario, **kwargs)
+
+
+def test_stances_whose_cone_is_the_whole_space():
+    """Opposing wall hands: some stances' polytopes have no rows; only reach limits remain."""
+    scene = scenarios.family_scene("two_hands", 4)  # a training seed
+    model = planning.cost_model(scene)
+    assert any(g.fused is not None and g.fused.b.size == 0 for g in model.stance_groups)
+    rng = np.random.default_rng(2)
+    V = planning.initial_waypoints(scene) + rng.normal(0.0, 0.02, (scene.n_waypoints, 3))
+    value, gradient, g_hat = smoothed_cost(model, V)
+    assert np.isfinite(value) and np.all(np.isfinite(gradient))
+    assert g_hat == pytest.approx(model.cost(V), abs=1e-12)  # the batch decision, point by point

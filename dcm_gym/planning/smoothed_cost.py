@@ -45,13 +45,16 @@ def _reach(reach, Q: np.ndarray):
     return worst[k, c], sign[:, None] * d[k, c] / dist[k, c][:, None]
 
 
-def _row_table(fused) -> np.ndarray:
-    """Every polytope row of a stance as one (7, r) matrix on ``[f; tau; -1]`` (origin)."""
-    table = fused.Ab
+def _row_table(fused) -> np.ndarray | None:
+    """Every polytope row of a stance as one (7, r) matrix on ``[f; tau; -1]`` (origin).
+
+    None when the stance has no rows at all (its wrench cone is the whole space).
+    """
+    parts = [fused.Ab] if fused.b.size else []
     if fused.e.size:
         equality = np.vstack([fused.E, fused.e[None, :]])
-        table = np.hstack([table, equality, -equality])
-    return table
+        parts += [equality, -equality]
+    return np.hstack(parts) if parts else None
 
 
 class SmoothedCost:
