@@ -113,3 +113,17 @@ def test_margin_descent_inputs_are_checked():
     ]:
         with pytest.raises(InvalidArgumentError, match=name):
             margin_descent(toro, **kwargs)
+
+
+def test_toro_paper_is_hard_for_nelder_mead_and_solved_by_margin_descent():
+    """The paper's behaviour: Nelder-Mead-200 from V_ini stalls above g = 0 (Section VI)."""
+    scene = scenarios.load("toro_paper")
+    schedule = [0, 0, 1, 1, 2, 3, 3]  # the paper's waypoint map, written out
+    rest = planning.initial_waypoints(scene)
+    g_low, g_high, *_ = cost_bounds(scene, rest, schedule)
+    assert 0.5 <= g_low and g_high <= 0.65  # g(V_ini) about 0.59, by the LP
+    nm = place(scene, "nelder_mead", max_iterations=200)
+    assert 0.3 <= cost_bounds(scene, nm.V, schedule)[0] and nm.g <= g_high + 1e-9
+    found = margin_descent(scene, target=0.002)  # a 4 cm reach annulus leaves little room
+    assert np.max(found.margins) <= -0.002 and found.cost == 0.0
+    assert cost_bounds(scene, found.V, schedule)[0] == 0.0  # no hull point infeasible by LP

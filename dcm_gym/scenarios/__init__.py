@@ -2,7 +2,8 @@
 
 - :func:`names` / :func:`load`: the scenarios shipped in ``dcm_gym/scenarios/data`` (also
   reachable as ``configs/scenarios`` in the repository): ``toro_hemisphere`` (the paper's
-  Section VI case), ``flat_walk``, ``stairs_up`` and ``wall_support``.
+  Section VI case), ``toro_paper`` (the same at the paper's difficulty), ``flat_walk``,
+  ``stairs_up`` and ``wall_support``.
 - :func:`generate`, :func:`training`, :func:`held_out`: random hand-supported multi-contact
   sequences over uneven terrain, with disjoint training and held-out seed ranges.
 - :func:`family_scene` (in :mod:`dcm_gym.scenarios.families`): seeded scenes of a named
