@@ -81,7 +81,9 @@ def main() -> None:
     parser.add_argument("--suites", nargs="+", default=["standard", "hard", "fresh"])
     parser.add_argument("--methods", nargs="+", default=list(METHODS))
     args = parser.parse_args()
-    planning.place("toro_hemisphere", "policy")  # load the policy and torch once, untimed
+    planning.place(
+        scenarios.load("toro_hemisphere"), "policy"
+    )  # load the policy and torch once, untimed
     print("## Placement methods on the suites (`benchmarks/bench_placement.py`)\n")
     print(
         f"Machine: {platform.machine()}, {os.cpu_count()} cores, Python "

@@ -62,14 +62,17 @@ def test_method_names_and_options_are_checked():
         place(toro, "nelder_mead", max_evaluations=3)
     with pytest.raises(InvalidArgumentError, match="scene"):
         place(3.0, "rest")
+    with pytest.raises(InvalidArgumentError, match=r"scenarios.load\('toro_hemisphere'\)"):
+        place("toro_hemisphere", "rest")
     assert set(planning.placement.METHODS) <= set(planning.placement.method_names())
 
 
 def test_planning_place_does_not_import_torch_or_gymnasium_for_core_methods():
     code = (
         "import sys\n"
+        "from dcm_gym import scenarios\n"
         "from dcm_gym.planning import place\n"
-        "place('toro_hemisphere', 'margin_descent')\n"
+        "place(scenarios.load('toro_hemisphere'), 'margin_descent')\n"
         "print(sorted(m for m in ('torch', 'stable_baselines3', 'pybullet') if m in sys.modules))"
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)

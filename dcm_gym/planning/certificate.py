@@ -100,6 +100,7 @@ class FeasibilityCertificate:
         self.model = model
         self.n = model.n
         self.limit = model.feasibility.absolute_tolerance / model.robot.weight
+        self.safety = SAFETY  # added to every margin (see waypoint_margins)
         # the model's stance groups (its StanceGroup layout), each with its wrench rows
         self._groups = []
         row_owner = []

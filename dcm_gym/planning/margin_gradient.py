@@ -27,8 +27,6 @@ from __future__ import annotations
 
 import numpy as np
 
-from dcm_gym.planning.certificate import SAFETY
-
 __all__ = ["margins_and_gradient"]
 
 
@@ -148,6 +146,6 @@ def margins_and_gradient(certificate, V) -> tuple[np.ndarray, np.ndarray]:
                     gradient[i] += dR_dv
             if wrench_only[i] > value:
                 value, gradient = float(wrench_only[i]), np.zeros((n, 3))
-            margins[i] = value + SAFETY
+            margins[i] = value + certificate.safety
             jacobian[i] = gradient
     return margins, jacobian

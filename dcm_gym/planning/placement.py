@@ -148,7 +148,7 @@ def place(scene, method: str, **options) -> Placement:
     """Place the VRP waypoints of ``scene`` with ``method``.
 
     Args:
-        scene: a Scenario, a shipped scenario name or YAML path, or a
+        scene: a Scenario (``dcm_gym.scenarios.load(name)``) or a
             :class:`~dcm_gym.planning.scene.PreparedScenario`.
         method: one of :func:`method_names` (old spellings accepted).
         **options: the method's options (see each method; unknown ones raise).
@@ -158,7 +158,6 @@ def place(scene, method: str, **options) -> Placement:
 
     Raises:
         InvalidArgumentError: an unknown method or option, or a bad option value.
-        ScenarioError: an unknown scenario name or unreadable file.
     """
     from dcm_gym.planning.scene import prepare
 

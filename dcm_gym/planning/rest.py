@@ -64,8 +64,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from dcm_gym.contacts.scenario_shape import validate_scenario
 from dcm_gym.errors import InvalidArgumentError
-from dcm_gym.planning._checks import validate_scenario
 from dcm_gym.planning.rest_problem import RestProblem
 
 __all__ = [

@@ -151,23 +151,21 @@ def prepare(scene: object) -> PreparedScenario:
     """The prepared form of one scene, from the cache.
 
     Args:
-        scene: a :class:`PreparedScenario` (returned unchanged), a
-            :class:`dcm_gym.scenarios.Scenario`, or a shipped scenario name or YAML path.
+        scene: a :class:`PreparedScenario` (returned unchanged) or a
+            :class:`dcm_gym.scenarios.Scenario`. Names and files are loaded one layer up:
+            ``dcm_gym.scenarios.load(name)`` (planning does not import the scenario package).
 
     Raises:
-        ScenarioError: unknown name or unreadable file.
-        InvalidArgumentError: anything else.
+        InvalidArgumentError: anything else (a name says how to load it).
     """
     if isinstance(scene, PreparedScenario):
         return scene
-    if isinstance(scene, str):
-        from dcm_gym import scenarios
-
-        loaded = scenarios.load(scene)
-        return prepared(f"name:{scene}", constant(loaded))
     if hasattr(scene, "waypoint_stances") and hasattr(scene, "stances"):
         return prepared(scenario_key(scene), constant(scene))
+    if isinstance(scene, str):
+        raise InvalidArgumentError(
+            f"scene: got the name {scene!r}; pass dcm_gym.scenarios.load({scene!r}) (a Scenario)"
+        )
     raise InvalidArgumentError(
-        f"scene: expected a Scenario, a PreparedScenario or a scenario name or path, got "
-        f"{type(scene).__name__}"
+        f"scene: expected a Scenario or a PreparedScenario, got {type(scene).__name__}"
     )

@@ -18,8 +18,8 @@ import numpy as np
 
 from dcm_gym._validation import as_point, as_points
 from dcm_gym.contacts import Contact, Stance, WrenchFeasibility
+from dcm_gym.contacts.scenario_shape import validate_scenario
 from dcm_gym.errors import InfeasibleError, InvalidArgumentError, ShapeError
-from dcm_gym.planning._checks import validate_scenario
 from dcm_gym.timing.plan import contact_label
 from dcm_gym.timing.settings import TimingSettings
 

@@ -218,9 +218,9 @@ class TrainedPolicy:
         )
 
     def _propose(self, env, scenario, check: bool, nearest: bool) -> PlacementResult:
-        from dcm_gym.planning.scene import prepare
+        from dcm_gym.envs.sources import prepare_scenario  # names and paths too
 
-        return self.propose(prepare(scenario), check=check, nearest=nearest, env=env)
+        return self.propose(prepare_scenario(scenario), check=check, nearest=nearest, env=env)
 
     def propose(self, scene, *, check: bool = True, nearest: bool = True, env=None):
         """One-step placement of a prepared scene: observe, act, certify (no env reset).

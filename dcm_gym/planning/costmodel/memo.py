@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import weakref
 
-from dcm_gym.planning._checks import validate_scenario
+from dcm_gym.contacts.scenario_shape import validate_scenario
 from dcm_gym.planning.costmodel.budget import DEFAULT_MAX_POINTS
 from dcm_gym.planning.costmodel.model import CostModel
 

@@ -36,8 +36,8 @@ from functools import cached_property
 import numpy as np
 
 from dcm_gym._validation import as_float_array
+from dcm_gym.contacts.scenario_shape import validate_scenario
 from dcm_gym.errors import InvalidArgumentError
-from dcm_gym.planning._checks import validate_scenario
 from dcm_gym.planning.costmodel import checks
 from dcm_gym.planning.costmodel.budget import (
     DEFAULT_MAX_POINTS,

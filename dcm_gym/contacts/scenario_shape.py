@@ -1,10 +1,14 @@
-"""Argument checks shared by the planning functions (internal)."""
+"""The shape of a scenario as planning and timing take it: stances and the waypoint map.
+
+Shared by the planning functions (rest VRPs (36), the cost model (38)) and the duration
+planner; it needs only :class:`~dcm_gym.contacts.Stance`, so it lives at the contacts layer.
+"""
 
 from __future__ import annotations
 
 import numpy as np
 
-from dcm_gym.contacts import Stance
+from dcm_gym.contacts.contact import Stance
 from dcm_gym.errors import InvalidArgumentError, ScenarioError
 
 __all__ = ["validate_scenario"]
