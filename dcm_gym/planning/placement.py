@@ -241,6 +241,27 @@ def _from_optimization(scene, found, method: str, seconds: float) -> Placement:
     )
 
 
+def _margins_placement(scene, optimizer, method: str, V0, **options) -> Placement:
+    """Run a margin optimizer (``robust_placement`` or ``margin_descent``) on a prepared scene."""
+    start = time.perf_counter()
+    V0 = scene.rest if V0 is None else V0
+    found = optimizer(scene.scenario, V0, cost_model=scene.cost_model, **options)
+    extra = {"iterations": int(found.iterations)} if hasattr(found, "iterations") else {}
+    if hasattr(found, "history"):
+        extra["history"] = list(found.history)
+    return result(
+        scene,
+        found.V,
+        found.cost,
+        evaluations=found.evaluations,
+        seconds=time.perf_counter() - start,
+        method=method,
+        margins=found.margins.tolist(),
+        objective=float(found.objective),
+        **extra,
+    )
+
+
 def _robust(
     scene,
     *,
@@ -252,25 +273,9 @@ def _robust(
 ) -> Placement:
     from dcm_gym.planning.robust import robust_placement
 
-    start = time.perf_counter()
-    found = robust_placement(
-        scene.scenario,
-        scene.rest if V0 is None else V0,
-        region=region,
-        max_evaluations=max_evaluations,
-        weight=weight,
-        cap=cap,
-        cost_model=scene.cost_model,
-    )
-    return result(
-        scene,
-        found.V,
-        found.cost,
-        evaluations=found.evaluations,
-        seconds=time.perf_counter() - start,
-        method="robust",
-        margins=found.margins.tolist(),
-        objective=float(found.objective),
+    options = {"max_evaluations": max_evaluations}
+    return _margins_placement(
+        scene, robust_placement, "robust", V0, region=region, weight=weight, cap=cap, **options
     )
 
 
@@ -287,30 +292,9 @@ def _margin_descent(
 ) -> Placement:
     from dcm_gym.planning.descent import margin_descent
 
-    start = time.perf_counter()
-    found = margin_descent(
-        scene.scenario,
-        scene.rest if V0 is None else V0,
-        region=region,
-        max_iterations=max_iterations,
-        weight=weight,
-        cap=cap,
-        radius=radius,
-        smooth_iterations=smooth_iterations,
-        cost_model=scene.cost_model,
-    )
-    return result(
-        scene,
-        found.V,
-        found.cost,
-        evaluations=found.evaluations,
-        seconds=time.perf_counter() - start,
-        method="margin_descent",
-        margins=found.margins.tolist(),
-        objective=float(found.objective),
-        iterations=int(found.iterations),
-        history=list(found.history),
-    )
+    options = {"radius": radius, "smooth_iterations": smooth_iterations}
+    options.update(max_iterations=max_iterations, region=region, weight=weight, cap=cap)
+    return _margins_placement(scene, margin_descent, "margin_descent", V0, **options)
 
 
 for _name, _function in (
