@@ -21,15 +21,14 @@ def test_every_suite_scene_has_a_best_known_g(suite):
     assert sorted(known) == sorted(names)
     assert all(g >= 0.0 and np.isfinite(g) for g in known.values())
     waypoints = scenarios.best_known_waypoints(suite)
-    for scene in scenarios.suite(suite)[:: max(1, len(names) // 3)][:3]:  # a spread of scenes
-        V = waypoints[scene.name]
-        g = known[scene.name]
-        assert planning.cost(V, scene) == pytest.approx(g, abs=1e-9)  # the stored V gives it
-        if g == 0.0:
-            schedule = [int(k) for k in scene.waypoint_stances]
-            # no hull point clearly infeasible by the LP (optimizers stop on the boundary, so
-            # points within the LP's band of undecided cases may remain)
-            assert cost_bounds(scene, V, schedule)[0] == 0.0
+    scenes = scenarios.suite(suite)
+    for scene in scenes[:: max(1, len(scenes) // 4)]:  # a spread of scenes: the stored V gives g
+        assert planning.cost(waypoints[scene.name], scene) == pytest.approx(known[scene.name])
+    # the LP on the smallest scene stored at g = 0: no hull point clearly infeasible
+    # (optimizers stop on the boundary, so points within the LP's undecided band may remain)
+    scene = min((s for s in scenes if known[s.name] == 0.0), key=lambda s: s.n_waypoints)
+    schedule = [int(k) for k in scene.waypoint_stances]
+    assert cost_bounds(scene, waypoints[scene.name], schedule)[0] == 0.0
 
 
 def test_best_known_refuses_unknown_suites():

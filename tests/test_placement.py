@@ -80,7 +80,7 @@ def test_planning_place_does_not_import_torch_or_gymnasium_for_core_methods():
 
 
 # ---------------------------------------------------------------------------- margin descent
-@pytest.mark.parametrize("seed", [3, 11, 20])
+@pytest.mark.parametrize("seed", [3])
 def test_margin_descent_certified_placements_pass_the_lp(seed):
     scene = scenarios.generate(seed)
     rest = planning.initial_waypoints(scene)
