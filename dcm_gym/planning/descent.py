@@ -115,6 +115,7 @@ def margin_descent(
     from dcm_gym.planning.certificate import certificate_for
     from dcm_gym.planning.costmodel import cost_model as default_model
     from dcm_gym.planning.initial import initial_waypoints
+    from dcm_gym.planning.robust import margin_objective
 
     for name, value in (("region", region), ("radius", radius)):
         if not np.isfinite(value) or value <= 0.0:
@@ -138,10 +139,10 @@ def margin_descent(
     n = model.n
 
     def h(margins: np.ndarray) -> float:
-        return float(np.max(margins) + weight * np.mean(np.maximum(margins, -cap)))
+        return margin_objective(margins, weight, cap)
 
-    def done(margins: np.ndarray) -> bool:
-        return stop_at_zero and bool(np.all(margins <= -target)) and np.max(margins) <= 0.0
+    def done(margins: np.ndarray) -> bool:  # target >= 0: every margin <= -target proves g = 0
+        return stop_at_zero and bool(np.all(margins <= -target))
 
     began = time.perf_counter()
     V = V0.copy() if start is None else np.clip(as_float_array("start", start, V0.shape), low, high)
@@ -183,7 +184,13 @@ def margin_descent(
             rho *= 0.5
     if best_g[0] > 0.0 and int(smooth_iterations) > 0 and temperatures:
         smoothed = _smoothed_descent(
-            model, best_g[2], low, high, int(smooth_iterations), temperatures, int(smooth_points)
+            model,
+            best_g[2],
+            best_g[0],
+            (low, high),
+            int(smooth_iterations),
+            temperatures,
+            int(smooth_points),
         )
         evaluations += smoothed[2]
         if smoothed[0] < best_g[0]:
@@ -205,11 +212,12 @@ def margin_descent(
     )
 
 
-def _smoothed_descent(model, V, low, high, iterations, temperatures, points):
+def _smoothed_descent(model, V, g, box, iterations, temperatures, points):
     """L-BFGS-B on the smoothed count at each temperature, from the previous end point.
 
-    Returns ``(g, V, evaluations)`` of the lowest g(V) among V and the end points, each g
-    exact (by the cost model).
+    ``g`` is g(V) of the start (the caller has it); ``box`` is ``(low, high)``. Returns
+    ``(g, V, evaluations)`` of the lowest g(V) among V and the end points, each g exact (by
+    the cost model).
     """
     from scipy.optimize import minimize
 
@@ -217,8 +225,9 @@ def _smoothed_descent(model, V, low, high, iterations, temperatures, points):
 
     smoothed = SmoothedCost(model, max_points=points)
     shape = V.shape
+    low, high = box
     bounds = list(zip(low.ravel(), high.ravel(), strict=True))
-    best = (float(model.cost(V)), V)
+    best = (g, V)  # g(V), known to the caller
     evaluations = 0
     for temperature in temperatures:
 

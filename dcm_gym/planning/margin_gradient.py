@@ -51,15 +51,6 @@ def _greedy_vertex(c: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> np.nd
     return lam
 
 
-def _row_table(data) -> np.ndarray | None:
-    """Every polytope row of a ``FusedStance`` as one (7, r) matrix on ``[f; tau; -1]``."""
-    parts = [data.Ab] if data.b.size else []
-    if data.e.size:
-        equality = np.vstack([data.E, data.e[None, :]])
-        parts += [equality, -equality]
-    return np.hstack(parts) if parts else None
-
-
 def _pointwise_wrench(model, groups, P: np.ndarray) -> np.ndarray:
     """Wrench terms of waypoints whose stance has no polytope: 1 if a point fails, else -inf."""
     out = np.full(model.n, -np.inf)
@@ -100,7 +91,7 @@ def margins_and_gradient(certificate, V) -> tuple[np.ndarray, np.ndarray]:
     for group in groups:
         reach = group.reach
         positions = reach.positions_T.T  # (c, 3)
-        table = None if group.fused is None else _row_table(group.fused)
+        table = None if group.fused is None else group.fused.row_table()
         for i in group.waypoints:
             OT = model.coefficient_vertices_T(i)  # (n + 2, M_i)
             Q = (P.T @ OT).T  # (M_i, 3)

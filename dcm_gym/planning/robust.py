@@ -23,7 +23,7 @@ from scipy.optimize import minimize
 from dcm_gym._validation import as_float_array
 from dcm_gym.errors import InvalidArgumentError
 
-__all__ = ["RobustPlacement", "robust_placement"]
+__all__ = ["RobustPlacement", "margin_objective", "robust_placement"]
 
 
 @dataclass(frozen=True)
@@ -45,6 +45,11 @@ class RobustPlacement:
     cost: float
     evaluations: int
     seconds: float
+
+
+def margin_objective(margins: np.ndarray, weight: float, cap: float) -> float:
+    """``h(V) = max_i m_i + weight * mean_i max(m_i, -cap)`` of the margins ``m_i(V)``."""
+    return float(np.max(margins) + weight * np.mean(np.maximum(margins, -cap)))
 
 
 def robust_placement(
@@ -92,7 +97,7 @@ def robust_placement(
     shape = V0.shape
 
     def h(margins: np.ndarray) -> float:
-        return float(np.max(margins) + weight * np.mean(np.maximum(margins, -cap)))
+        return margin_objective(margins, weight, cap)
 
     def objective(x: np.ndarray) -> float:
         return h(certificate.waypoint_margins(np.clip(x.reshape(shape), low, high)))

@@ -45,18 +45,6 @@ def _reach(reach, Q: np.ndarray):
     return worst[k, c], sign[:, None] * d[k, c] / dist[k, c][:, None]
 
 
-def _row_table(fused) -> np.ndarray | None:
-    """Every polytope row of a stance as one (7, r) matrix on ``[f; tau; -1]`` (origin).
-
-    None when the stance has no rows at all (its wrench cone is the whole space).
-    """
-    parts = [fused.Ab] if fused.b.size else []
-    if fused.e.size:
-        equality = np.vstack([fused.E, fused.e[None, :]])
-        parts += [equality, -equality]
-    return np.hstack(parts) if parts else None
-
-
 class SmoothedCost:
     """G(V) and its gradient on a fixed subset of each waypoint's hull points.
 
@@ -94,7 +82,7 @@ class SmoothedCost:
                     "A": np.vstack(A),
                     "R": np.vstack([r for r, _ in R]),
                     "share": np.concatenate([np.full(r.shape[0], w) for r, w in R]),
-                    "table": None if group.fused is None else _row_table(group.fused),
+                    "table": None if group.fused is None else group.fused.row_table(),
                     "reach": group.reach,
                 }
             )

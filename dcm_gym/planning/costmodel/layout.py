@@ -102,6 +102,18 @@ class FusedStance:
     offsets: np.ndarray
     reach: StanceReach
 
+    def row_table(self) -> np.ndarray | None:
+        """Every row as one (7, r) matrix on the origin wrench ``[f; tau; -1]`` (normalized).
+
+        The inequality rows ``Ab``, then the equality rows ``E w = e`` as the two inequalities
+        ``+-(E w - e)``; None when the stance has no row at all (its cone is the whole space).
+        """
+        parts = [self.Ab] if self.b.size else []
+        if self.e.size:
+            equality = np.vstack([self.E, self.e[None, :]])
+            parts += [equality, -equality]
+        return np.hstack(parts) if parts else None
+
     def __getitem__(self, key: str) -> np.ndarray:
         """The field ``key`` (or the reach field), as the former per-stance dict gave it."""
         if key in self.__dataclass_fields__ and key != "reach":
