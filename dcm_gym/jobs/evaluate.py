@@ -2,7 +2,8 @@
 
 With ``--rollouts`` every method's final waypoints are also rolled out in PyBullet (duration
 planner, then simulation) and the table adds rollout success, falls, failure causes and
-whether the planned durations were feasible.
+whether the planned durations were feasible. ``--robust`` rolls every plan out again under
+each case of a disturbance protocol and adds nominal and robust success per method.
 """
 
 from __future__ import annotations
@@ -41,6 +42,20 @@ def command(
     ] = False,
     rollout_seed: Annotated[
         int, typer.Option(help="Seed of each rollout's initial CoM offset.")
+    ] = 0,
+    robust: Annotated[
+        bool,
+        typer.Option(
+            help="With --rollouts: roll every plan out again under each case of the "
+            "disturbance protocol (torso mass +-10 kg, 20 N pushes, a 60 N impulse, friction "
+            "x0.8, initial CoM offsets) and report nominal and robust success per method."
+        ),
+    ] = False,
+    protocol: Annotated[
+        str, typer.Option(help="Disturbance protocol of --robust (dcm_gym.sim.disturbances).")
+    ] = "standard",
+    protocol_seed: Annotated[
+        int, typer.Option(min=0, help="Seed of the protocol's initial CoM offsets.")
     ] = 0,
     rollout_limit: Annotated[
         int | None,
@@ -89,6 +104,9 @@ def command(
             rollouts=rollouts,
             rollout_seed=rollout_seed,
             rollout_limit=rollout_limit,
+            robust=robust,
+            protocol=protocol,
+            protocol_seed=protocol_seed,
             suites=list(suite or []),
             scenario_paths=list(scenario or []),
             workers=workers,

@@ -7,9 +7,10 @@ Public names: :class:`Simulation` (the simulator wrapper), :class:`Humanoid` and
 (the tracker), :class:`LimbPlanner` and :class:`LimbPath` (collision-free limb paths),
 :class:`LimbSchedule`, :func:`simulate`, :func:`rollout_plan`, :class:`RolloutRecord` and
 :class:`RolloutMonitor` with its :class:`FailureEvent` causes, :class:`Disturbance` (mass
-errors and pushes), :func:`world_solids` and :class:`TorsoClearance` (the world and the
-torso's clearance from it, :class:`BodyAwareFeasibility` for the duration planner), and
-:func:`rollout_waypoints`, the verdict on a VRP placement (:class:`RolloutVerdict`).
+errors, pushes, friction factors, start offsets) and :func:`disturbances`, the named
+disturbance protocols (:data:`PROTOCOLS`), :func:`world_solids` and :class:`TorsoClearance`
+(the world and the torso's clearance from it, :class:`BodyAwareFeasibility` for the duration
+planner), and :func:`rollout_waypoints`, the verdict on a VRP placement (:class:`RolloutVerdict`).
 """
 
 from __future__ import annotations
@@ -18,10 +19,17 @@ from dcm_gym.sim.clearance import BodyAwareFeasibility, TorsoClearance, torso_cl
 from dcm_gym.sim.client import Simulation
 from dcm_gym.sim.controller import ControllerGains, ControlOutput, WholeBodyController
 from dcm_gym.sim.disturbance import Disturbance
-from dcm_gym.sim.executability import RolloutVerdict, plan_for_rollout, rollout_waypoints
+from dcm_gym.sim.executability import (
+    RolloutVerdict,
+    plan_for_rollout,
+    plan_verdict,
+    rollout_waypoints,
+    simulate_verdict,
+)
 from dcm_gym.sim.humanoid import Humanoid, HumanoidState
 from dcm_gym.sim.limbs import LimbPath, LimbPlanner
 from dcm_gym.sim.monitor import FailureEvent, RolloutMonitor
+from dcm_gym.sim.protocols import PROTOCOLS, disturbances
 from dcm_gym.sim.record import RolloutRecord
 from dcm_gym.sim.rollout import rollout_plan, segments_from_plan, simulate
 from dcm_gym.sim.schedule import LimbSchedule, schedule_from_switch_times
@@ -38,6 +46,10 @@ __all__ = [
     "ControlOutput",
     "ControllerGains",
     "Disturbance",
+    "PROTOCOLS",
+    "disturbances",
+    "plan_verdict",
+    "simulate_verdict",
     "FailureEvent",
     "LimbPath",
     "LimbPlanner",

@@ -12,17 +12,21 @@ world's), with the cause of :mod:`dcm_gym.sim.monitor`.
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 
 import numpy as np
 
-from dcm_gym.errors import InfeasibleError, OutOfRangeError
+from dcm_gym.errors import BudgetExhaustedError, InfeasibleError, OutOfRangeError
 from dcm_gym.sim.clearance import BodyAwareFeasibility, torso_clearance
+from dcm_gym.timing.budget import SharedBudget
+from dcm_gym.timing.settings import DEFAULT_TIME_BUDGET
 
 __all__ = [
     "RolloutVerdict",
     "rollout_waypoints",
     "plan_for_rollout",
+    "plan_verdict",
+    "simulate_verdict",
     "VERDICT_FIELDS",
     "TORSO_MARGINS",
 ]
@@ -59,6 +63,13 @@ class RolloutVerdict:
         detail: the planner's message when it failed ("no durations keep the torso clear of
             the world's solids" when durations without the torso check exist), else the detail
             of the first event of the primary cause.
+        failure_time: time of the first event of the primary cause, s (0 without one).
+        failure_phase: its DCM phase (0-based; -1 without one or in the final hold).
+        failure_stage: where it happened, readable (``"phase 2, right_leg swinging"``,
+            ``"final hold"``; empty without one).
+        failure_limb: its limb or link (``"left_leg"``, ``"right_arm_lower"``, ``"torso"``).
+        failure_body: the world body it touched (``"ground"``, ``"obstacle0"``).
+        disturbance: the name of the disturbance it ran under (empty: none or unnamed).
     """
 
     durations_feasible: bool
@@ -74,6 +85,12 @@ class RolloutVerdict:
     wall_seconds: float = 0.0
     planner_seconds: float = 0.0
     detail: str = ""
+    failure_time: float = 0.0
+    failure_phase: int = -1
+    failure_stage: str = ""
+    failure_limb: str = ""
+    failure_body: str = ""
+    disturbance: str = ""
 
     def to_dict(self) -> dict:
         """JSON-ready dict of every field."""
@@ -94,10 +111,16 @@ def plan_for_rollout(V, scenario, *, body_clearance=TORSO_MARGINS, **kwargs):
     ``plan.torso_margin``). When the first margin fails, the plan without the torso check is
     sought before the smaller margins: if it does not exist either, no margin can succeed.
 
+    One budget (``time_budget`` s and ``max_evaluations`` of
+    :class:`~dcm_gym.timing.TimingSettings`, default 30 s) bounds all of these searches
+    together.
+
     Raises:
         InfeasibleError: no durations give a feasible motion (with a clear torso); its
             ``torso_clear_only`` attribute is True when durations exist without the torso
             check.
+        BudgetExhaustedError: (an InfeasibleError) the budget ran out first; the message says
+            so and lists the searches tried.
         OutOfRangeError: a negative margin.
     """
     from dcm_gym.timing import plan_durations
@@ -107,25 +130,56 @@ def plan_for_rollout(V, scenario, *, body_clearance=TORSO_MARGINS, **kwargs):
         _set_margin(plan, None)
         return plan
     margins = _margins(body_clearance)
+    budget = SharedBudget(kwargs, getattr(scenario, "name", ""))
     first_error = None
     for k, margin in enumerate(margins):
         feasibility = BodyAwareFeasibility(scenario.robot, torso_clearance(scenario, margin))
-        try:
-            plan = plan_durations(V, scenario, feasibility=feasibility, **kwargs)
-        except InfeasibleError as error:
-            if first_error is None:
-                first_error = error
-            if k == 0:
-                try:  # a wrench/reach failure: no torso margin can help
-                    plan_durations(V, scenario, **kwargs)
-                except InfeasibleError as plain:
-                    plain.torso_clear_only = False
-                    raise plain from None
-            continue
-        _set_margin(plan, margin)
-        return plan
+        plan, error = _search(
+            budget, f"torso margin {margin:g} m", V, scenario, feasibility, kwargs
+        )
+        if plan is not None:
+            _set_margin(plan, margin)
+            return plan
+        if first_error is None:
+            first_error = error
+        if k == 0:  # a wrench/reach failure: no torso margin can help
+            plain, plain_error = _search(budget, "no torso check", V, scenario, None, kwargs)
+            if plain is None:
+                plain_error.torso_clear_only = False
+                raise plain_error
     first_error.torso_clear_only = True
     raise first_error
+
+
+def _search(budget, what: str, V, scenario, feasibility, kwargs):
+    """One duration search within what is left of ``budget``.
+
+    Returns ``(plan, None)`` or ``(None, InfeasibleError)``; a spent budget raises its
+    BudgetExhaustedError at once.
+    """
+    from dcm_gym.timing import plan_durations
+
+    options = budget.options(kwargs)
+    if feasibility is not None:
+        options["feasibility"] = feasibility
+    try:
+        plan = plan_durations(V, scenario, **options)
+    except BudgetExhaustedError as error:
+        raise budget.error(_spent(kwargs), error) from None
+    except InfeasibleError as error:
+        budget.spent(what, error.report.get("evaluations", 0) if hasattr(error, "report") else 0)
+        return None, error
+    budget.spent(what, plan.evaluations)
+    return plan, None
+
+
+def _spent(kwargs) -> str:
+    settings = kwargs.get("settings")
+    total = kwargs.get("time_budget", getattr(settings, "time_budget", DEFAULT_TIME_BUDGET))
+    evals = kwargs.get("max_evaluations", getattr(settings, "max_evaluations", None))
+    parts = [f"{total:g} s"] if total is not None else []
+    parts += [f"{evals} evaluations"] if evals is not None else []
+    return " / ".join(parts) or "budget"
 
 
 def _margins(body_clearance) -> tuple[float, ...]:
@@ -151,6 +205,68 @@ def _set_margin(plan, margin: float | None) -> None:
         pass
 
 
+def plan_verdict(V, scenario, *, body_clearance=TORSO_MARGINS):
+    """Plan durations for V: ``(plan, None)``, or ``(None, verdict)`` when the planner fails.
+
+    The verdict of a planner failure has ``cause="planner"`` and the planner's first message
+    line (or "no durations keep the torso clear of the world's solids").
+    """
+    try:
+        plan = plan_for_rollout(np.asarray(V, dtype=float), scenario, body_clearance=body_clearance)
+    except InfeasibleError as error:
+        detail = str(error).splitlines()[0][:300]
+        if getattr(error, "torso_clear_only", False):
+            detail = "no durations keep the torso clear of the world's solids"
+        return None, RolloutVerdict(
+            durations_feasible=False,
+            success=False,
+            fell=False,
+            cause="planner",
+            detail=detail,
+        )
+    return plan, None
+
+
+def simulate_verdict(plan, scenario, *, seed: int = 0, hold: float = 0.5, **kwargs):
+    """Simulate a planned motion and sum it up as a :class:`RolloutVerdict`.
+
+    Args:
+        plan: a duration plan (:func:`plan_for_rollout`).
+        scenario: its scenario.
+        seed: seed of the rollout's initial CoM offset.
+        hold: simulated time after the motion, s.
+        **kwargs: forwarded to :func:`~dcm_gym.sim.rollout.simulate` (gains, disturbance, ...).
+    """
+    from dcm_gym.sim.rollout import rollout_plan
+
+    record = rollout_plan(plan, scenario, hold=hold, seed=seed, **kwargs)
+    events = [event.to_dict() for event in record.failures]
+    cause = "" if record.success else record.failure_cause
+    failure = record.primary_failure
+    disturbance = kwargs.get("disturbance")
+    return RolloutVerdict(
+        durations_feasible=True,
+        success=bool(record.success),
+        fell=bool(record.fell),
+        cause=cause,
+        events=events,
+        com_error_max=float(record.com_error_max),
+        max_slip=float(record.max_slip),
+        max_unplanned_force=float(record.max_unplanned_force),
+        motion_duration=float(record.motion_duration),
+        simulated_seconds=float(record.simulated_seconds),
+        wall_seconds=float(record.wall_seconds),
+        planner_seconds=float(plan.planner_seconds),
+        detail=failure.detail if failure is not None else "",
+        failure_time=0.0 if failure is None else float(failure.time),
+        failure_phase=-1 if failure is None or failure.phase is None else int(failure.phase),
+        failure_stage="" if failure is None else failure.stage,
+        failure_limb="" if failure is None else failure.limb,
+        failure_body="" if failure is None else failure.body,
+        disturbance="" if disturbance is None else disturbance.name,
+    )
+
+
 def rollout_waypoints(
     scenario,
     V,
@@ -161,6 +277,8 @@ def rollout_waypoints(
     **kwargs,
 ) -> RolloutVerdict:
     """Plan durations for the waypoints V on a scenario and simulate the motion.
+
+    :func:`plan_verdict`, then :func:`simulate_verdict`.
 
     Args:
         scenario: a :class:`~dcm_gym.scenarios.Scenario`.
@@ -178,38 +296,10 @@ def rollout_waypoints(
     Raises:
         ShapeError, NonFiniteError, InvalidArgumentError: bad V or settings.
     """
-    from dcm_gym.sim.rollout import rollout_plan
-
-    V = np.asarray(V, dtype=float)
-    try:
-        plan = plan_for_rollout(V, scenario, body_clearance=body_clearance)
-    except InfeasibleError as error:
-        detail = str(error).splitlines()[0][:300]
-        if getattr(error, "torso_clear_only", False):
-            detail = "no durations keep the torso clear of the world's solids"
-        return RolloutVerdict(
-            durations_feasible=False,
-            success=False,
-            fell=False,
-            cause="planner",
-            detail=detail,
-        )
-    record = rollout_plan(plan, scenario, hold=hold, seed=seed, **kwargs)
-    events = [event.to_dict() for event in record.failures]
-    cause = "" if record.success else record.failure_cause
-    primary = [e for e in events if e["cause"] == cause] or events
-    return RolloutVerdict(
-        durations_feasible=True,
-        success=bool(record.success),
-        fell=bool(record.fell),
-        cause=cause,
-        events=events,
-        com_error_max=float(record.com_error_max),
-        max_slip=float(record.max_slip),
-        max_unplanned_force=float(record.max_unplanned_force),
-        motion_duration=float(record.motion_duration),
-        simulated_seconds=float(record.simulated_seconds),
-        wall_seconds=float(record.wall_seconds),
-        planner_seconds=float(plan.planner_seconds),
-        detail=primary[0]["detail"] if primary else "",
-    )
+    plan, failed = plan_verdict(V, scenario, body_clearance=body_clearance)
+    if failed is not None:
+        disturbance = kwargs.get("disturbance")
+        if disturbance is not None and disturbance.name:
+            failed = replace(failed, disturbance=disturbance.name)
+        return failed
+    return simulate_verdict(plan, scenario, seed=seed, hold=hold, **kwargs)

@@ -53,6 +53,14 @@ class FailureEvent:
             none is involved).
         value: worst value reached: force in N, slip or CoM error in m, tilt in rad for a fall.
         detail: a readable sentence.
+        phase: the DCM phase at ``time`` (0-based, as in ``Trajectory.phase_start_times``),
+            or None after the motion, in the final hold.
+        segment: the contact schedule segment at ``time`` (0-based).
+        swinging: the limbs in swing at ``time``.
+
+    For a fall, ``limb`` and ``body`` name the link other than a planned contact pressing
+    hardest on a world body at that instant (empty when none touches); for a slip, ``body``
+    is the world body under the slipping limb.
     """
 
     cause: str
@@ -61,6 +69,17 @@ class FailureEvent:
     body: str
     value: float
     detail: str = ""
+    phase: int | None = None
+    segment: int = 0
+    swinging: tuple[str, ...] = ()
+
+    @property
+    def stage(self) -> str:
+        """Where in the motion it happened: ``"phase 2, right_leg swinging"``, ``"final hold"``."""
+        where = "final hold" if self.phase is None else f"phase {self.phase}"
+        if self.swinging:
+            where += f", {' and '.join(self.swinging)} swinging"
+        return where
 
     def to_dict(self) -> dict:
         """JSON-ready dict."""
@@ -71,6 +90,10 @@ class FailureEvent:
             "body": self.body,
             "value": float(self.value),
             "detail": self.detail,
+            "phase": None if self.phase is None else int(self.phase),
+            "segment": int(self.segment),
+            "swinging": list(self.swinging),
+            "stage": self.stage,
         }
 
 
@@ -85,6 +108,8 @@ class RolloutMonitor:
         blend_time: the controller's force-blend time; slip and the normal-force margin are
             measured only where a contact is settled (outside the blends), s.
         duration: planned motion duration, s.
+        phase_starts: start times of the plan's DCM phases and its end time (``(n,)``,
+            ``Trajectory.phase_start_times``), s; None: the whole motion is phase 0.
     """
 
     def __init__(
@@ -95,6 +120,7 @@ class RolloutMonitor:
         delta_z: float,
         blend_time: float,
         duration: float,
+        phase_starts=None,
     ) -> None:
         self.humanoid = humanoid
         self.schedule = schedule
@@ -102,6 +128,8 @@ class RolloutMonitor:
         self.delta_z = float(delta_z)
         self.blend_time = float(blend_time)
         self.duration = float(duration)
+        bounds = [0.0, self.duration] if phase_starts is None else phase_starts
+        self.phase_starts = np.asarray(bounds, dtype=float)
         self.limb_of = {humanoid.end_link[limb]: limb for limb in humanoid.limbs}
         self.link_names = {-1: "torso"}
         for j in range(humanoid.n_joints):
@@ -114,13 +142,36 @@ class RolloutMonitor:
         self.min_normal_force_contact = ""
         self.fell = False
         self.fall_time: float | None = None
+        self.touching: dict[str, str] = {}  # limb -> world body it presses on hardest now
 
     # ------------------------------------------------------------------ events
+    def phase_at(self, t: float) -> int | None:
+        """The DCM phase at time t (0-based; None after the motion)."""
+        if t > self.duration + 1e-9:
+            return None
+        inner = self.phase_starts[1:-1]
+        return int(np.searchsorted(inner, t, side="right"))
+
     def _event(self, cause: str, t: float, limb: str, body: str, value: float, detail: str):
         key = (cause, limb, body)
         event = self.events.get(key)
         if event is None:
-            self.events[key] = FailureEvent(cause, float(t), limb, body, float(value), detail)
+            swinging = tuple(
+                name
+                for name in self.humanoid.limbs
+                if self.schedule.swing_at(name, min(t, self.duration)) is not None
+            )
+            self.events[key] = FailureEvent(
+                cause,
+                float(t),
+                limb,
+                body,
+                float(value),
+                detail,
+                phase=self.phase_at(t),
+                segment=self.schedule.segment_index(t),
+                swinging=swinging,
+            )
         elif value > event.value:
             event.value = float(value)
 
@@ -149,20 +200,25 @@ class RolloutMonitor:
         limbs = list(self.humanoid.limbs)
         forces = dict.fromkeys(limbs, 0.0)
         stray: dict[tuple[str, str], float] = {}
+        pressing: dict[tuple[str, str], float] = {}
         k = self.schedule.segment_index(t)
         holding = self.schedule.assignment[k]
         for point in contact_points:
             link, other, force = point[3], point[2], float(point[9])
             limb = self.limb_of.get(link)
+            body = self.body_names.get(other, str(other))
             if limb is not None:
                 forces[limb] += force
+                pressing[(limb, body)] = pressing.get((limb, body), 0.0) + force
                 if limb in holding or self._touches_target(limb, t, point[5]):
                     continue
                 where = limb
             else:
                 where = self.link_names.get(link, str(link))
-            body = self.body_names.get(other, str(other))
             stray[(where, body)] = stray.get((where, body), 0.0) + force
+        self.touching = {}
+        for limb, body in sorted(pressing, key=pressing.get):
+            self.touching[limb] = body  # the largest force last
         for (where, body), force in stray.items():
             self.max_unplanned = max(self.max_unplanned, force)
             if force >= SUCCESS_UNPLANNED_FORCE:
@@ -181,7 +237,9 @@ class RolloutMonitor:
         if low or tilt > FALL_TILT or error > FALL_COM_ERROR:
             self.fell, self.fall_time = True, float(t)
             why = "CoM low" if low else ("torso tilted" if tilt > FALL_TILT else "CoM far off")
-            self._event("fell", t, "", "", tilt, f"fell at {t:.2f} s ({why})")
+            where, body = max(stray, key=stray.get) if stray else ("", "")
+            touch = f"; {where.replace('_', ' ')} on {body}" if where else ""
+            self._event("fell", t, where, body, tilt, f"fell at {t:.2f} s ({why}{touch})")
         return forces
 
     def _slip(self, t: float, state, holding: dict, forces: dict) -> None:
@@ -206,7 +264,12 @@ class RolloutMonitor:
             if slip >= SUCCESS_SLIP:
                 name = contact.name or "its contact"
                 self._event(
-                    "slip", t, limb, "", slip, f"{limb.replace('_', ' ')} slipped on {name}"
+                    "slip",
+                    t,
+                    limb,
+                    self.touching.get(limb, ""),
+                    slip,
+                    f"{limb.replace('_', ' ')} slipped on {name}",
                 )
 
     def finish(self, times, com_error) -> list[FailureEvent]:

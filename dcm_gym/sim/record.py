@@ -70,7 +70,12 @@ class RolloutRecord:
         frames: rendered RGB frames ``(h, w, 3)`` uint8 (empty unless requested).
         frame_fps: frames per simulated second.
         failures: every violated criterion as a :class:`~dcm_gym.sim.monitor.FailureEvent`
-            (cause, limb or link, world body, time, worst value), earliest first.
+            (cause, limb or link, world body, time, DCM phase, swinging limbs, worst value),
+            earliest first.
+        disturbance: the :class:`~dcm_gym.sim.disturbance.Disturbance` the rollout ran under
+            as a dict (push window in rollout time; empty without one).
+        push_impulse: the push impulse applied to the torso, ``sum(F dt)`` over the steps it
+            acted (3,), N s.
     """
 
     scenario: str
@@ -102,6 +107,14 @@ class RolloutRecord:
     frames: list = field(default_factory=list)
     frame_fps: float = 0.0
     failures: list[FailureEvent] = field(default_factory=list)
+    disturbance: dict = field(default_factory=dict)
+    push_impulse: np.ndarray = field(default_factory=lambda: np.zeros(3))
+
+    @property
+    def primary_failure(self) -> FailureEvent | None:
+        """The first event of the primary failure cause (None when the rollout succeeded)."""
+        cause = self.failure_cause
+        return next((e for e in self.failures if e.cause == cause), None) if cause else None
 
     @property
     def failure_cause(self) -> str:
@@ -139,6 +152,9 @@ class RolloutRecord:
             "frames": len(self.frames),
             "failure_cause": self.failure_cause,
             "failures": [event.to_dict() for event in self.failures],
+            "failure": None if self.primary_failure is None else self.primary_failure.to_dict(),
+            "disturbance": dict(self.disturbance),
+            "push_impulse_Ns": [float(v) for v in self.push_impulse],
         }
 
     def save_gif(self, path: Path | str) -> Path:
@@ -155,7 +171,19 @@ class RolloutRecord:
     def plot(self, path: Path | str, title: str | None = None) -> Path:
         """Planned vs tracked CoM per axis over time (like the paper's Fig. 11), saved to path.
 
-        Drawn on a :class:`matplotlib.figure.Figure` of its own (no pyplot, no global backend).
+        Drawn on a :class:`matplotlib.figure.Figure` of its own (no pyplot, no global backend);
+        see :meth:`figure`.
+        """
+        fig = self.figure(title)
+        path = Path(path)
+        fig.savefig(path, dpi=110)
+        return path
+
+    def figure(self, title: str | None = None):
+        """The figure of :meth:`plot`: a fall is a red line; the primary failure a dashed line.
+
+        The primary failure (:attr:`primary_failure`) is marked on every axis at its time and
+        labelled with its cause, limb or link, body and phase on the error axis.
         """
         from matplotlib.figure import Figure
 
@@ -176,15 +204,27 @@ class RolloutRecord:
         if self.fell and self.fall_time is not None:
             for ax in axes:
                 ax.axvline(self.fall_time, color="r", lw=0.8)
+        failure = self.primary_failure
+        if failure is not None:
+            for ax in axes:
+                ax.axvline(failure.time, color="m", ls="--", lw=1.0, gid="failure")
+            where = " on ".join(part for part in (failure.limb, failure.body) if part)
+            axes[3].annotate(
+                f"{failure.cause}{': ' + where if where else ''} ({failure.stage})",
+                xy=(failure.time, 1.0),
+                xycoords=("data", "axes fraction"),
+                xytext=(3, -12),
+                textcoords="offset points",
+                fontsize=7,
+                color="m",
+            )
         status = "success" if self.success else ("fell" if self.fell else "tracked, not success")
         fig.suptitle(
             title
             or f"{self.scenario}: CoM tracking ({status}, max {100 * self.com_error_max:.1f} cm)"
         )
         fig.tight_layout()
-        path = Path(path)
-        fig.savefig(path, dpi=110)
-        return path
+        return fig
 
 
 class RolloutRecorder:
@@ -218,6 +258,7 @@ class RolloutRecorder:
         self.cpu_seconds = 0.0
         self._next_frame = 0.0
         self._wall0 = self._cpu0 = 0.0
+        self.push_impulse = np.zeros(3)
 
     def start(self) -> None:
         """Start the loop's wall-clock and CPU clocks."""
@@ -244,6 +285,10 @@ class RolloutRecorder:
         for limb, values in self.normal_forces.items():
             values.append(forces[limb])
 
+    def add_push(self, force) -> None:
+        """Count one physics step of a push on the torso, N (3,)."""
+        self.push_impulse = self.push_impulse + np.asarray(force, dtype=float) * self.time_step
+
     def frame_due(self, t: float) -> bool:
         """Whether a frame is to be rendered at time t (s)."""
         return self.frame_fps > 0 and t >= self._next_frame - 1e-12
@@ -260,6 +305,7 @@ class RolloutRecorder:
         weight: float,
         duration: float,
         user_constraints: int,
+        disturbance: dict | None = None,
     ) -> RolloutRecord:
         """The :class:`RolloutRecord` of the loop (after :meth:`stop`).
 
@@ -269,6 +315,7 @@ class RolloutRecorder:
             weight: the robot's weight, N.
             duration: planned motion duration, s.
             user_constraints: PyBullet user constraints in the world at the end.
+            disturbance: the disturbance's dict (None: no disturbance).
         """
         com = np.array(self.com)
         com_ref = np.array(self.com_reference)
@@ -316,4 +363,6 @@ class RolloutRecorder:
             user_constraints=user_constraints,
             frames=self.frames,
             frame_fps=float(self.frame_fps),
+            disturbance=dict(disturbance or {}),
+            push_impulse=self.push_impulse.copy(),
         )

@@ -52,7 +52,8 @@ class LoopSettings:
         control_every: run the controller every k-th physics step (k >= 1).
         frame_fps: frames rendered per simulated second (0: none).
         frame_size: ``(width, height)`` of rendered frames, pixels.
-        disturbance: the mass error and push acting on the robot, if any.
+        disturbance: the disturbance acting on the robot, if any, with its push window in
+            rollout time (:meth:`~dcm_gym.sim.disturbance.Disturbance.for_motion`).
     """
 
     scenario: object
@@ -148,8 +149,10 @@ def simulate(
         check_reach: reject trajectories whose CoM leaves the stances' reach.
         start_moving: start with the plan's initial CoM velocity ``(xi_1 - x_s) / b`` (the
             torso moving, the contact limbs at rest); else start at rest.
-        disturbance: a torso mass error and/or a push (:class:`~dcm_gym.sim.Disturbance`)
-            that the controller does not know of.
+        disturbance: a torso mass error, a push, a world friction factor and/or an initial
+            CoM offset (:class:`~dcm_gym.sim.Disturbance`, e.g. a case of
+            :func:`dcm_gym.sim.disturbances`) that the controller does not know of; the
+            offset adds to the seeded one.
 
     Returns:
         The :class:`~dcm_gym.sim.record.RolloutRecord`.
@@ -214,15 +217,18 @@ def simulate(
         control_every=max(int(control_every), 1),
         frame_fps=frame_fps,
         frame_size=frame_size,
-        disturbance=disturbance,
+        disturbance=None if disturbance is None else disturbance.for_motion(trajectory.duration),
     )
     rng = np.random.default_rng(seed)
     offset = rng.normal(0.0, float(initial_offset_std), 3) if initial_offset_std > 0 else 0.0
+    if disturbance is not None:
+        offset = offset + np.asarray(disturbance.initial_com_offset)
     spec = HumanoidSpec.for_scenario(scenario)
 
     sim = Simulation(time_step=time_step, gravity=robot.gravity)
     try:
-        build_world(sim, scenario)
+        friction_scale = 1.0 if disturbance is None else disturbance.friction_scale
+        build_world(sim, scenario, friction_scale=friction_scale)
         humanoid = Humanoid(sim, spec)
         if disturbance is not None:
             disturbance.prepare(humanoid)
@@ -279,7 +285,13 @@ def _run(
     ref_com, ref_dcm, xi_dot_ref = _references(trajectory, times)
     body_names = {body: name for name, body in sim.bodies.items()}
     monitor = RolloutMonitor(
-        humanoid, schedule, body_names, robot.delta_z, controller.gains.blend_time, duration
+        humanoid,
+        schedule,
+        body_names,
+        robot.delta_z,
+        controller.gains.blend_time,
+        duration,
+        phase_starts=trajectory.phase_start_times,
     )
     recorder = RolloutRecorder(list(humanoid.limbs), robot.b, every, dt, frame_fps)
     camera_yaw = _camera_yaw(scenario, trajectory)
@@ -293,8 +305,8 @@ def _run(
             recorder.add_residual(out.residual_norm)
         else:  # PyBullet clears TORQUE_CONTROL forces after every step: hold them
             humanoid.apply_torques(out.torques)
-        if disturbance is not None:
-            disturbance.apply(humanoid, t)
+        if disturbance is not None and disturbance.apply(humanoid, t):
+            recorder.add_push(disturbance.push)
         if i % every == 0:
             forces = monitor.observe(t, state, sim.contact_points(humanoid.body), ref_com[i])
             recorder.add_sample(t, state, ref_com[i], ref_dcm[i], schedule.segment_index(t), forces)
@@ -318,6 +330,7 @@ def _run(
         weight=robot.weight,
         duration=duration,
         user_constraints=int(sim.physics.getNumConstraints()),
+        disturbance=None if disturbance is None else disturbance.to_dict(),
     )
 
 

@@ -13,6 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from dcm_gym._validation import positive_scalar
 from dcm_gym.sim.client import Simulation
 from dcm_gym.sim.humanoid import matrix_to_quaternion
 
@@ -172,7 +173,7 @@ def world_solids(scenario) -> list[Solid]:
     return solids
 
 
-def build_world(sim: Simulation, scenario) -> None:
+def build_world(sim: Simulation, scenario, *, friction_scale: float = 1.0) -> None:
     """Add the ground, the scenario's obstacles and a support under any other contact.
 
     The ground plane is at z = 0, or lower when a foot contact lies below 0 (the other contacts
@@ -182,12 +183,22 @@ def build_world(sim: Simulation, scenario) -> None:
     down to the ground for a horizontal contact, else a 4 cm plate oriented with the contact.
     Every surface has the friction of the contacts made on it (:func:`surface_frictions`); a
     support has its contact's.
+
+    Args:
+        sim: the simulation to build in.
+        scenario: the scenario.
+        friction_scale: factor on every surface's friction (> 0; a disturbance of
+            :mod:`dcm_gym.sim.disturbance`: the plan keeps the scenario's friction).
+
+    Raises:
+        OutOfRangeError, NonFiniteError: a friction_scale that is not a finite number > 0.
     """
+    scale = positive_scalar("friction_scale", friction_scale)
     frictions = surface_frictions(scenario)
-    sim.add_ground(friction=frictions["ground"], height=ground_height(scenario))
+    sim.add_ground(friction=scale * frictions["ground"], height=ground_height(scenario))
     for solid in world_solids(scenario):
         if solid.kind == "sphere":
-            sim.add_sphere(solid.name, solid.center, solid.radius, solid.friction)
+            sim.add_sphere(solid.name, solid.center, solid.radius, scale * solid.friction)
             continue
         colour = (
             (0.55, 0.45, 0.35, 1.0) if solid.name.startswith("obstacle") else (0.5, 0.5, 0.55, 1.0)
@@ -196,7 +207,7 @@ def build_world(sim: Simulation, scenario) -> None:
             solid.name,
             solid.center,
             solid.half_extents,
-            solid.friction,
+            scale * solid.friction,
             rgba=colour,
             quaternion=matrix_to_quaternion(solid.rotation),
         )

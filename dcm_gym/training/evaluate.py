@@ -31,6 +31,14 @@ that a failure is attributed to planning, else the controller's ``fell``, ``slip
 ``unplanned contact`` or ``tracking``) and the share of feasible durations, and the table and
 ``rollout_success.png`` show them. Rollouts are outside every method's timing.
 
+Robust rollouts (``robust=True``, ``dcm-gym evaluate --rollouts --robust``): each rolled-out
+plan is simulated again under every case of a disturbance protocol
+(:func:`dcm_gym.sim.disturbances`, ``standard`` by default), the cases fanned out in parallel;
+the summary adds per method the nominal success, the robust success (the nominal rollout and
+every case passed), the mean share of cases passed and the failure causes per case
+(:mod:`~dcm_gym.training.evaluation.robust`), and ``robust_success.png`` shows them. The
+policy's nearest certified step s is reported beside its rows.
+
 Layout: this module holds :func:`run_comparison` and exports the public names of
 :mod:`dcm_gym.training.evaluation`: the methods and one scenario's evaluation
 (:mod:`~dcm_gym.training.evaluation.cases`), the statistics and markdown table
@@ -57,6 +65,13 @@ from dcm_gym.training.evaluation.cases import (
     evaluate_case,
 )
 from dcm_gym.training.evaluation.figures import _figures, read_monitor_logs
+from dcm_gym.training.evaluation.robust import (
+    PLAN_KEY,
+    ROBUST_COLUMNS,
+    policy_step_line,
+    robust_rollouts,
+    robust_table,
+)
 from dcm_gym.training.evaluation.rollouts import (
     ROLLOUT_CAUSES,
     ROLLOUT_COLUMNS,
@@ -75,6 +90,7 @@ __all__ = [
     "METHODS",
     "ROLLOUT_COLUMNS",
     "ROLLOUT_CAUSES",
+    "ROBUST_COLUMNS",
     "SOLVED_GAP",
     "run_comparison",
     "evaluate_case",
@@ -102,6 +118,9 @@ def run_comparison(
     rollouts: bool = False,
     rollout_seed: int = 0,
     rollout_limit: int | None = None,
+    robust: bool = False,
+    protocol: str = "standard",
+    protocol_seed: int = 0,
     workers: int = 1,
     ray_address: str | None = None,
 ) -> dict[str, Any]:
@@ -132,6 +151,14 @@ def run_comparison(
             user's) only; default every scenario. Rows of the
             other scenarios lack the rollout keys in ``rows`` and ``results.json`` and have
             empty rollout cells in ``results.csv`` (whose header is the union of all keys).
+        robust: also roll every rolled-out plan out under every case of the disturbance
+            protocol (needs ``rollouts``); the rows get
+            :data:`~dcm_gym.training.evaluation.robust.ROBUST_COLUMNS` and a
+            ``robust:<case>`` column per case, the summary a ``"robust"`` entry, the table a
+            robustness section and the figures ``robust_success.png``. The cases of all
+            plans are fanned out like the scenarios (``workers``, ``ray_address``).
+        protocol: the disturbance protocol (:func:`dcm_gym.sim.disturbances`).
+        protocol_seed: its seed (the initial CoM offsets), >= 0.
         workers: worker processes (>= 1), or the CPUs of a local Ray with
             ``ray_address="local"``. Every scenario is evaluated on its own (seeded), so the
             rows equal a serial run's except for the wall-clock ``seconds``.
@@ -145,7 +172,8 @@ def run_comparison(
 
     Raises:
         InvalidArgumentError: unknown method, negative counts, no scenario at all, bad
-            ``workers`` / ``ray_address``, or ``rollouts`` without pybullet installed.
+            ``workers`` / ``ray_address``, ``rollouts`` without pybullet installed, ``robust``
+            without ``rollouts``, or an unknown protocol or bad protocol seed.
         ScenarioError: an unknown suite or an unreadable scenario file.
     """
     from tqdm.auto import tqdm
@@ -174,6 +202,7 @@ def run_comparison(
     workers, ray_address = check_parallel_arguments(workers, ray_address)
     if rollouts:
         _rollout_function()  # a clear error without pybullet, before any work
+    cases_of_protocol = _protocol_cases(robust, rollouts, protocol, protocol_seed)
     chosen = [m for m in METHODS if m in methods]
     cases = _cases(include_toro, n_scenarios, held_out_seed, suites, scenario_paths)
     out = make_run_dir("evaluate", out_dir)
@@ -200,6 +229,7 @@ def run_comparison(
                 policy_path=None if policy_path is None else str(policy_path),
                 rollout=bool(roll_here),
                 rollout_seed=int(rollout_seed),
+                robust=bool(robust),
             )
         )
 
@@ -217,6 +247,21 @@ def run_comparison(
     ):
         rows += case_rows
     bar.close()
+    if cases_of_protocol:
+        planned = sum(r.get(PLAN_KEY) is not None for r in rows)
+        bar = tqdm(
+            total=planned * len(cases_of_protocol), desc="disturbances", disable=not progress
+        )
+        robust_rollouts(
+            rows,
+            cases_of_protocol,
+            protocol,
+            seed=int(rollout_seed),
+            workers=workers,
+            ray_address=ray_address,
+            on_result=lambda index, outcome: bar.update(1),
+        )
+        bar.close()
 
     groups = list(dict.fromkeys(r["group"] for r in rows))
     group_summaries = {
@@ -224,20 +269,26 @@ def run_comparison(
     }
     main_group = "held_out" if "held_out" in groups else next(iter(group_summaries), "toro")
     summary = summarize(rows, chosen, group=main_group)
-    table = markdown_table(summary)
+    table = _section(summary)
     if main_group not in ("held_out", "toro"):
         count = len({r["scenario"] for r in rows if r["group"] == main_group})
         table = f"**{_group_title(main_group)}** ({count} scenes)\n\n" + table
     for g, stats in group_summaries.items():
         if g != main_group:
             count = len({r["scenario"] for r in rows if r["group"] == g})
-            table += f"\n\n**{_group_title(g)}** ({count} scenes)\n\n" + markdown_table(stats)
+            table += f"\n\n**{_group_title(g)}** ({count} scenes)\n\n" + _section(stats)
     _write_rows(out, rows)
     (out / "summary.json").write_text(json.dumps(summary, indent=2))
     (out / "groups.json").write_text(json.dumps(group_summaries, indent=2))
     header = _table_header(policy, cases, nm_iterations, refine_iterations)
     if rollouts:
         header += _rollout_header(rollout_limit, rollout_seed, len(rolled), include_toro)
+    if cases_of_protocol:
+        header += (
+            f"Robust: every rolled-out plan also under each case of the `{protocol}` "
+            f"disturbance protocol (seed {int(protocol_seed)}): "
+            f"{', '.join(case.name for case in cases_of_protocol)}.\n\n"
+        )
     (out / "table.md").write_text(header + table + "\n")
     written: list[str] = []
     if figures:
@@ -251,6 +302,25 @@ def run_comparison(
         "figures": written,
         "policy": None if policy is None else dict(policy.record),
     }
+
+
+def _protocol_cases(robust: bool, rollouts: bool, protocol: str, seed: int) -> tuple:
+    """The disturbance cases of a robust run (validated before any work), else ()."""
+    if not robust:
+        return ()
+    if not rollouts:
+        raise InvalidArgumentError("robust: needs rollouts=True (dcm-gym evaluate --rollouts)")
+    try:
+        from dcm_gym.sim.protocols import disturbances
+    except ModuleNotFoundError as error:  # pragma: no cover - _rollout_function checked it
+        raise InvalidArgumentError("robust: needs pybullet (the `sim` extra)") from error
+    return disturbances(protocol, seed=seed)
+
+
+def _section(summary: dict[str, dict[str, Any]]) -> str:
+    """One group's markdown: the table, then the robust tables and the policy's s, if any."""
+    parts = [markdown_table(summary), robust_table(summary), policy_step_line(summary)]
+    return "\n\n".join(part for part in parts if part)
 
 
 def _write_rows(out: Path, rows: list[dict[str, Any]]) -> None:

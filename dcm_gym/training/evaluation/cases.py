@@ -16,6 +16,7 @@ from typing import Any
 import numpy as np
 
 from dcm_gym.errors import InvalidArgumentError
+from dcm_gym.training.evaluation.robust import PLAN_KEY
 from dcm_gym.training.evaluation.rollouts import _rollout_columns, _rollout_function
 
 __all__ = ["METHODS", "evaluate_case"]
@@ -86,6 +87,7 @@ class _Job:
     policy_path: str | None
     rollout: bool
     rollout_seed: int
+    robust: bool = False
 
 
 _POLICIES: dict[str | None, Any] = {}
@@ -104,7 +106,10 @@ def evaluate_case(job: _Job) -> list[dict[str, Any]]:
     """Every method of ``job`` on its scenario: the rows of one scenario, in method order.
 
     A module-level function of one picklable job, so that :func:`dcm_gym.parallel.map_ordered`
-    can run it in worker processes or Ray tasks; the rows depend only on the job.
+    can run it in worker processes or Ray tasks; the rows depend only on the job. With
+    ``job.robust`` each rolled-out row also carries its duration plan (or None) and scenario
+    under private keys, for the disturbance cases of
+    :func:`~dcm_gym.training.evaluation.robust.robust_rollouts`, which removes them.
     """
     from dcm_gym.planning.certificate import certificate_for
     from dcm_gym.planning.placement import place
@@ -118,6 +123,7 @@ def evaluate_case(job: _Job) -> list[dict[str, Any]]:
     results: dict[str, tuple[float, float, int]] = {}
     finals: dict[str, np.ndarray] = {}  # each method's waypoints, those of its reported g
     placements = {}
+    proposal = None  # the policy's own placement, whose nearest step s the rows report
     if "rest" in chosen:
         placements["rest"] = place(entry, "rest")
         results["rest"] = (entry.start_cost, prep_seconds, 1)
@@ -132,7 +138,7 @@ def evaluate_case(job: _Job) -> list[dict[str, Any]]:
         placements["margin_descent"] = place(entry, "margin_descent")
     if {"policy", "policy+nm", "policy+descent"} & set(chosen):
         policy = _policy(job.policy_path)
-        placed = place(entry, "policy", policy=policy)
+        placed = proposal = place(entry, "policy", policy=policy)
         if "policy" in chosen:
             placements["policy"] = placed
         if "policy+nm" in chosen:
@@ -165,11 +171,34 @@ def evaluate_case(job: _Job) -> list[dict[str, Any]]:
         if reference is not None:
             row["best_known_g"] = float(reference)
             row["gap"] = float(cost - reference)
-        if rollout is not None:
+        if method in ("policy", "policy+nm", "policy+descent") and proposal is not None:
+            details = proposal.details
+            if "step" in details:  # the nearest certified step s of the policy's proposal
+                row["policy_step"] = float(details["step"])
+                row["policy_certified"] = bool(details.get("proposal_certified", False))
+        if rollout is not None and job.robust:
+            plan, verdict = _plan_verdict(finals[method], scenario)
+            if plan is not None:
+                verdict = _simulate_verdict(plan, scenario, seed=job.rollout_seed)
+            row.update(_rollout_columns(verdict))
+            row[PLAN_KEY], row["_scenario"] = plan, scenario
+        elif rollout is not None:
             verdict = rollout(scenario, finals[method], seed=job.rollout_seed)
             row.update(_rollout_columns(verdict))
         rows.append(row)
     return rows
+
+
+def _plan_verdict(V, scenario):
+    from dcm_gym.sim.executability import plan_verdict
+
+    return plan_verdict(V, scenario)
+
+
+def _simulate_verdict(plan, scenario, *, seed: int):
+    from dcm_gym.sim.executability import simulate_verdict
+
+    return simulate_verdict(plan, scenario, seed=seed)
 
 
 def _best_known(group: str) -> dict[str, float]:

@@ -2,8 +2,10 @@
 
 ``g_bar.png`` (mean and median final g(V) of eq. (38) per method), ``g_vs_time.png``,
 ``training_curves.png`` (Monitor logs and the EvalCallback validation of the policy) and
-``rollout_success.png``. Drawn on :class:`matplotlib.figure.Figure` objects with an Agg
-canvas: no pyplot, no global backend change.
+``rollout_success.png``, and ``robust_success.png`` with robust rollouts
+(:func:`~dcm_gym.training.evaluation.robust.robust_figure`). Drawn on
+:class:`matplotlib.figure.Figure` objects with an Agg canvas: no pyplot, no global backend
+change.
 """
 
 from __future__ import annotations
@@ -13,6 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
+from dcm_gym.training.evaluation.robust import robust_figure
 from dcm_gym.training.evaluation.rollouts import _CAUSE_COLORS, ROLLOUT_CAUSES
 
 __all__ = ["read_monitor_logs"]
@@ -138,6 +141,9 @@ def _figures(out: Path, rows, summary, policy) -> list[str]:
 
     if any("n_rollouts" in stats for stats in summary.values()):
         written.append(_rollout_figure(out, summary))
+    robust = robust_figure(out, summary)
+    if robust is not None:
+        written.append(robust)
     return written
 
 

@@ -3,7 +3,10 @@
 Every method's final waypoints V go through
 :func:`dcm_gym.sim.executability.rollout_waypoints` (the duration planner, then a PyBullet
 rollout); a rolled-out row gets :data:`ROLLOUT_COLUMNS`, and a failure is attributed to one of
-:data:`ROLLOUT_CAUSES` (``planner`` when no feasible durations were found).
+:data:`ROLLOUT_CAUSES` (``planner`` when no feasible durations were found), with where it
+happened: the time and DCM phase (``rollout_phase``, 0-based; -1 without a failure or in the
+final hold), the limbs swinging (``rollout_stage``), the limb or link and the world body it
+touched (``rollout_limb``, ``rollout_body``).
 """
 
 from __future__ import annotations
@@ -24,6 +27,11 @@ ROLLOUT_COLUMNS = (
     "durations_feasible",
     "rollout_com_error_max",
     "rollout_detail",
+    "rollout_failure_time",
+    "rollout_phase",
+    "rollout_stage",
+    "rollout_limb",
+    "rollout_body",
 )
 #: Failure causes in report order: the duration planner's, then the rollout monitor's.
 ROLLOUT_CAUSES = ("planner", "fell", "unplanned contact", "slip", "tracking")
@@ -59,6 +67,11 @@ def _rollout_columns(verdict) -> dict[str, Any]:
         "durations_feasible": bool(verdict.durations_feasible),
         "rollout_com_error_max": float(verdict.com_error_max),
         "rollout_detail": str(verdict.detail),
+        "rollout_failure_time": float(verdict.failure_time),
+        "rollout_phase": int(verdict.failure_phase),
+        "rollout_stage": str(verdict.failure_stage),
+        "rollout_limb": str(verdict.failure_limb),
+        "rollout_body": str(verdict.failure_body),
     }
 
 

@@ -13,6 +13,7 @@ from typing import Any
 import numpy as np
 
 from dcm_gym.training.evaluation.cases import _LABELS, _group_title
+from dcm_gym.training.evaluation.robust import _policy_step_statistics, _robust_statistics
 from dcm_gym.training.evaluation.rollouts import _rollout_cells, _rollout_statistics
 
 __all__ = ["SOLVED_GAP", "markdown_table", "summarize"]
@@ -45,7 +46,13 @@ def summarize(
         ``"rollout_success_rate"``, ``"falls"`` (count), ``"causes"`` (cause -> count over
         the failed rollouts, in :data:`ROLLOUT_CAUSES` order, ``"planner"`` included),
         ``"durations_feasible_rate"``, ``"toro_rollout_success"`` and
-        ``"toro_rollout_cause"`` (None when toro_hemisphere was not rolled out).
+        ``"toro_rollout_cause"`` (None when toro_hemisphere was not rolled out),
+        plus, with robust rollouts, ``"robust"``: ``{"protocol", "n_plans",
+        "nominal_successes", "nominal_success_rate", "robust_successes",
+        "robust_success_rate", "mean_case_share", "cases" (case -> {"passed", "causes"})}``
+        over the same rows, plus, for the policy methods, ``"policy_step"``: the distribution
+        of the policy's nearest certified step s (``n``, ``certified``, ``min``, ``q25``,
+        ``median``, ``q75``, ``max``, ``mean``, ``at_rest``, ``full``).
     """
     summary: dict[str, dict[str, Any]] = {}
     for method in methods:
@@ -81,6 +88,12 @@ def summarize(
         ]
         if rolled:
             summary[method].update(_rollout_statistics(rolled))
+            robust = [r for r in rolled if "robust_success" in r]
+            if robust:
+                summary[method]["robust"] = _robust_statistics(robust)
+        steps = _policy_step_statistics(pool)
+        if steps is not None:
+            summary[method]["policy_step"] = steps
     reference = summary.get("nelder_mead")
     for stats in summary.values():
         if reference is not None and stats["seconds_mean"] > 0.0:
