@@ -38,8 +38,9 @@ METHODS = {
 }
 
 
-#: First family seed of the ``fresh`` group: scenes no commit tuned on (drawn for the report).
-FRESH_SEED = 1_700_000
+#: First family seed of the ``fresh`` group: scenes no commit tuned on (drawn for the report);
+#: the report split of :mod:`dcm_gym.scenarios.splits`.
+FRESH_SEED = scenarios.REPORT_SEED_START
 
 
 def fresh_scenes(per_family: int = 3) -> list:

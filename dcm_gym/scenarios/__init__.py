@@ -12,6 +12,9 @@
 - :func:`suite` (in :mod:`dcm_gym.scenarios.suites`): the shipped benchmark suites ``easy``,
   ``standard`` and ``hard``.
 - :func:`best_known`: the best-known g of every suite scene (``benchmarks/best_known.py``).
+- :data:`DEVELOPMENT_SEEDS`, :data:`DEVELOPMENT_FAMILY_SEEDS`, :data:`REPORT_SEED_START`,
+  :func:`split_of` (in :mod:`dcm_gym.scenarios.splits`): the training, development and report
+  splits of the seeded scenes.
 - :func:`variants` (in :mod:`dcm_gym.scenarios.variants`): seeded random variants of a
   scenario, its contacts moved and tilted a little.
 - :class:`Scenario` and the YAML schema (:mod:`dcm_gym.scenarios.scenario`).
@@ -40,12 +43,23 @@ from dcm_gym.scenarios.scenario import (
     scenario_from_yaml,
     scenario_to_dict,
 )
+from dcm_gym.scenarios.splits import (
+    DEVELOPMENT_FAMILY_SEEDS,
+    DEVELOPMENT_SEEDS,
+    REPORT_SEED_START,
+    is_development,
+    report_seeds,
+    split_of,
+)
 from dcm_gym.scenarios.suites import SUITES, suite
 from dcm_gym.scenarios.variants import VARIANT_HELD_OUT_START, variant, variants
 
 __all__ = [
+    "DEVELOPMENT_FAMILY_SEEDS",
+    "DEVELOPMENT_SEEDS",
     "FAMILIES",
     "HELD_OUT_SEED_START",
+    "REPORT_SEED_START",
     "SUITES",
     "Scenario",
     "best_known",
@@ -57,13 +71,16 @@ __all__ = [
     "generate",
     "held_out",
     "held_out_seeds",
+    "is_development",
     "load",
     "names",
+    "report_seeds",
     "save",
     "suite",
     "scenario_from_dict",
     "scenario_from_yaml",
     "scenario_to_dict",
+    "split_of",
     "training",
     "training_seeds",
     "VARIANT_HELD_OUT_START",

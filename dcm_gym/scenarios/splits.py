@@ -1,0 +1,136 @@
+"""Which scenes are training, development and report scenes, declared in one place.
+
+Generated walks (:func:`~dcm_gym.scenarios.generate`, scene ``random-<seed>``) and family scenes
+(:func:`~dcm_gym.scenarios.family_scene`, scene ``<family>-<seed>``) split by seed:
+
+- **training**: seeds in ``[0, HELD_OUT_SEED_START)``. Training pools, demonstrations,
+  parameter searches and most test fixtures draw from here.
+- **development**: held-out seeds that were looked at while the controller, the duration
+  planner and the placement methods were debugged and tuned, listed in
+  :data:`DEVELOPMENT_SEEDS` (generator) and :data:`DEVELOPMENT_FAMILY_SEEDS` (every family):
+
+  - generator seeds 1,000,000-1,000,049: the held-out comparison of ``dcm-gym evaluate``
+    (``scenarios.held_out(50)``), on whose rollouts the controller and planner were debugged
+    (commit messages name random-1000025, -1000027, -1000032, -1000038, -1000041, -1000042;
+    the sim tests pin some of them);
+  - generator seeds 1,000,100-1,000,141 and 1,005,100-1,005,110: the candidates that
+    ``benchmarks/make_suites.py`` drew for the ``easy`` and ``standard`` suites;
+  - generator seeds 1,001,000-1,001,019: the evaluation env that selected the shipped
+    policy's checkpoint (``split_seed: 1000`` in its config);
+  - family seeds 1,000,000-1,000,003 and 1,001,000-1,001,004: the family scenes of the
+    ``standard`` and ``hard`` suites (margin descent was developed on ``hard``; the best-known
+    g of every suite scene was searched for).
+
+  Every suite scene is a development scene: suite figures are development figures.
+- **report**: seeds from :data:`REPORT_SEED_START` on, never used in development. A benchmark
+  that claims a result on unseen scenes draws them with :func:`report_seeds` (generator) or
+  from ``REPORT_SEED_START`` on (families), and no test fixture uses one
+  (``tests/test_development_split.py`` scans the tests).
+
+The remaining held-out seeds (neither development nor report) are held out and unused.
+"""
+
+from __future__ import annotations
+
+from dcm_gym.errors import InvalidArgumentError
+from dcm_gym.scenarios.families import FAMILIES
+from dcm_gym.scenarios.generator import HELD_OUT_SEED_START, _check_int
+
+__all__ = [
+    "DEVELOPMENT_FAMILY_SEEDS",
+    "DEVELOPMENT_SEEDS",
+    "REPORT_SEED_START",
+    "SPLIT_NAMES",
+    "is_development",
+    "report_seeds",
+    "split_of",
+]
+
+DEVELOPMENT_SEEDS: frozenset[int] = frozenset(
+    [
+        *range(HELD_OUT_SEED_START, HELD_OUT_SEED_START + 50),
+        *range(HELD_OUT_SEED_START + 100, HELD_OUT_SEED_START + 142),
+        *range(HELD_OUT_SEED_START + 1000, HELD_OUT_SEED_START + 1020),
+        *range(HELD_OUT_SEED_START + 5100, HELD_OUT_SEED_START + 5111),
+    ]
+)
+"""Generator seeds of the development split (``random-<seed>`` scenes)."""
+
+DEVELOPMENT_FAMILY_SEEDS: frozenset[int] = frozenset(
+    [
+        *range(HELD_OUT_SEED_START, HELD_OUT_SEED_START + 4),
+        *range(HELD_OUT_SEED_START + 1000, HELD_OUT_SEED_START + 1005),
+    ]
+)
+"""Family seeds of the development split (``<family>-<seed>`` scenes, every family)."""
+
+REPORT_SEED_START = 1_700_000
+"""First seed (generator and family) of the report split: scenes no commit was tuned on."""
+
+SPLIT_NAMES = ("training", "development", "held_out", "report", "shipped")
+"""What :func:`split_of` returns."""
+
+
+def report_seeds(count: int, seed: int = 0) -> list[int]:
+    """Seeds of the report split: ``REPORT_SEED_START + seed + k`` for k < count.
+
+    Args:
+        count: number of seeds, >= 1.
+        seed: offset into the report range, >= 0.
+
+    Returns:
+        ``count`` consecutive seeds, none of them a training or development seed.
+    """
+    count = _check_int("count", count, 1)
+    seed = _check_int("seed", seed, 0)
+    start = REPORT_SEED_START + seed
+    return list(range(start, start + count))
+
+
+def _parse(name: str) -> tuple[str, int] | None:
+    """``("random", seed)`` or ``(family, seed)`` of a generated scene name, else None."""
+    head, _, tail = name.rpartition("-")
+    if not tail.isdigit() or not tail.isascii():
+        return None
+    if head == "random" or head in FAMILIES:
+        return head, int(tail)
+    return None
+
+
+def split_of(scene) -> str:
+    """The split of a scene: one of :data:`SPLIT_NAMES`.
+
+    Args:
+        scene: a :class:`~dcm_gym.scenarios.Scenario` or a scene name (``"random-1000032"``,
+            ``"ramp-3"``, ``"toro_hemisphere"``).
+
+    Returns:
+        ``"training"`` (seed below ``HELD_OUT_SEED_START``), ``"development"`` (in
+        :data:`DEVELOPMENT_SEEDS` / :data:`DEVELOPMENT_FAMILY_SEEDS`), ``"report"`` (seed at or
+        above :data:`REPORT_SEED_START`), ``"held_out"`` (any other held-out seed) or
+        ``"shipped"`` (a named scene of ``dcm_gym/scenarios/data`` or any other name that no
+        seeded generator makes, variants included).
+
+    Raises:
+        InvalidArgumentError: ``scene`` is neither a name nor a scenario.
+    """
+    name = getattr(scene, "name", scene)
+    if not isinstance(name, str):
+        raise InvalidArgumentError(
+            f"scene: expected a Scenario or a scene name, got {type(scene).__name__}"
+        )
+    parsed = _parse(name)
+    if parsed is None:
+        return "shipped"
+    kind, seed = parsed
+    if seed < HELD_OUT_SEED_START:
+        return "training"
+    development = DEVELOPMENT_SEEDS if kind == "random" else DEVELOPMENT_FAMILY_SEEDS
+    if seed in development:
+        return "development"
+    return "report" if seed >= REPORT_SEED_START else "held_out"
+
+
+def is_development(scene) -> bool:
+    """Whether a scene (or scene name) is in the development split (see :func:`split_of`)."""
+    return split_of(scene) == "development"
