@@ -1,8 +1,27 @@
 import os
 
 import matplotlib
+import pytest
 
 matplotlib.use("Agg")
 os.environ.setdefault("MPLBACKEND", "Agg")
-# the per-user scene cache on disk stays out of the suite (tests of it point it to tmp_path)
+# the per-user scene cache on disk stays out of the suite; tests of it (and the env, process
+# pool and Ray tests with the cache on) take the ``disk_cache`` fixture, a folder in tmp_path
 os.environ.setdefault("DCM_GYM_DISK_CACHE", "0")
+os.environ.pop("DCM_GYM_CACHE_MAX_MB", None)
+
+
+@pytest.fixture
+def disk_cache(tmp_path, monkeypatch):
+    """The disk scene cache on, in ``tmp_path / "scenes"``; the memory cache empty around it.
+
+    Worker processes started inside the test inherit the setting (environment variables).
+    """
+    from dcm_gym.planning import scene, scene_cache
+
+    monkeypatch.setenv(scene_cache.ENV_DIR, str(tmp_path))
+    monkeypatch.setenv(scene_cache.ENV_SWITCH, "1")
+    monkeypatch.delenv(scene_cache.ENV_MAX_MB, raising=False)
+    scene.clear_cache()
+    yield tmp_path / "scenes"
+    scene.clear_cache()
