@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import typer
 
-from dcm_gym.jobs import baseline, bench, demo, demonstrations, evaluate, rollout, train
+from dcm_gym.jobs import baseline, bench, cache, demo, demonstrations, evaluate, rollout, train
 
 app = typer.Typer(
     help="DCM/CoM planning, bounded CoM hulls and learned VRP placement (Mesesan et al. 2018).",
@@ -19,6 +19,7 @@ app.command("evaluate")(evaluate.command)
 app.command("baseline")(baseline.command)
 app.command("rollout")(rollout.command)
 app.command("bench")(bench.command)
+app.add_typer(cache.app, name="cache")
 
 
 if __name__ == "__main__":  # pragma: no cover
