@@ -138,9 +138,12 @@ def test_rollouts_without_pybullet_raise_before_any_work(monkeypatch, tmp_path):
 
 
 def test_comparison_with_rollouts_agrees_with_an_independent_rollout(tmp_path):
+    """The row against a raw ``simulate`` of the same plan (not the ``rollout_waypoints`` that
+    ``run_comparison`` calls) and against the success thresholds written out as numbers."""
     pytest.importorskip("pybullet")
     from dcm_gym import planning, scenarios
-    from dcm_gym.sim.executability import rollout_waypoints
+    from dcm_gym.sim import simulate
+    from dcm_gym.sim.executability import plan_for_rollout
 
     result = evaluate.run_comparison(
         tmp_path,
@@ -156,27 +159,34 @@ def test_comparison_with_rollouts_agrees_with_an_independent_rollout(tmp_path):
     assert set(ROLLOUT_COLUMNS) <= set(row)
     scenario = scenarios.held_out(1)[0]
     assert row["scenario"] == scenario.name
-    verdict = rollout_waypoints(scenario, planning.initial_waypoints(scenario), seed=0)
-    assert row["rollout_success"] == verdict.success
-    assert row["rollout_fell"] == verdict.fell
-    assert row["rollout_cause"] == verdict.cause
-    assert row["durations_feasible"] == verdict.durations_feasible
-    assert row["rollout_com_error_max"] == pytest.approx(verdict.com_error_max, abs=1e-9)
-    assert row["rollout_success"] == (row["rollout_cause"] == "")
-    if not row["durations_feasible"]:
-        assert row["rollout_cause"] == "planner"
+    # the duration planner is shared (tests/test_durations.py checks it); the rollout is not
+    plan = plan_for_rollout(planning.initial_waypoints(scenario), scenario)
+    segments = [(s.start, s.end, s.stance) for s in plan.contact_schedule]
+    record = simulate(scenario, plan.trajectory, segments, hold=0.5, seed=0)
+    success = (
+        not record.fell
+        and record.com_error_max < 0.05
+        and record.max_slip < 0.02
+        and record.max_unplanned_force < 50.0
+    )
+    assert row["durations_feasible"] is True  # this scene's rest VRPs have durations
+    assert row["rollout_success"] is success is record.success
+    assert row["rollout_fell"] is record.fell
+    assert row["rollout_com_error_max"] == pytest.approx(record.com_error_max, abs=1e-9)
+    causes = {event.cause for event in record.failures}
+    assert (row["rollout_cause"] == "") if success else (row["rollout_cause"] in causes)
 
     [saved] = json.loads((out / "results.json").read_text())
     assert {k: saved[k] for k in ROLLOUT_COLUMNS} == {k: row[k] for k in ROLLOUT_COLUMNS}
     with (out / "results.csv").open() as handle:
         [line] = list(csv.DictReader(handle))
     assert set(ROLLOUT_COLUMNS) <= set(line)
-    assert line["rollout_success"] == str(verdict.success)
-    assert line["rollout_cause"] == verdict.cause
+    assert line["rollout_success"] == str(success)
+    assert line["rollout_cause"] == row["rollout_cause"]
     stats = result["summary"]["rest"]
-    assert stats["n_rollouts"] == 1 and stats["falls"] == int(verdict.fell)
-    assert stats["rollout_success_rate"] == float(verdict.success)
-    assert stats["causes"] == ({} if verdict.success else {verdict.cause: 1})
+    assert stats["n_rollouts"] == 1 and stats["falls"] == int(record.fell)
+    assert stats["rollout_success_rate"] == float(success)
+    assert stats["causes"] == ({} if success else {row["rollout_cause"]: 1})
     table = (out / "table.md").read_text()
     assert "rollout success" in table and "failure causes" in table and "Rollouts: 1" in table
     figure = out / "rollout_success.png"
