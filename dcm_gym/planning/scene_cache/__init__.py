@@ -32,6 +32,7 @@ its file) are evicted, and temporary files older than 10 minutes (killed writes)
 
 from __future__ import annotations
 
+import hashlib
 import warnings
 from pathlib import Path
 
@@ -86,7 +87,7 @@ def _path(scenario, feasibility) -> tuple[Path, str] | None:
     if folder is None:
         return None
     inputs = key_inputs(scenario, feasibility)
-    return folder / f"{content_key(scenario, feasibility)}.npz", inputs
+    return folder / f"{hashlib.sha256(inputs.encode()).hexdigest()}.npz", inputs
 
 
 def _discard(path: Path, reason: str) -> None:
