@@ -143,7 +143,7 @@ def _expect_rows(arrays: dict, name: str, width: int | None, rows: int | None) -
     if array is None or array.ndim != (1 if width is None else 2):
         raise EntryError(f"no array {name!r} of the right rank")
     count = array.shape[0] if rows is None else rows
-    return _expect(arrays, name, "<f8", (count,) if width is None else (count, width))
+    return _expect(arrays, name, "f8", (count,) if width is None else (count, width))
 
 
 def check_arrays(arrays: dict, inputs: str, n_stances: int, n_waypoints: int) -> None:
@@ -161,30 +161,30 @@ def check_arrays(arrays: dict, inputs: str, n_stances: int, n_waypoints: int) ->
     stored = arrays.get("inputs")
     if stored is None or stored.dtype.kind != "U" or stored.shape != () or str(stored) != inputs:
         raise EntryError("written for other inputs (another scene, code or library version)")
-    if str(_expect(arrays, "checksum", "<U64", ())) != checksum(arrays):
+    if str(_expect(arrays, "checksum", "U64", ())) != checksum(arrays):
         raise EntryError("checksum mismatch")
     count, n = n_stances, n_waypoints
-    _expect(arrays, "vrps", "<f8", (count, 3))
-    if np.any(_expect(arrays, "objective", "<f8", (count,)) < 0):
+    _expect(arrays, "vrps", "f8", (count, 3))
+    if np.any(_expect(arrays, "objective", "f8", (count,)) < 0):
         raise EntryError("objective: negative value of eq. (36)")
-    _expect(arrays, "feasible", "|b1", (count,))
-    if np.any(_expect(arrays, "evaluations", "<i8", (count,)) < 0):
+    _expect(arrays, "feasible", "?", (count,))
+    if np.any(_expect(arrays, "evaluations", "i8", (count,)) < 0):
         raise EntryError("evaluations: negative count")
-    if _expect(arrays, "seconds", "<f8", ()) < 0:
+    if _expect(arrays, "seconds", "f8", ()) < 0:
         raise EntryError("seconds: negative")
-    fractions = _expect(arrays, "start_fractions", "<f8", (n,))
+    fractions = _expect(arrays, "start_fractions", "f8", (n,))
     if np.any((fractions < 0) | (fractions > 1)):
         raise EntryError("start_fractions: outside [0, 1]")
-    if np.any(_expect(arrays, "start_n_points", "<i8", (n,)) < 1):
+    if np.any(_expect(arrays, "start_n_points", "i8", (n,)) < 1):
         raise EntryError("start_n_points: a hull without points")
-    cost = float(_expect(arrays, "start_cost", "<f8", ()))
+    cost = float(_expect(arrays, "start_cost", "f8", ()))
     if not 0.0 <= cost <= n or abs(cost - float(np.sum(1.0 - fractions))) > COST_ATOL * n:
         raise EntryError(f"start_cost: {cost} is not sum(1 - start_fractions) in [0, {n}]")
-    has = _expect(arrays, "has_polytope", "|b1", (count,))
+    has = _expect(arrays, "has_polytope", "?", (count,))
     expected = {"inputs", "checksum", "vrps", "objective", "feasible", "evaluations", "seconds"}
     expected |= {"start_fractions", "start_n_points", "start_cost", "has_polytope"}
     for k in np.flatnonzero(has):
-        _expect(arrays, f"reference_{k}", "<f8", (3,))
+        _expect(arrays, f"reference_{k}", "f8", (3,))
         rows = _expect_rows(arrays, f"A_{k}", 6, None).shape[0]
         _expect_rows(arrays, f"b_{k}", None, rows)
         rows = _expect_rows(arrays, f"E_{k}", 6, None).shape[0]
