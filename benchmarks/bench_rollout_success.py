@@ -1,15 +1,26 @@
 """Rollout success of each method's final waypoints: do g(V) = 0 plans walk in PyBullet?
 
 Run: .venv/bin/python benchmarks/bench_rollout_success.py [--held-out 50] [--workers 2]
+     [--seed-offset K] [--families N] [--no-shipped] [--robust] [--methods nelder_mead,policy]
 Prints a markdown section for benchmarks/RESULTS.md and writes every row to --out (JSON).
 
-Scenes: the 4 shipped scenarios plus the first ``--held-out`` held-out generated scenes.
+Scenes: the 4 shipped scenarios (unless ``--no-shipped``), ``--held-out`` generated scenes and
+``--families`` scenes of every family. Without ``--seed-offset`` the generated scenes are the
+first held-out seeds (the development split of ``dcm_gym.scenarios.splits``: the controller
+and planner were debugged on them); with ``--seed-offset K`` both the generated and the family
+scenes are a fresh draw from the report split (seeds ``REPORT_SEED_START + K`` on), on which
+nothing was tuned. Every scene's split is printed with the results.
+
 Methods: the rest VRPs V_ini (36), Nelder-Mead (200 iterations) on g(V) from V_ini, and the
-shipped policy. Each final V goes through ``dcm_gym.sim.rollout_waypoints`` (the duration
-planner, then the whole-body controller in PyBullet, scenario friction, every link colliding),
-the same path as ``dcm-gym rollout`` and ``dcm-gym evaluate --rollouts``. Success criteria are
-the fixed constants of ``dcm_gym.sim.monitor``. Rollout cost is reported as wall seconds per
-simulated second, measured per rollout in this run (worker processes, one BLAS thread each).
+shipped policy. Each final V goes through the duration planner once
+(``dcm_gym.sim.plan_verdict``), then the whole-body controller in PyBullet (scenario friction,
+every link colliding), the same path as ``dcm-gym rollout`` and ``dcm-gym evaluate
+--rollouts``. With ``--robust`` every plan is also rolled out under each case of the
+``standard`` disturbance protocol (``dcm_gym.sim.disturbances``), every case a job of the
+worker pool; a plan is robust when its nominal rollout and every case succeed. Success criteria
+are the fixed constants of ``dcm_gym.sim.monitor``. Rollout cost is reported as wall seconds
+per simulated second, measured per rollout in this run (worker processes, one BLAS thread
+each).
 """
 
 from __future__ import annotations
@@ -38,121 +49,275 @@ def _init_worker() -> None:
         pass
 
 
+def _scene(spec: tuple):
+    """The scenario of a scene spec: ("shipped", name), ("held_out", seed), ("family", f, s)."""
+    from dcm_gym import scenarios
+
+    if spec[0] == "family":
+        return scenarios.family_scene(spec[1], int(spec[2]))
+    if spec[0] == "shipped":
+        return scenarios.load(spec[1])
+    return scenarios.generate(int(spec[1]))
+
+
 def _waypoints(scenario, method: str):
     global _policy
     from dcm_gym import planning
 
     if method == "rest":
-        return planning.initial_waypoints(scenario)
+        return planning.initial_waypoints(scenario), {}
     if method == "nelder_mead":
-        return planning.nelder_mead(scenario, max_iterations=200).V
+        return planning.nelder_mead(scenario, max_iterations=200).V, {}
     if _policy is None:
         from dcm_gym.training.policy import load_shipped_policy
 
         _policy = load_shipped_policy()
-    return _policy.place(scenario).V
+    placed = _policy.place(scenario)
+    return placed.V, {"policy_step": float(placed.step), "policy_certified": placed.certified}
 
 
-def _run(job: tuple[str, str, str]) -> dict:
-    group, name, method = job
-    from dcm_gym import planning, scenarios
-    from dcm_gym.sim import rollout_waypoints
+def _plan_and_run(job: tuple) -> tuple[dict, object]:
+    """Place, plan and roll out one (scene, method): the row and the plan (None: planner)."""
+    spec, method = job
+    from dcm_gym import planning
+    from dcm_gym.scenarios import split_of
+    from dcm_gym.sim import plan_verdict, simulate_verdict
 
-    scenario = scenarios.load(name)
-    V = _waypoints(scenario, method)
+    scenario = _scene(spec)
+    V, extra = _waypoints(scenario, method)
     started = time.perf_counter()
-    verdict = rollout_waypoints(scenario, V, seed=0)
+    plan, verdict = plan_verdict(V, scenario)
+    if plan is not None:
+        verdict = simulate_verdict(plan, scenario, seed=0)
     row = verdict.to_dict()
     row.update(
-        group=group,
-        scenario=name,
+        group=spec[0],
+        scenario=scenario.name,
+        split=split_of(scenario),
         method=method,
         g=float(planning.cost(V, scenario)),
         seconds=time.perf_counter() - started,
+        **extra,
     )
-    return row
+    return row, plan
 
 
-def _rate(rows) -> str:
-    ok = sum(r["success"] for r in rows)
+def _case(job: tuple) -> dict:
+    """One plan under one disturbance case: the case's verdict as a dict."""
+    index, spec, plan, case = job
+    from dcm_gym.sim import simulate_verdict
+
+    verdict = simulate_verdict(plan, _scene(spec), seed=0, disturbance=case)
+    return {"row": index, **verdict.to_dict()}
+
+
+def _rate(rows, key: str = "success") -> str:
+    ok = sum(bool(r[key]) for r in rows)
     return f"{ok}/{len(rows)} ({100.0 * ok / max(len(rows), 1):.0f} %)" if rows else "-"
+
+
+def _where(row: dict) -> str:
+    touch = " on ".join(p for p in (row.get("failure_limb"), row.get("failure_body")) if p)
+    parts = [p for p in (row.get("failure_stage"), touch) if p]
+    return f" [{'; '.join(parts)}]" if parts else ""
+
+
+def _scenes(args) -> list[tuple]:
+    from dcm_gym.scenarios import (
+        FAMILIES,
+        HELD_OUT_SEED_START,
+        REPORT_SEED_START,
+        held_out_seeds,
+        report_seeds,
+    )
+
+    specs = [("shipped", n) for n in SHIPPED] if args.shipped else []
+    fresh = args.seed_offset is not None
+    if args.held_out > 0:
+        seeds = (
+            report_seeds(args.held_out, seed=args.seed_offset)
+            if fresh
+            else held_out_seeds(args.held_out)
+        )
+        specs += [("held_out", s) for s in seeds]
+    if args.families > 0:
+        first = REPORT_SEED_START + args.seed_offset if fresh else HELD_OUT_SEED_START
+        specs += [
+            ("family", family, first + k) for family in FAMILIES for k in range(args.families)
+        ]
+    return specs
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--held-out", type=int, default=50)
+    parser.add_argument("--families", type=int, default=0, help="scenes per family")
+    parser.add_argument(
+        "--seed-offset",
+        type=int,
+        default=None,
+        help="draw the generated and family scenes from the report split, from this offset",
+    )
+    parser.add_argument("--shipped", action=argparse.BooleanOptionalAction, default=True)
+    parser.add_argument("--robust", action="store_true", help="the standard protocol too")
+    parser.add_argument("--protocol-seed", type=int, default=0)
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--methods", default=",".join(METHODS))
     parser.add_argument("--out", default="runs/bench_rollout_success.json")
     args = parser.parse_args()
+    if args.seed_offset is not None and args.seed_offset < 0:
+        parser.error("--seed-offset: must be >= 0")
 
-    from dcm_gym.scenarios import held_out_seeds
+    from dcm_gym.sim import disturbances
 
     methods = [m for m in args.methods.split(",") if m]
-    names = [("shipped", n) for n in SHIPPED]
-    if args.held_out > 0:
-        names += [("held_out", f"random-{s}") for s in held_out_seeds(args.held_out)]
-    jobs = [(group, name, method) for group, name in names for method in methods]
+    unknown = set(methods) - set(METHODS)
+    if unknown:
+        parser.error(f"--methods: unknown {sorted(unknown)}; expected {METHODS}")
+    cases = disturbances("standard", seed=args.protocol_seed) if args.robust else ()
+    specs = _scenes(args)
+    if not specs:
+        parser.error("no scene: --held-out 0, --families 0 and --no-shipped")
+    jobs = [(spec, method) for spec in specs for method in methods]
     started = time.perf_counter()
-    rows = []
+    rows, plans = [None] * len(jobs), [None] * len(jobs)
     with get_context("spawn").Pool(args.workers, initializer=_init_worker) as pool:
-        for k, row in enumerate(pool.imap_unordered(_run, jobs), 1):
-            rows.append(row)
+        for k, (row, plan) in enumerate(pool.imap(_plan_and_run, jobs), 1):
+            rows[k - 1], plans[k - 1] = row, plan
             print(
                 f"[{k}/{len(jobs)}] {row['scenario']} {row['method']}: "
                 f"{'ok' if row['success'] else row['cause']}",
                 flush=True,
             )
+        case_jobs = [
+            (k, jobs[k][0], plan, case)
+            for k, plan in enumerate(plans)
+            if plan is not None
+            for case in cases
+        ]
+        for row in rows:
+            row["cases"] = {}
+        for k, outcome in enumerate(pool.imap_unordered(_case, case_jobs), 1):
+            row = rows[outcome["row"]]
+            row["cases"][outcome["disturbance"]] = outcome
+            if k % 20 == 0 or k == len(case_jobs):
+                print(f"[cases {k}/{len(case_jobs)}]", flush=True)
     total = time.perf_counter() - started
+    for row in rows:
+        if cases:
+            passed = [row["cases"].get(c.name, {}).get("success", False) for c in cases]
+            row["robust_share"] = sum(passed) / len(cases)
+            row["robust_success"] = bool(row["success"]) and all(passed)
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps(rows, indent=1, default=str))
+    _report(args, rows, methods, cases, total)
 
+
+def _report(args, rows, methods, cases, total: float) -> None:
+    splits = Counter(r["split"] for r in rows if r["method"] == methods[0])
+    groups = [g for g in ("shipped", "held_out", "family") if any(r["group"] == g for r in rows)]
     print()
     print("## Rollout success of the methods' waypoints (`benchmarks/bench_rollout_success.py`)")
     print()
+    draw = (
+        f"fresh draw `--seed-offset {args.seed_offset}`"
+        if args.seed_offset is not None
+        else "development seeds"
+    )
     print(
         f"Machine: {platform.machine()}, {os.cpu_count()} CPUs (shared), Python "
-        f"{platform.python_version()}; {args.workers} worker processes; {len(SHIPPED)} shipped "
-        f"scenes + {args.held_out} held-out generated scenes; PyBullet DIRECT, 1 ms step, "
-        f"scenario friction, every link colliding; {total / 60:.1f} min in all."
+        f"{platform.python_version()}; {args.workers} worker processes; "
+        f"{len(rows) // len(methods)} scenes ({draw}; splits: "
+        f"{', '.join(f'{s} {n}' for s, n in sorted(splits.items()))}); PyBullet DIRECT, 1 ms "
+        f"step, scenario friction, every link colliding"
+        + (f"; `standard` protocol, {len(cases)} cases" if cases else "")
+        + f"; {total / 60:.1f} min in all."
     )
     print()
-    print(
-        "| method | success (all) | shipped | held-out | falls | failure causes "
-        "| durations feasible | mean g | wall s / simulated s |"
-    )
-    print("|---|---|---|---|---|---|---|---|---|")
+    header = "| method | success (all) | " + " | ".join(groups)
+    header += " | falls | failure causes | durations feasible | mean g | wall s / simulated s |"
+    print(header)
+    print("|---" * (7 + len(groups)) + "|")
     for method in methods:
         mine = [r for r in rows if r["method"] == method]
         causes = Counter(r["cause"] for r in mine if not r["success"])
-        sim_s = sum(r["simulated_seconds"] for r in mine)
-        wall_s = sum(r["wall_seconds"] for r in mine)
+        rollouts = [r for r in mine if r["durations_feasible"]]
+        rollouts += [c for r in mine for c in r["cases"].values()]
+        sim_s = sum(r["simulated_seconds"] for r in rollouts)
+        wall_s = sum(r["wall_seconds"] for r in rollouts)
         print(
-            f"| {method} | {_rate(mine)} "
-            f"| {_rate([r for r in mine if r['group'] == 'shipped'])} "
-            f"| {_rate([r for r in mine if r['group'] == 'held_out'])} "
-            f"| {sum(r['fell'] for r in mine)} "
+            f"| {method} | {_rate(mine)} | "
+            + " | ".join(_rate([r for r in mine if r["group"] == g]) for g in groups)
+            + f" | {sum(r['fell'] for r in mine)} "
             f"| {', '.join(f'{c} {n}' for c, n in causes.most_common()) or '-'} "
             f"| {sum(r['durations_feasible'] for r in mine)}/{len(mine)} "
             f"| {sum(r['g'] for r in mine) / max(len(mine), 1):.4f} "
             f"| {wall_s / max(sim_s, 1e-9):.2f} |"
         )
+    if cases:
+        _robust_report(rows, methods, cases)
+    steps = [r for r in rows if r["method"] == "policy" and r.get("policy_certified")]
+    if steps:
+        import numpy as np
+
+        s = np.array([r["policy_step"] for r in steps])
+        q = np.quantile(s, [0.25, 0.5, 0.75])
+        print()
+        print(
+            f"Policy's nearest certified step s: {len(s)} certified proposals of "
+            f"{sum(r['method'] == 'policy' for r in rows)}; min {s.min():.3f}, quartiles "
+            f"{q[0]:.3f} / {q[1]:.3f} / {q[2]:.3f}, max {s.max():.3f}; s = 0: "
+            f"{int(np.sum(s == 0))}, s = 1: {int(np.sum(s == 1))}."
+        )
     print()
-    print("Failed rollouts (the first event of the primary cause):")
+    print("Failed rollouts (the first event of the primary cause, [phase; limb on body]):")
     print()
     for row in sorted(rows, key=lambda r: (r["method"], r["scenario"])):
         if not row["success"]:
-            primary = [e for e in row["events"] if e["cause"] == row["cause"]]
-            event = primary[0] if primary else {}
             print(
-                f"- {row['method']} / {row['scenario']}: {row['cause']}"
-                + (
-                    f" ({event.get('detail', '')}, {event.get('time', 0.0):.2f} s)"
-                    if event
-                    else f" ({row['detail']})"
-                )
+                f"- {row['method']} / {row['scenario']}: {row['cause']} ({row['detail']})"
+                + _where(row)
             )
+        for name, case in row["cases"].items():
+            if not case["success"]:
+                print(
+                    f"- {row['method']} / {row['scenario']} under {name}: {case['cause']} "
+                    f"({case['detail']})" + _where(case)
+                )
+
+
+def _robust_report(rows, methods, cases) -> None:
+    print()
+    print(
+        "| method | g = 0 plans | nominal | robust (all cases) | mean share of cases passed "
+        "| robust, g = 0 plans |"
+    )
+    print("|---|---|---|---|---|---|")
+    for method in methods:
+        mine = [r for r in rows if r["method"] == method]
+        zero = [r for r in mine if r["g"] == 0.0]
+        share = sum(r["robust_share"] for r in mine) / max(len(mine), 1)
+        print(
+            f"| {method} | {len(zero)}/{len(mine)} | {_rate(mine)} "
+            f"| {_rate(mine, 'robust_success')} | {100 * share:.0f} % "
+            f"| {_rate(zero, 'robust_success')} |"
+        )
+    print()
+    print("| case | " + " | ".join(methods) + " |")
+    print("|---" * (1 + len(methods)) + "|")
+    for case in cases:
+        cells = []
+        for method in methods:
+            mine = [r for r in rows if r["method"] == method]
+            got = [r["cases"].get(case.name) for r in mine]
+            causes = Counter(
+                c["cause"] if c else "planner" for c in got if not (c and c["success"])
+            )
+            passed = len(mine) - sum(causes.values())
+            text = ", ".join(f"{c} {n}" for c, n in causes.most_common())
+            cells.append(f"{passed}/{len(mine)}" + (f" ({text})" if text else ""))
+        print(f"| {case.name} | " + " | ".join(cells) + " |")
 
 
 if __name__ == "__main__":
