@@ -6,7 +6,8 @@ Each helper names the argument in its error message so that users see which inpu
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+import reprlib
+from collections.abc import Mapping, Sequence, Set
 from dataclasses import dataclass
 
 import numpy as np
@@ -149,8 +150,15 @@ def in_range(name: str, value, accepted: PhysicalRange, error: type | None = Non
 
     if isinstance(value, bool | str | bytes):
         raise fail(InvalidArgumentError, f"expected a number in {accepted}, got {short(value)}")
+    item = value
+    for _ in range(64):  # [[5.0]] reads as 5.0; a list of any other length is no number
+        if not isinstance(item, Sequence) or len(item) != 1:
+            break
+        item = item[0]
+    if isinstance(item, Sequence | Mapping | Set):  # before numpy walks a huge nested list
+        raise fail(InvalidArgumentError, f"expected a number in {accepted}, got {short(value)}")
     try:
-        number = float(np.asarray(value, dtype=np.float64).reshape(()))
+        number = float(np.asarray(item, dtype=np.float64).reshape(()))
     except (TypeError, ValueError, OverflowError):
         raise fail(
             InvalidArgumentError, f"expected a number in {accepted}, got {short(value)}"
@@ -162,12 +170,56 @@ def in_range(name: str, value, accepted: PhysicalRange, error: type | None = Non
 
 
 def short(value, limit: int = 80) -> str:
-    """``repr(value)`` cut to ``limit`` characters, for error messages about huge inputs."""
+    """A repr of ``value`` of at most ``limit`` characters, for error messages about any input.
+
+    The text is built by :class:`_BoundedRepr` (a :class:`reprlib.Repr`): at most 3 levels
+    deep, 6 items of a list, tuple, set or mapping, ``limit`` characters of a string or
+    bytes, and huge integers by their size, so its cost is bounded whatever the value (a
+    YAML alias bomb of 10**9 nested items, a recursive list, a 5000-digit integer) and the
+    full repr is never built.
+    """
+    limit = max(int(limit), 16)
     try:
-        text = repr(value)
-    except ValueError:  # an int too long for str() (sys.set_int_max_str_digits)
-        return f"<{type(value).__name__} too long to print>"
-    return text if len(text) <= limit else f"{text[: limit - 15]}... ({len(text)} chars)"
+        text = _BoundedRepr(limit).repr(value)
+    except Exception:  # a broken __repr__ of a user object
+        text = f"<{type(value).__name__} object>"
+    return text if len(text) <= limit else f"{text[: limit - 3]}..."
+
+
+class _BoundedRepr(reprlib.Repr):
+    """:class:`reprlib.Repr` whose cost and length are bounded for every value."""
+
+    def __init__(self, limit: int):
+        super().__init__()
+        self.maxlevel = 3
+        self.maxtuple = self.maxlist = self.maxarray = self.maxdict = 6
+        self.maxset = self.maxfrozenset = self.maxdeque = 6
+        self.maxstring = self.maxother = self.maxlong = limit
+
+    def repr_int(self, x, level):
+        if x.bit_length() > 256:  # str() of a huge int is slow, or refused past 4300 digits
+            return f"<int of {x.bit_length()} bits>"
+        return super().repr_int(x, level)
+
+    def repr_bytes(self, x, level):
+        text = repr(x[: self.maxstring])
+        return text if len(x) <= self.maxstring else f"{text}..."
+
+    def repr_bytearray(self, x, level):
+        return f"bytearray({self.repr_bytes(bytes(x[: self.maxstring + 1]), level)})"
+
+    def repr_ndarray(self, x, level):
+        if x.dtype == object:  # numpy would repr every shown item in full
+            return f"<ndarray of shape {x.shape}, dtype object>"
+        with np.printoptions(threshold=6, edgeitems=2):
+            return repr(x)
+
+    def repr_instance(self, x, level):
+        if isinstance(x, Mapping | Set):  # not a dict or set: reprlib would repr it whole
+            return f"<{type(x).__name__} of {len(x)} items>"
+        if isinstance(x, Sequence) and not isinstance(x, str | bytes):
+            return f"<{type(x).__name__} of {len(x)} items>"
+        return super().repr_instance(x, level)
 
 
 def _number(value: float) -> str:

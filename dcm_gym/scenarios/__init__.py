@@ -25,6 +25,7 @@ from __future__ import annotations
 from importlib import resources
 from pathlib import Path
 
+from dcm_gym._validation import short
 from dcm_gym.errors import ScenarioError
 from dcm_gym.scenarios.best_known import best_known, best_known_waypoints
 from dcm_gym.scenarios.families import FAMILIES, family_scene, family_scenes
@@ -130,7 +131,7 @@ def load(name_or_path: str | Path) -> Scenario:
     shipped = data_dir() / f"{text}.yaml"
     if not shipped.is_file():
         raise ScenarioError(
-            f"name_or_path: unknown scenario {text!r}; shipped scenarios are {names()} "
+            f"name_or_path: unknown scenario {short(text)}; shipped scenarios are {names()} "
             "(or give a path to a .yaml file, or 'random-<seed>')"
         )
     return _load_file(shipped)

@@ -14,9 +14,9 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import yaml
 
 from dcm_gym._validation import short
+from dcm_gym._yaml import load_file
 from dcm_gym.contacts.contact import (
     FRICTION_RANGE,
     HALF_EXTENTS_RANGE,
@@ -173,7 +173,7 @@ def _read_stances(reader: _Reader, value, contacts: dict) -> tuple[list, list]:
                     f"{path}[{j}]", f"expected a contact name, got {short(contact_name)}"
                 )
             if str(contact_name) not in contacts:
-                raise reader.fail(path, f"unknown contact {short(contact_name)}")
+                raise reader.fail(f"{path}[{j}]", f"unknown contact {short(contact_name)}")
         members = [str(c) for c in names]
         if len(set(members)) != len(members):
             raise reader.fail(path, "lists a contact twice")
@@ -251,17 +251,12 @@ def scenario_from_yaml(path: str | Path) -> Scenario:
         The scenario; its name defaults to the file stem.
 
     Raises:
-        ScenarioError: the file is missing or unreadable, is not YAML, or breaks the schema.
+        ScenarioError: the file is missing or unreadable, larger than 1 MB, not UTF-8, not
+            YAML, breaks a bound of :mod:`dcm_gym._yaml` (nesting, scalar length, alias
+            expansion), or breaks the schema; the message names the file and the field.
     """
     path = Path(path)
-    if not path.is_file():
-        raise ScenarioError(f"scenario file not found: {path}")
-    try:
-        data = yaml.safe_load(path.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ScenarioError(f"{path.name}: cannot be read as UTF-8 text ({exc})") from None
-    except (yaml.YAMLError, RecursionError) as exc:
-        raise ScenarioError(f"{path.name}: not valid YAML ({short(str(exc), 300)})") from None
+    data = load_file(path, ScenarioError, what="scenario file")
     scenario = scenario_from_dict(data, name=path.stem, where=path.name)
     return _with_source(scenario, str(path))
 
