@@ -17,6 +17,7 @@ __all__ = [
     "ConfigError",
     "SolverError",
     "InfeasibleError",
+    "BudgetExhaustedError",
     "MissingDependencyError",
 ]
 
@@ -55,6 +56,14 @@ class SolverError(DcmGymError, RuntimeError):
 
 class InfeasibleError(DcmGymError):
     """A planning problem has no solution within the given bounds."""
+
+
+class BudgetExhaustedError(InfeasibleError):
+    """A search ran out of its time or evaluation budget before it found a solution.
+
+    An :class:`InfeasibleError`: callers that treat "no plan" alike need no new branch; the
+    message says that the budget ran out and what was tried (no proof of infeasibility).
+    """
 
 
 class MissingDependencyError(DcmGymError, ImportError):

@@ -50,6 +50,15 @@ class TorsoClearance:
             for centre, half in spec.torso_boxes()
         ]
         self.solids = list(solids)
+        # per (torso box, box solid): the 15 separating axes and the boxes' summed projected
+        # half widths on them (fixed, as the torso box stays upright and the solids static)
+        self._axes = [
+            [
+                _separating_axes(half, solid) if solid.kind != "sphere" else None
+                for solid in self.solids
+            ]
+            for _offset, half in self.boxes
+        ]
 
     def clear(self, com) -> np.ndarray:
         """True where the torso keeps the margin from every solid, bool (k,).
@@ -60,22 +69,22 @@ class TorsoClearance:
         raw = as_float_array("com", com)
         points = as_float_array("com", raw.reshape(1, 3) if raw.shape == (3,) else raw, (None, 3))
         ok = np.ones(points.shape[0], dtype=bool)
-        for offset, half in self.boxes:
+        for (offset, half), box_axes in zip(self.boxes, self._axes, strict=True):
             centres = points + offset
-            for solid in self.solids:
+            for solid, axes in zip(self.solids, box_axes, strict=True):
                 if solid.kind == "sphere":
                     outside = np.maximum(np.abs(solid.center - centres) - half, 0.0)
                     ok &= np.linalg.norm(outside, axis=1) >= solid.radius + self.margin
                 else:
-                    ok &= _separated(centres, half, solid, self.margin)
+                    ok &= _separated(centres, solid, axes, self.margin)
         return ok
 
 
-def _separated(centres: np.ndarray, half: np.ndarray, solid, margin: float) -> np.ndarray:
-    """Separating-axis test of axis-aligned boxes (centres (k, 3), half (3,)) and an oriented box.
+def _separating_axes(half: np.ndarray, solid) -> tuple[np.ndarray, np.ndarray]:
+    """Candidate separating axes of an axis-aligned box (half extents ``half``) and a solid box.
 
-    True where some axis (the 3 world axes, the 3 box axes, their 9 cross products) separates
-    the two boxes by at least ``margin``.
+    Returns the unit axes (m, 3) (the 3 world axes, the solid's 3 axes and their non-degenerate
+    cross products, m <= 15) and, per axis, the sum of both boxes' projected half widths (m,).
     """
     rot = np.asarray(solid.rotation, dtype=float)
     other = np.asarray(solid.half_extents, dtype=float)
@@ -85,12 +94,20 @@ def _separated(centres: np.ndarray, half: np.ndarray, solid, margin: float) -> n
             cross = np.cross(np.eye(3)[i], rot[:, j])
             if np.linalg.norm(cross) > 1e-9:
                 axes.append(cross / np.linalg.norm(cross))
+    A = np.array(axes)
+    reach = np.abs(A) @ np.asarray(half, dtype=float) + np.abs(A @ rot) @ other
+    return A, reach
+
+
+def _separated(centres: np.ndarray, solid, axes, margin: float) -> np.ndarray:
+    """Separating-axis test of axis-aligned boxes (centres (k, 3)) and an oriented box.
+
+    True where some axis of ``axes`` (from :func:`_separating_axes`: the 3 world axes, the 3
+    box axes, their 9 cross products) separates the two boxes by at least ``margin``.
+    """
+    A, reach = axes
     delta = centres - np.asarray(solid.center, dtype=float)
-    separated = np.zeros(centres.shape[0], dtype=bool)
-    for axis in axes:
-        reach = float(np.sum(half * np.abs(axis)) + np.sum(other * np.abs(rot.T @ axis)))
-        separated |= np.abs(delta @ axis) >= reach + margin
-    return separated
+    return np.any(np.abs(delta @ A.T) >= reach + margin, axis=1)
 
 
 def torso_clearance(scenario, margin: float = 0.01) -> TorsoClearance:

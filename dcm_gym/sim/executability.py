@@ -29,6 +29,7 @@ __all__ = [
     "simulate_verdict",
     "VERDICT_FIELDS",
     "TORSO_MARGINS",
+    "OPTIONAL_MARGIN_EVALUATIONS",
 ]
 
 #: Torso clearances (m) the rollout paths' duration planner asks for, in turn: it keeps the
@@ -36,6 +37,11 @@ __all__ = [
 #: its height relative to the CoM with the arms raised) where the scene leaves room for it; the
 #: smaller ones keep placements that pass close to a rail executable (and the torso off it).
 TORSO_MARGINS = (0.03, 0.015, 0.0)
+
+#: Evaluations a search for a margin above the weakest may use (:func:`plan_for_rollout`): the
+#: weakest margin gets the full search, the preferred ones only as much as a feasible search
+#: typically needs (a few hundred), so that a scene where they fail does not spend the budget.
+OPTIONAL_MARGIN_EVALUATIONS = 400
 
 #: The last (smallest) of :data:`TORSO_MARGINS`: the planned torso must not overlap the world.
 TORSO_MARGIN = TORSO_MARGINS[-1]
@@ -106,10 +112,16 @@ def plan_for_rollout(V, scenario, *, body_clearance=TORSO_MARGINS, **kwargs):
 
     :func:`~dcm_gym.planning.durations.plan_durations` with, unless ``body_clearance`` is
     ``None``, the torso clearance of :mod:`dcm_gym.sim.clearance` added to its feasibility
-    checks. ``body_clearance`` is a margin (m) or a sequence of margins tried in turn (the
-    plan of the first margin for which durations exist is returned, in
-    ``plan.torso_margin``). When the first margin fails, the plan without the torso check is
-    sought before the smaller margins: if it does not exist either, no margin can succeed.
+    checks. ``body_clearance`` is a margin (m) or a sequence of margins in order of
+    preference; the margin of the returned plan is in ``plan.torso_margin``. The search order
+    keeps the time bounded where the preferred margins fail:
+
+    1. the first margin, its search capped at :data:`OPTIONAL_MARGIN_EVALUATIONS`;
+    2. the weakest (smallest) margin, a full search; if it fails, the plan without the torso
+       check is sought: when it does not exist either, no margin can succeed (a wrench/reach
+       failure), else the failure is the torso's (``torso_clear_only``);
+    3. the margins between, in order, each capped; the first that succeeds is returned, else
+       the weakest margin's plan.
 
     One budget (``time_budget`` s and ``max_evaluations`` of
     :class:`~dcm_gym.timing.TimingSettings`, default 30 s) bounds all of these searches
@@ -131,41 +143,60 @@ def plan_for_rollout(V, scenario, *, body_clearance=TORSO_MARGINS, **kwargs):
         return plan
     margins = _margins(body_clearance)
     budget = SharedBudget(kwargs, getattr(scenario, "name", ""))
-    first_error = None
-    for k, margin in enumerate(margins):
+    weakest = int(np.argmin(margins))
+
+    def search(index: int, cap: int | None):
+        margin = margins[index]
         feasibility = BodyAwareFeasibility(scenario.robot, torso_clearance(scenario, margin))
         plan, error = _search(
-            budget, f"torso margin {margin:g} m", V, scenario, feasibility, kwargs
+            budget, f"torso margin {margin:g} m", V, scenario, feasibility, kwargs, cap
         )
         if plan is not None:
             _set_margin(plan, margin)
+        return plan, error
+
+    if weakest != 0:  # the preferred margin first, its search capped
+        plan, _ = search(0, OPTIONAL_MARGIN_EVALUATIONS)
+        if plan is not None:
             return plan
-        if first_error is None:
-            first_error = error
-        if k == 0:  # a wrench/reach failure: no torso margin can help
-            plain, plain_error = _search(budget, "no torso check", V, scenario, None, kwargs)
-            if plain is None:
-                plain_error.torso_clear_only = False
-                raise plain_error
-    first_error.torso_clear_only = True
-    raise first_error
+    fallback, error = search(weakest, None)
+    if fallback is None:
+        plain, plain_error = _search(budget, "no torso check", V, scenario, None, kwargs)
+        if plain is None:  # a wrench/reach failure: no torso margin can help
+            plain_error.torso_clear_only = False
+            raise plain_error
+        error.torso_clear_only = True
+        raise error
+    for index in range(1, len(margins)):
+        if index == weakest:
+            break
+        plan, _ = search(index, OPTIONAL_MARGIN_EVALUATIONS)
+        if plan is not None:
+            return plan
+    return fallback
 
 
-def _search(budget, what: str, V, scenario, feasibility, kwargs):
-    """One duration search within what is left of ``budget``.
+def _search(budget, what: str, V, scenario, feasibility, kwargs, cap: int | None = None):
+    """One duration search within what is left of ``budget`` (and at most ``cap`` evaluations).
 
-    Returns ``(plan, None)`` or ``(None, InfeasibleError)``; a spent budget raises its
-    BudgetExhaustedError at once.
+    Returns ``(plan, None)`` or ``(None, InfeasibleError)`` (also when ``cap`` ran out); a spent
+    budget raises its BudgetExhaustedError at once.
     """
     from dcm_gym.timing import plan_durations
 
     options = budget.options(kwargs)
+    if cap is not None:
+        options["max_evaluations"] = min(options.get("max_evaluations", cap), cap)
     if feasibility is not None:
         options["feasibility"] = feasibility
     try:
         plan = plan_durations(V, scenario, **options)
     except BudgetExhaustedError as error:
-        raise budget.error(_spent(kwargs), error) from None
+        evaluations = error.report.get("evaluations", 0)
+        if cap is None or evaluations < cap:
+            raise budget.error(_spent(kwargs), error) from None
+        budget.spent(f"{what} (stopped at {cap} evaluations)", evaluations)
+        return None, error
     except InfeasibleError as error:
         budget.spent(what, error.report.get("evaluations", 0) if hasattr(error, "report") else 0)
         return None, error
@@ -205,17 +236,23 @@ def _set_margin(plan, margin: float | None) -> None:
         pass
 
 
-def plan_verdict(V, scenario, *, body_clearance=TORSO_MARGINS):
+def plan_verdict(V, scenario, *, body_clearance=TORSO_MARGINS, **planner_options):
     """Plan durations for V: ``(plan, None)``, or ``(None, verdict)`` when the planner fails.
 
     The verdict of a planner failure has ``cause="planner"`` and the planner's first message
-    line (or "no durations keep the torso clear of the world's solids").
+    line (or "no durations keep the torso clear of the world's solids"); when the budget ran
+    out, the message says so. ``planner_options`` (TimingSettings fields, for example
+    ``time_budget``) go to :func:`plan_for_rollout`.
     """
     try:
-        plan = plan_for_rollout(np.asarray(V, dtype=float), scenario, body_clearance=body_clearance)
+        plan = plan_for_rollout(
+            np.asarray(V, dtype=float), scenario, body_clearance=body_clearance, **planner_options
+        )
     except InfeasibleError as error:
         detail = str(error).splitlines()[0][:300]
-        if getattr(error, "torso_clear_only", False):
+        if getattr(error, "torso_clear_only", False) and not isinstance(
+            error, BudgetExhaustedError
+        ):
             detail = "no durations keep the torso clear of the world's solids"
         return None, RolloutVerdict(
             durations_feasible=False,

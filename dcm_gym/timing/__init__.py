@@ -10,12 +10,14 @@ for which the CoM trajectory of Section III is feasible at every sample (Section
 - :mod:`~dcm_gym.timing.search`: :func:`plan_durations`, the coordinate search of [16].
 - :mod:`~dcm_gym.timing.assembly`: the plan (or the infeasibility report) of a search.
 - :mod:`~dcm_gym.timing.plan`: :class:`DurationPlan` and its parts, :func:`plan_report`.
+- :mod:`~dcm_gym.timing.budget`: :class:`SharedBudget`, one budget over several searches.
 
 Sits at the planning level: numpy and the dcm, contacts and planning packages only.
 """
 
 from __future__ import annotations
 
+from dcm_gym.timing.budget import SharedBudget
 from dcm_gym.timing.evaluate import DurationEvaluation, evaluate_durations
 from dcm_gym.timing.plan import (
     PAPER_MOTION_SECONDS,
@@ -28,9 +30,10 @@ from dcm_gym.timing.plan import (
     plan_report,
 )
 from dcm_gym.timing.search import plan_durations
-from dcm_gym.timing.settings import MAX_SAMPLE_STEP, TimingSettings
+from dcm_gym.timing.settings import DEFAULT_TIME_BUDGET, MAX_SAMPLE_STEP, TimingSettings
 
 __all__ = [
+    "DEFAULT_TIME_BUDGET",
     "MAX_SAMPLE_STEP",
     "PAPER_MOTION_SECONDS",
     "PAPER_PLANNER_SECONDS",
@@ -38,6 +41,7 @@ __all__ = [
     "DurationPlan",
     "PhaseSwitch",
     "ScheduleSegment",
+    "SharedBudget",
     "SwingInterval",
     "TimingSettings",
     "contact_label",

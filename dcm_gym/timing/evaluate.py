@@ -10,6 +10,7 @@ is checked, ``FEASIBLE(x, σ, w)`` of Section V, against every stance the phase 
 from __future__ import annotations
 
 import math
+import time
 from dataclasses import dataclass
 
 import numpy as np
@@ -17,7 +18,7 @@ import numpy as np
 from dcm_gym._validation import as_float_array
 from dcm_gym.contacts import Stance, WrenchFeasibility, com_wrench
 from dcm_gym.dcm import Trajectory
-from dcm_gym.errors import OutOfRangeError
+from dcm_gym.errors import BudgetExhaustedError, OutOfRangeError
 from dcm_gym.timing.phases import PhaseSpec, Problem, label, make_problem
 from dcm_gym.timing.plan import contact_label
 from dcm_gym.timing.settings import EVALUATION_OPTIONS, TimingSettings, resolve_settings
@@ -163,7 +164,16 @@ def choose_switch(
 
 
 def evaluate_problem(problem: Problem, durations: np.ndarray, dt: float) -> DurationEvaluation:
-    """Evaluate ``durations`` on ``problem`` at sampling step ``dt`` (counts an evaluation)."""
+    """Evaluate ``durations`` on ``problem`` at sampling step ``dt`` (counts an evaluation).
+
+    Raises:
+        BudgetExhaustedError: the problem's deadline has passed or its evaluation budget is
+            spent (the search turns it into the error that says what was tried).
+    """
+    if problem.max_evaluations is not None and problem.evaluations >= problem.max_evaluations:
+        raise BudgetExhaustedError(f"{problem.evaluations} evaluations")
+    if problem.deadline is not None and time.perf_counter() > problem.deadline:
+        raise BudgetExhaustedError(f"{problem.settings.time_budget:g} s")
     problem.evaluations += 1
     traj = Trajectory(
         problem.V, problem.xi_f, problem.x_s, durations, problem.robot.b, problem.interpolation

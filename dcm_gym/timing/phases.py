@@ -12,7 +12,7 @@ checker of Section V and the :class:`~dcm_gym.timing.settings.TimingSettings` (i
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -60,6 +60,9 @@ class Problem:
 
     ``settings`` has its duration bounds set (:meth:`TimingSettings.bounded`); the search
     replaces it to relax the switch margin, and ``evaluations`` counts full-trajectory checks.
+    ``deadline`` (a :func:`time.perf_counter` value, or ``None``) and ``max_evaluations`` bound
+    the search (:attr:`TimingSettings.time_budget`, :attr:`TimingSettings.max_evaluations`);
+    ``tried`` lists the searches run so far, for the error when the budget runs out.
     """
 
     V: np.ndarray
@@ -74,6 +77,9 @@ class Problem:
     phases: list[PhaseSpec]
     swings: list[SwingPair]
     evaluations: int = 0
+    deadline: float | None = None
+    max_evaluations: int | None = None
+    tried: list[str] = field(default_factory=list)
 
 
 def _stance_keys(stance: Stance) -> list[bytes]:

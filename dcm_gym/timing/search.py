@@ -21,6 +21,7 @@ import time
 import numpy as np
 
 from dcm_gym.contacts import WrenchFeasibility
+from dcm_gym.errors import BudgetExhaustedError
 from dcm_gym.timing.assembly import infeasible_error, make_plan
 from dcm_gym.timing.evaluate import DurationEvaluation, evaluate_problem
 from dcm_gym.timing.phases import Problem, make_problem
@@ -75,7 +76,8 @@ def plan_durations(
         **options: fields of :class:`~dcm_gym.timing.TimingSettings` overriding ``settings``:
             ``dt``, ``min_swing_time``, ``switch_margin``, ``initial_duration``, ``t_min``,
             ``t_max``, ``shorten``, ``shortest_duration``, ``duration_safety``, ``max_sweeps``,
-            ``grid_size``, ``check_refinement``, ``restart_durations`` (see there).
+            ``grid_size``, ``check_refinement``, ``restart_durations``, ``time_budget``,
+            ``max_evaluations`` (see there).
 
     Returns:
         A :class:`~dcm_gym.timing.plan.DurationPlan`.
@@ -86,7 +88,9 @@ def plan_durations(
         TypeError: an option that is not a field of TimingSettings.
         InfeasibleError: no durations within the bounds give a feasible motion; the message
             lists, per failing phase, the stance, the time span and whether kinematics or
-            dynamics fail; ``error.report`` holds the same as a dict.
+            dynamics fail; ``error.report`` holds the same as a dict. Its subclass
+            :class:`~dcm_gym.errors.BudgetExhaustedError` when ``time_budget`` or
+            ``max_evaluations`` ran out first (the message says so and lists what was tried).
     """
     started = time.perf_counter()
     settings = resolve_settings("plan_durations", settings, options)
@@ -98,6 +102,18 @@ def plan_durations(
     guesses = (settings.initial_duration, *settings.restart_durations)
     first_guesses = [np.full(n_phases, float(np.clip(d, t_min, t_max))) for d in guesses]
 
+    if settings.time_budget is not None:
+        problem.deadline = started + settings.time_budget
+    problem.max_evaluations = settings.max_evaluations
+    try:
+        return _plan(problem, first_guesses, floor, started)
+    except BudgetExhaustedError as exhausted:
+        raise _budget_error(problem, started, str(exhausted)) from None
+
+
+def _plan(problem: Problem, first_guesses, floor: float, started: float) -> DurationPlan:
+    """The searches of :func:`plan_durations`: margins x first guesses x sample refinements."""
+    settings = problem.settings
     sweeps = 0
     report = None  # the search from initial_duration under the last margin, as reported
     margins = (settings.switch_margin, 0.0) if settings.switch_margin > 0.0 else (0.0,)
@@ -105,6 +121,9 @@ def plan_durations(
         problem.settings = dataclasses.replace(settings, switch_margin=margin)
         for k, first_guess in enumerate(first_guesses):
             step, tau0 = settings.dt, first_guess
+            problem.tried.append(
+                f"first guess {float(first_guess[0]):g} s at switch margin {margin:g} s"
+            )
             for _attempt in range(3):
                 result, n_sweeps = _search(problem, tau0, step)
                 sweeps += n_sweeps
@@ -122,6 +141,25 @@ def plan_durations(
             if k == 0:
                 report = last
     raise infeasible_error(problem, *report)
+
+
+def _budget_error(problem: Problem, started: float, spent: str) -> BudgetExhaustedError:
+    """The error of a search stopped by its budget: what ran out and what was tried."""
+    name = getattr(problem.scenario, "name", "")
+    tried = "; ".join(problem.tried) if problem.tried else "nothing (no evaluation fitted)"
+    error = BudgetExhaustedError(
+        f"the duration search for scenario {name!r} ran out of its budget ({spent}) after "
+        f"{time.perf_counter() - started:.1f} s and {problem.evaluations} evaluations, before "
+        f"finding feasible durations (not a proof that none exist); tried: {tried}. Raise "
+        f"time_budget / max_evaluations of TimingSettings to search longer."
+    )
+    error.report = {
+        "budget_exhausted": True,
+        "evaluations": problem.evaluations,
+        "seconds": time.perf_counter() - started,
+        "tried": list(problem.tried),
+    }
+    return error
 
 
 def _candidates(current: float, t_min: float, t_max: float, grid_size: int) -> np.ndarray:

@@ -16,10 +16,14 @@ import numpy as np
 from dcm_gym._validation import finite_scalar, positive_scalar
 from dcm_gym.errors import InvalidArgumentError, OutOfRangeError
 
-__all__ = ["MAX_SAMPLE_STEP", "TimingSettings", "resolve_settings"]
+__all__ = ["DEFAULT_TIME_BUDGET", "MAX_SAMPLE_STEP", "TimingSettings", "resolve_settings"]
 
 #: Largest sampling step of the feasibility checks allowed by the planner, in s.
 MAX_SAMPLE_STEP = 0.01
+
+#: Default wall-time budget of one duration search (s): a placement gets an answer in bounded
+#: time, durations or an :class:`~dcm_gym.errors.InfeasibleError` saying the budget ran out.
+DEFAULT_TIME_BUDGET = 30.0
 
 #: The options :func:`~dcm_gym.timing.evaluate_durations` takes as keywords.
 EVALUATION_OPTIONS = ("dt", "min_swing_time", "switch_margin")
@@ -51,6 +55,10 @@ class TimingSettings:
         restart_durations: further first guesses (s, each phase alike, clipped to the bounds)
             tried in order when the search from ``initial_duration`` fails; ``()`` disables
             the restarts.
+        time_budget: most wall seconds of one search (> 0; ``None``: unbounded). When it runs
+            out, the search raises :class:`~dcm_gym.errors.InfeasibleError` saying so.
+        max_evaluations: most full-trajectory evaluations of one search (int >= 1; ``None``:
+            unbounded), likewise.
 
     Raises:
         ShapeError, NonFiniteError, OutOfRangeError, InvalidArgumentError: an invalid field
@@ -70,6 +78,8 @@ class TimingSettings:
     grid_size: int = 10
     check_refinement: int = 4
     restart_durations: tuple[float, ...] = (1.2, 0.5, 1.6)
+    time_budget: float | None = DEFAULT_TIME_BUDGET
+    max_evaluations: int | None = None
 
     def __post_init__(self) -> None:
         dt = positive_scalar("dt", self.dt)
@@ -86,6 +96,10 @@ class TimingSettings:
         values["max_sweeps"] = _check_int("max_sweeps", self.max_sweeps, 0)
         values["grid_size"] = _check_int("grid_size", self.grid_size, 2)
         values["check_refinement"] = _check_int("check_refinement", self.check_refinement, 1)
+        if self.time_budget is not None:
+            values["time_budget"] = positive_scalar("time_budget", self.time_budget)
+        if self.max_evaluations is not None:
+            values["max_evaluations"] = _check_int("max_evaluations", self.max_evaluations, 1)
         if not isinstance(self.shorten, bool | np.bool_):
             raise InvalidArgumentError(
                 f"shorten: expected a bool, got {type(self.shorten).__name__}"

@@ -1,0 +1,72 @@
+"""The torso-clearance box test against a linear program (issue 20, item 5: the fast path).
+
+:func:`dcm_gym.sim.clearance._separated` decides with precomputed separating axes whether an
+upright (axis-aligned) torso box and an oriented solid box are apart. The reference is
+independent: the L-infinity distance between the two boxes, a linear program over a point in
+each box (scipy's HiGHS). Two convex boxes are disjoint exactly when that distance is > 0, and
+a separation by ``margin`` along a unit axis means a Euclidean distance >= margin, hence an
+L-infinity distance >= margin / sqrt(3).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from hypothesis import assume, given, settings
+from hypothesis import strategies as st
+from scipy.optimize import linprog
+from scipy.spatial.transform import Rotation
+
+from dcm_gym.sim.clearance import _separated, _separating_axes
+from dcm_gym.sim.world import Solid
+
+
+def linf_distance(c1, h1, c2, h2, rot2) -> float:
+    """min ||x - y||_inf over x in the axis-aligned box (c1, h1), y in the box (c2, h2, rot2).
+
+    Variables x (3), u (3, y = c2 + rot2 u with |u| <= h2), s; minimise s.
+    """
+    # x - c2 - R u <= s, -(x - c2 - R u) <= s, |x - c1| <= h1, |u| <= h2
+    A, b = [], []
+    eye = np.eye(3)
+    for sign in (1.0, -1.0):
+        for i in range(3):
+            A.append(np.concatenate([sign * eye[i], -sign * rot2[i], [-1.0]]))
+            b.append(sign * c2[i])
+    bounds = [(c1[i] - h1[i], c1[i] + h1[i]) for i in range(3)]
+    bounds += [(-h2[i], h2[i]) for i in range(3)] + [(0.0, None)]
+    res = linprog(np.r_[np.zeros(6), 1.0], A_ub=np.array(A), b_ub=np.array(b), bounds=bounds)
+    assert res.status == 0
+    return float(res.fun)
+
+
+boxes = st.tuples(*[st.floats(0.02, 0.4)] * 3)
+centres = st.tuples(*[st.floats(-0.8, 0.8)] * 3)
+quats = st.tuples(*[st.floats(-1.0, 1.0)] * 4).filter(lambda q: np.linalg.norm(q) > 0.2)
+
+
+@settings(max_examples=150, deadline=None)
+@given(h1=boxes, c1=centres, h2=boxes, c2=centres, q=quats, margin=st.sampled_from([0.0, 0.05]))
+def test_separated_matches_the_lp_distance(h1, c1, h2, c2, q, margin):
+    h1, c1, h2, c2 = (np.asarray(v, dtype=float) for v in (h1, c1, h2, c2))
+    rot = Rotation.from_quat(q).as_matrix()
+    solid = Solid("box", "box", c2, h2, 0.0, rot, 1.0)
+    separated = bool(_separated(c1[None], solid, _separating_axes(h1, solid), margin)[0])
+    distance = linf_distance(c1, h1, c2, h2, rot)
+    if margin == 0.0:
+        assume(distance > 1e-6 or distance == 0.0)
+        assert separated == (distance > 0.0), distance
+    elif separated:
+        assert distance >= margin / np.sqrt(3.0) - 1e-9
+
+
+def test_separated_is_batched_per_centre():
+    """Each row of a batch is decided alone (the axes are shared, the centres are not)."""
+    rng = np.random.default_rng(7)
+    rot = Rotation.from_euler("xyz", [0.3, -0.5, 0.9]).as_matrix()
+    solid = Solid("wall", "box", np.array([0.5, 0.0, 0.5]), np.array([0.1, 0.6, 0.5]), 0.0, rot, 1)
+    half = np.array([0.15, 0.2, 0.25])
+    axes = _separating_axes(half, solid)
+    points = rng.uniform(-1.0, 1.5, size=(64, 3))
+    batch = _separated(points, solid, axes, 0.0)
+    for point, decided in zip(points, batch, strict=True):
+        assert decided == (linf_distance(point, half, solid.center, solid.half_extents, rot) > 0)
