@@ -8,7 +8,9 @@ from __future__ import annotations
 
 import copy
 import io
+import os
 import re
+import threading
 import warnings
 import zipfile
 
@@ -270,6 +272,31 @@ def test_damaged_file_is_rebuilt_replaced_and_named_in_a_warning(disk_cache, dam
         warnings.simplefilter("error")
         served = scene.prepared("k", lambda: scenarios.generate(SEED))
     assert served.start_cost == cold.start_cost
+
+
+@pytest.mark.skipif(not hasattr(os, "mkfifo"), reason="named pipes are POSIX")
+def test_a_named_pipe_in_place_of_an_entry_is_not_opened(disk_cache):
+    scene.prepared("k", lambda: scenarios.generate(SEED))
+    (path,) = _files(disk_cache)
+    path.unlink()
+    os.mkfifo(path)  # opening it to read would block until someone writes
+    done, blocked = threading.Event(), []
+
+    def unblock():  # if the reader still waits after 10 s, let it go and say so
+        if not done.wait(10.0):
+            blocked.append(True)
+            with open(path, "wb"):
+                pass
+
+    watchdog = threading.Thread(target=unblock, daemon=True)
+    watchdog.start()
+    scene.clear_cache()
+    with pytest.warns(RuntimeWarning, match=re.escape(path.name)):
+        scene.prepared("k", lambda: scenarios.generate(SEED))
+    done.set()
+    watchdog.join()
+    assert not blocked
+    assert path.is_file()  # replaced by a regular entry
 
 
 def test_disabled_disk_cache_writes_nothing(tmp_path, monkeypatch):

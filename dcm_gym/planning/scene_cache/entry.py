@@ -18,6 +18,7 @@ import hashlib
 import io
 import math
 import os
+import stat
 import tempfile
 import zipfile
 from pathlib import Path
@@ -102,10 +103,13 @@ def read_arrays(path: Path) -> dict[str, np.ndarray]:
         EntryError: anything else that keeps the file from being read, with the cause.
     """
     try:
-        size = path.stat().st_size
+        status = path.stat()
     except OSError:  # no file, or no folder: nothing stored
         raise FileNotFoundError(path) from None
+    size = status.st_size
     try:
+        if not stat.S_ISREG(status.st_mode):  # a fifo or a device would block or never end
+            raise EntryError("not a regular file")
         if size > MAX_ENTRY_BYTES:
             raise EntryError(f"{size} bytes, more than an entry can hold ({MAX_ENTRY_BYTES})")
         with zipfile.ZipFile(path) as archive:
