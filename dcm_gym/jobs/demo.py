@@ -6,7 +6,9 @@ Steps, each writing into one run folder:
 3. the paper's workflow on ``toro_hemisphere``: rest VRPs, g(V_ini), Nelder-Mead (Figs. 9-10);
 4. the comparison of the shipped policy with the baselines on held-out scenarios, with PyBullet
    rollouts of every method's final waypoints on ``toro_hemisphere`` and the first
-   :data:`DEMO_ROLLOUT_LIMIT` held-out scenarios (``--no-rollout`` skips them);
+   :data:`DEMO_ROLLOUT_LIMIT` held-out scenarios (``--no-rollout`` skips them), those on
+   ``toro_hemisphere`` also under the ``standard`` disturbance protocol (``--no-robust``
+   skips it);
 5. duration planning and a PyBullet rollout of the best plan.
 """
 
@@ -27,6 +29,9 @@ __all__ = ["command", "trajectory_example"]
 DEFAULT_SCENARIO = "toro_hemisphere"
 #: Held-out scenarios whose final waypoints the comparison rolls out (besides toro_hemisphere).
 DEMO_ROLLOUT_LIMIT = 3
+#: Held-out scenarios whose plans the comparison also rolls out under every disturbance case
+#: (besides toro_hemisphere; each plan costs 9 more rollouts).
+DEMO_ROBUST_LIMIT = 0
 
 
 def trajectory_example(out_dir: Path) -> dict:
@@ -68,6 +73,10 @@ def command(
         bool, typer.Option(help="Run the PyBullet rollouts (comparison and step 5).")
     ] = True,
     gif: Annotated[bool, typer.Option(help="Save the rollout as a GIF.")] = True,
+    robust: Annotated[
+        bool,
+        typer.Option(help="Also roll the toro_hemisphere plans out under the disturbance cases."),
+    ] = True,
 ) -> None:
     """Run the whole pipeline on the embedded default scenario and write a run folder."""
     out_dir = make_run_dir("demo", out)
@@ -75,7 +84,7 @@ def command(
         ("trajectory", lambda: trajectory_example(out_dir)),
         ("hulls", lambda: _hulls(out_dir)),
         ("baseline", lambda: _baseline(scenario, out_dir)),
-        ("comparison", lambda: _comparison(out_dir, n_scenarios, rollout)),
+        ("comparison", lambda: _comparison(out_dir, n_scenarios, rollout, robust)),
     ]
     if rollout:
         steps.append(("rollout", lambda: _rollout(scenario, out_dir, gif)))
@@ -103,8 +112,14 @@ def _baseline(scenario: str, out_dir: Path) -> dict:
     return dict(run_baseline(scenario, out_dir))
 
 
-def _comparison(out_dir: Path, n_scenarios: int, rollouts: bool = True) -> dict:
-    """Step 4; with ``rollouts``, on toro_hemisphere and :data:`DEMO_ROLLOUT_LIMIT` held-out."""
+def _comparison(
+    out_dir: Path, n_scenarios: int, rollouts: bool = True, robust: bool = True
+) -> dict:
+    """Step 4; with ``rollouts``, on toro_hemisphere and :data:`DEMO_ROLLOUT_LIMIT` held-out.
+
+    With ``robust`` too, the rolled-out plans of toro_hemisphere and the first
+    :data:`DEMO_ROBUST_LIMIT` held-out scenes also run under the ``standard`` protocol.
+    """
     from dcm_gym.training.evaluate import run_comparison
 
     return dict(
@@ -113,6 +128,8 @@ def _comparison(out_dir: Path, n_scenarios: int, rollouts: bool = True) -> dict:
             n_scenarios=n_scenarios,
             rollouts=rollouts,
             rollout_limit=DEMO_ROLLOUT_LIMIT,
+            robust=rollouts and robust,
+            robust_limit=DEMO_ROBUST_LIMIT,
         )
     )
 

@@ -119,6 +119,7 @@ def run_comparison(
     rollout_seed: int = 0,
     rollout_limit: int | None = None,
     robust: bool = False,
+    robust_limit: int | None = None,
     protocol: str = "standard",
     protocol_seed: int = 0,
     workers: int = 1,
@@ -157,6 +158,8 @@ def run_comparison(
             ``robust:<case>`` column per case, the summary a ``"robust"`` entry, the table a
             robustness section and the figures ``robust_success.png``. The cases of all
             plans are fanned out like the scenarios (``workers``, ``ray_address``).
+        robust_limit: robust rollouts on ``toro_hemisphere`` and the first ``robust_limit``
+            rolled-out scenarios of each other group only (default: every rolled-out one).
         protocol: the disturbance protocol (:func:`dcm_gym.sim.disturbances`).
         protocol_seed: its seed (the initial CoM offsets), >= 0.
         workers: worker processes (>= 1), or the CPUs of a local Ray with
@@ -199,6 +202,8 @@ def run_comparison(
         )
     if rollout_limit is not None and int(rollout_limit) < 0:
         raise InvalidArgumentError(f"rollout_limit: must be >= 0 or None, got {rollout_limit}")
+    if robust_limit is not None and int(robust_limit) < 0:
+        raise InvalidArgumentError(f"robust_limit: must be >= 0 or None, got {robust_limit}")
     workers, ray_address = check_parallel_arguments(workers, ray_address)
     if rollouts:
         _rollout_function()  # a clear error without pybullet, before any work
@@ -217,6 +222,9 @@ def run_comparison(
         roll_here = rollouts and (
             group == "toro" or rollout_limit is None or seen.get(group, 0) < int(rollout_limit)
         )
+        robust_here = roll_here and (
+            group == "toro" or robust_limit is None or seen.get(group, 0) < int(robust_limit)
+        )
         seen[group] = seen.get(group, 0) + 1
         jobs.append(
             _Job(
@@ -229,7 +237,7 @@ def run_comparison(
                 policy_path=None if policy_path is None else str(policy_path),
                 rollout=bool(roll_here),
                 rollout_seed=int(rollout_seed),
-                robust=bool(robust),
+                robust=bool(robust and robust_here),
             )
         )
 
