@@ -15,6 +15,12 @@ entry, forces in units of the robot weight m g and torques in m g L (L the torqu
 the metric of the library's QP (34)). ``t = 0`` means exactly feasible; otherwise ``t`` is the
 inf-norm distance of w to the feasible wrench set, so the Euclidean distance d of the QP's
 residual (35) satisfies ``t <= d <= sqrt(6) t``.
+
+The hull points of g(V) (:func:`hull_points`) come from Algorithm 1 by plain enumeration on
+coefficient bounds found by search over the phase durations (``tests/_reference_bounds.py``:
+quadrature coefficients, grid and zoom), not from ``dcm_gym.hulls.com_coefficient_bounds``, so a
+hull bound of the library that is too wide or too narrow shows up as a disagreement with the
+LP's g.
 """
 
 from __future__ import annotations
@@ -24,6 +30,9 @@ import itertools
 import numpy as np
 import scipy.sparse as sp
 from scipy.optimize import linprog
+
+from dcm_gym.dcm import as_interpolation
+from tests._reference_bounds import searched_bounds
 
 SQRT6 = float(np.sqrt(6.0))
 #: A clearly infeasible wrench is this many tolerances (times the lever) outside, the band in
@@ -164,19 +173,36 @@ def algorithm1_coefficients(lower, upper) -> np.ndarray:
     return np.unique(np.round(np.array(found), 10), axis=0)
 
 
-_COEFFICIENTS: dict[bytes, list[np.ndarray]] = {}
+_COEFFICIENTS: dict[tuple, list[np.ndarray]] = {}
+
+
+#: The hulls' documented soundness margin (``dcm_gym.hulls.bounds``: 1e-10 below every lower and
+#: above every upper bound but the exact first row, clipped to [0, 1]), written out. It moves a
+#: hull point by 1e-10 m, but where the exact bounds make a vertex degenerate it splits it into
+#: two points 1.4e-10 apart that g(V) counts twice; the reference hull counts the same points.
+HULL_MARGIN = 1e-10
+
+
+def reference_bounds(scenario, n: int) -> tuple[np.ndarray, np.ndarray]:
+    """Bounds of XC's entries for n waypoints and the scenario's b, interpolation and duration
+    box: found by search over the durations (``tests/_reference_bounds.py``, not the library's
+    ``com_coefficient_bounds``), widened by :data:`HULL_MARGIN`."""
+    robot = scenario.robot
+    b = float(np.sqrt(robot.delta_z / robot.gravity))
+    coefficients = tuple(float(c) for c in as_interpolation(scenario.interpolation).coefficients)
+    lower, upper = searched_bounds(int(n), b, coefficients, scenario.t_min, scenario.t_max)
+    lower, upper = lower.copy(), upper.copy()
+    lower[1:] = np.clip(lower[1:] - HULL_MARGIN, 0.0, 1.0)
+    upper[1:] = np.clip(upper[1:] + HULL_MARGIN, 0.0, 1.0)
+    return lower, upper
 
 
 def hull_points(scenario, V) -> list[np.ndarray]:
-    """Q_i = O_i [V; xi_f = v_n; x_s = v_1] for every waypoint, from the library's bounds."""
-    from dcm_gym.hulls import com_coefficient_bounds
-
-    robot = scenario.robot
+    """Q_i = O_i [V; xi_f = v_n; x_s = v_1] for every waypoint, Algorithm 1 by enumeration on
+    the searched bounds of :func:`reference_bounds` (not ``com_coefficient_bounds``)."""
+    V = np.asarray(V, dtype=float)
     n = len(V)
-    b = float(np.sqrt(robot.delta_z / robot.gravity))
-    lower, upper = com_coefficient_bounds(
-        n, b, scenario.interpolation, scenario.t_min, scenario.t_max
-    )
+    lower, upper = reference_bounds(scenario, n)
     P = np.vstack([V, V[-1], V[0]])
     key = lower.tobytes() + upper.tobytes()
     if key not in _COEFFICIENTS:
