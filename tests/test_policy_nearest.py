@@ -42,32 +42,30 @@ def test_nearest_step_is_the_closest_zero_cost_point_of_the_segment(policy):
     # g = 0 at the returned step, by the LP (the undecided points counted infeasible)
     g_low, g_high, *_ = cost_bounds(toro, near.V, TORO_SCHEDULE)
     assert g_high == 0.0
-    # ... and not at the last rejected step: some hull point needs a wrench the LP refuses
+    # ... and not one resolution step below: there some hull point is not clearly feasible by
+    # the LP (out of reach, or outside the band in which any checker must accept the wrench)
     below = rest + (near.step - 2.0**-NEAREST_HALVINGS) * (raw.V - rest)
-    distances = np.concatenate([d for _, _, d in point_verdicts(toro, below, TORO_SCHEDULE)])
-    assert np.max(distances) > 0.0
+    verdicts = point_verdicts(toro, below, TORO_SCHEDULE)
+    refused = sum(int((~feasible).sum()) for feasible, _, _ in verdicts)
+    assert refused > 0, "the step below the returned one is clearly feasible: not the nearest"
+    assert cost_bounds(toro, below, TORO_SCHEDULE)[1] > 0.0
     # the step moves the waypoints less than the proposal, by the step's fraction
     moved = np.linalg.norm(near.V - rest, axis=1)
     np.testing.assert_allclose(moved, near.step * np.linalg.norm(raw.V - rest, axis=1))
 
 
 def test_nearest_returns_the_rest_vrps_when_they_already_have_zero_cost(policy):
-    # a generated scene whose rest VRPs are feasible: the nearest certified step is 0
-    for seed in range(40):
-        scene = scenarios.generate(seed)
-        env = policy.make_env(scene)
-        env.reset(options={"scenario": scene})
-        entry = env.unwrapped.prepared_scenario
-        if entry.start_cost == 0.0:
-            break
-    else:  # pragma: no cover - the generator makes such scenes often
-        pytest.skip("no generated scene with g(V_ini) = 0 in seeds 0-39")
-    placed = policy.place(scene, env=env)
-    if placed.certified:
-        assert placed.step == 0.0
-        np.testing.assert_array_equal(placed.V, entry.rest)
+    # a training scene whose rest VRPs are feasible (by the LP below): the nearest step is 0,
+    # whether the proposal is certified (the search stops at s = 0) or not (rejected for V_ini)
+    scene = scenarios.generate(17)
     schedule = [int(k) for k in scene.waypoint_stances]  # input data, not the code tested
-    assert cost_bounds(scene, placed.V, schedule)[1] == 0.0
+    rest = planning.initial_waypoints(scene)
+    assert cost_bounds(scene, rest, schedule)[1] == 0.0  # every hull point clearly feasible
+    env = policy.make_env(scene)
+    placed = policy.place(scene, env=env)
+    assert placed.step == 0.0
+    np.testing.assert_array_equal(placed.V, rest)
+    assert placed.cost == 0.0 and placed.initial_cost == 0.0
 
 
 def test_policy_places_a_prepared_scene_as_one_env_step_would(policy):
