@@ -31,6 +31,7 @@ import weakref
 
 import numpy as np
 
+from dcm_gym._validation import as_float_array
 from dcm_gym.errors import InvalidArgumentError
 from dcm_gym.planning.costmodel.prune import greedy_support as _support
 
@@ -141,11 +142,27 @@ class FeasibilityCertificate:
         Raises:
             ShapeError, NonFiniteError: bad V.
         """
+        return self.waypoint_margins_many(self.model.validate(V)[None])[0]
+
+    def waypoint_margins_many(self, Vs) -> np.ndarray:
+        """:meth:`waypoint_margins` of k waypoint sets at once, (k, n).
+
+        The same computation with a leading batch axis (one pass over the stance groups for
+        all k sets): what a line search along a segment of V needs per round.
+
+        Args:
+            Vs: k VRP waypoint sets (k, n, 3), m.
+
+        Raises:
+            ShapeError, NonFiniteError: bad Vs.
+        """
         model = self.model
-        P = model.stacked_points(V)
-        PT = np.ascontiguousarray(P.T)
-        reach = np.full(self.n, -np.inf)
-        wrench = np.full(self.n, -np.inf)
+        Vs = as_float_array("Vs", Vs, (None, self.n, 3))
+        k = Vs.shape[0]
+        Ps = np.concatenate([Vs, Vs[:, -1:], Vs[:, :1]], axis=1)  # P = [V; xi_f; x_s] each
+        PTs = np.ascontiguousarray(np.swapaxes(Ps, 1, 2))  # (k, 3, n + 2)
+        reach = np.full((k, self.n), -np.inf)
+        wrench = np.full((k, self.n), -np.inf)
         basis = np.vstack([np.zeros(3), np.eye(3)])  # q = 0, e_x, e_y, e_z
         coefficients: list[np.ndarray] = []
         offsets: list[np.ndarray] = []
@@ -155,43 +172,50 @@ class FeasibilityCertificate:
             # component-major layout P^T @ O_i^T (the cost model's, no BLAS stalls)
             positions = reach_of.positions_T.T
             for i in group.waypoints:
-                q = PT @ model.coefficient_vertices_T(i)  # (3, M_i)
-                d = q[None, :, :] - positions[:, :, None]  # (contacts, 3, M_i)
-                dist_sq = np.einsum("cdm,cdm->cm", d, d)
-                near = np.sqrt(np.maximum(dist_sq.min(axis=1), 0.0))
-                far = np.sqrt(np.maximum(dist_sq.max(axis=1), 0.0))
+                q = PTs @ model.coefficient_vertices_T(i)  # (k, 3, M_i)
+                d = q[:, None, :, :] - positions[None, :, :, None]  # (k, contacts, 3, M_i)
+                dist_sq = np.einsum("kcdm,kcdm->kcm", d, d)
+                near = np.sqrt(np.maximum(dist_sq.min(axis=2), 0.0))
+                far = np.sqrt(np.maximum(dist_sq.max(axis=2), 0.0))
                 worst = np.maximum(reach_of.low - near, far - reach_of.high)
-                reach[i] = np.max(worst)
+                reach[:, i] = np.max(worst, axis=1)
             waypoints = group.waypoints
             if wrench_rows is None:
                 stance = model.scenario.stances[group.stance]
-                q, relative, owner = model.group_points(group, P)
-                ok = model.check(q, relative, stance, "qp")
-                failed = np.bincount(owner, weights=1.0 - ok, minlength=self.n)[waypoints]
-                wrench[waypoints] = np.where(failed > 0, 1.0, -np.inf)
+                for j in range(k):
+                    q, relative, owner = model.group_points(group, Ps[j])
+                    ok = model.check(q, relative, stance, "qp")
+                    failed = np.bincount(owner, weights=1.0 - ok, minlength=self.n)[waypoints]
+                    wrench[j, waypoints] = np.where(failed > 0, 1.0, -np.inf)
                 continue
             parts, E, e = wrench_rows
-            # wrench of (37) at q = 0, e_x, e_y, e_z for each v_i: affine in q, (w, 4, 7)
-            q_basis = np.tile(basis, (waypoints.size, 1))
-            w = model.origin_wrenches(q_basis, q_basis - np.repeat(P[waypoints], 4, axis=0))
-            w = w.reshape(waypoints.size, 4, 7)
+            # wrench of (37) at q = 0, e_x, e_y, e_z for each v_i: affine in q, (k, w, 4, 7)
+            q_basis = np.tile(basis, (k * waypoints.size, 1))
+            v = np.repeat(Ps[:, waypoints].reshape(-1, 3), 4, axis=0)
+            w = model.origin_wrenches(q_basis, q_basis - v).reshape(k, waypoints.size, 4, 7)
             values = [w @ Ab for Ab in parts]
             if e.size:
-                equality = w[:, :, :6] @ E - e
+                equality = w[..., :6] @ E - e
                 values += [equality, -equality]
             if not values:
                 continue
-            table = np.concatenate(values, axis=2)  # (w, 4, r)
-            G = table[:, 1:] - table[:, :1]  # row value q @ G + h with h = table[:, 0]
-            # row value lambda @ C + h, lambda in Lambda_i: (w * r, n + 2) coefficients
-            coefficients.append(np.einsum("kd,wdr->wrk", P, G).reshape(-1, P.shape[0]))
-            offsets.append(table[:, 0].reshape(-1))
+            table = np.concatenate(values, axis=3)  # (k, w, 4, r)
+            G = table[:, :, 1:] - table[:, :, :1]  # row value q @ G + h with h = table[:, :, 0]
+            # row value lambda @ C + h, lambda in Lambda_i: (k, w * r, n + 2) coefficients
+            coefficients.append(np.einsum("jkd,jwdr->jwrk", Ps, G).reshape(k, -1, Ps.shape[1]))
+            offsets.append(table[:, :, 0].reshape(k, -1))
         if coefficients:
-            C = np.vstack(coefficients)
-            support = _support(C, self._row_lower, self._row_capacity, self._row_slack)
-            support += np.concatenate(offsets)
-            worst = np.maximum.reduceat(support, self._row_starts)
-            wrench[self._row_waypoints] = worst - self.limit
+            C = np.concatenate(coefficients, axis=1)  # (k, rows, n + 2)
+            rows = C.shape[1]
+            support = _support(
+                C.reshape(k * rows, -1),
+                np.tile(self._row_lower, (k, 1)),
+                np.tile(self._row_capacity, (k, 1)),
+                np.tile(self._row_slack, (k, 1)),
+            ).reshape(k, rows)
+            support += np.concatenate(offsets, axis=1)
+            worst = np.maximum.reduceat(support, self._row_starts, axis=1)
+            wrench[:, self._row_waypoints] = worst - self.limit
         return np.maximum(reach, wrench) + SAFETY
 
     def margins_and_gradient(self, V) -> tuple[np.ndarray, np.ndarray]:

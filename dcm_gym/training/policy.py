@@ -94,8 +94,8 @@ class PlacementResult:
     step: float = 1.0
 
 
-#: Halvings of the line search of :meth:`TrainedPolicy.place` (``nearest``): the kept step is
-#: at most ``2**-12`` of the proposal's displacement above the smallest certified one found.
+#: Resolution of the line search of :meth:`TrainedPolicy.place` (``nearest``): the kept step
+#: is certified and the step ``2**-12`` of the proposal's displacement below it is not.
 NEAREST_HALVINGS = 12
 
 
@@ -256,11 +256,14 @@ class TrainedPolicy:
         )
         V, evaluations, step = proposal, 0, 1.0
         certificate = certificate_for(model) if check else None
-        certified = certificate is not None and certificate.certify(proposal)
+        proposal_margin = (
+            float(np.max(certificate.waypoint_margins(proposal))) if check else float("inf")
+        )
+        certified = proposal_margin <= 0.0  # certify(proposal), keeping its worst margin
         if certified:
             proposal_cost = 0.0
             if nearest:
-                step = _nearest_certified_step(certificate, rest, proposal)
+                step = _nearest_certified_step(certificate, rest, proposal, proposal_margin)
                 V = rest + step * (proposal - rest)
         elif check:  # rejected: one g(V) decides between the proposal and V_ini
             proposal_cost = model.cost(proposal)
@@ -293,20 +296,51 @@ class TrainedPolicy:
         return env
 
 
-def _nearest_certified_step(certificate, rest: np.ndarray, proposal: np.ndarray) -> float:
-    """Smallest s in [0, 1] found by bisection with ``rest + s (proposal - rest)`` certified.
+def _nearest_certified_step(
+    certificate, rest: np.ndarray, proposal: np.ndarray, proposal_margin: float
+) -> float:
+    """A certified s in [0, 1] with ``rest + (s - 2**-NEAREST_HALVINGS) (proposal - rest)`` not.
 
-    ``s = 1`` (the proposal) must be certified; ``s = 0`` is tried first.
+    On the segment ``V(s) = rest + s (proposal - rest)`` the worst certificate margin
+    ``phi(s) = max_i m_i(V(s))`` is > 0 where V(s) is not certified and <= 0 where it is;
+    ``phi(1) = proposal_margin <= 0``. ``s = 0`` is tried first. Then a bracket ``[low, high]``
+    with ``phi(low) > 0 >= phi(high)`` shrinks until it is ``2**-NEAREST_HALVINGS`` wide:
+    by the secant of the bracket ends (the Illinois variant of regula falsi, as the margins
+    are piecewise smooth in V), nudged at least a quarter of the tolerance inside, and by a
+    halving whenever two steps in a row did not halve the bracket. ``high`` is always a
+    step whose waypoints the certificate proved (g = 0 exactly), and it is returned.
     """
-    if certificate.certify(rest):
+    tolerance = 2.0**-NEAREST_HALVINGS
+    direction = proposal - rest
+
+    def worst(step: float) -> float:
+        return float(np.max(certificate.waypoint_margins(rest + step * direction)))
+
+    f_low = worst(0.0)
+    if f_low <= 0.0:
         return 0.0
-    low, high = 0.0, 1.0  # invariant: high certified, low not
-    for _ in range(NEAREST_HALVINGS):
-        middle = 0.5 * (low + high)
-        if certificate.certify(rest + middle * (proposal - rest)):
-            high = middle
+    low, high, f_high = 0.0, 1.0, float(proposal_margin)
+    side = 0  # which end the last two steps kept (Illinois: halve the other end's value)
+    widths = [high - low]
+    while high - low > tolerance:
+        if len(widths) >= 3 and widths[-1] > 0.5 * widths[-3]:
+            middle = 0.5 * (low + high)  # the secant stalls: bisect
         else:
-            low = middle
+            middle = high - f_high * (high - low) / (f_high - f_low)
+        nudge = min(0.25 * tolerance, 0.25 * (high - low))
+        middle = min(max(middle, low + nudge), high - nudge)
+        f_middle = worst(middle)
+        if f_middle <= 0.0:
+            high, f_high = middle, f_middle
+            if side == 1:
+                f_low *= 0.5
+            side = 1
+        else:
+            low, f_low = middle, f_middle
+            if side == -1:
+                f_high *= 0.5
+            side = -1
+        widths.append(high - low)
     return high
 
 
