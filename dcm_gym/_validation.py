@@ -24,6 +24,7 @@ __all__ = [
     "PhysicalRange",
     "in_range",
     "short",
+    "clip",
 ]
 
 
@@ -184,6 +185,12 @@ def short(value, limit: int = 80) -> str:
     except Exception:  # a broken __repr__ of a user object
         text = f"<{type(value).__name__} object>"
     return text if len(text) <= limit else f"{text[: limit - 3]}..."
+
+
+def clip(text: str, limit: int = 200) -> str:
+    """``text`` (a path, a message) cut to ``limit`` characters, without quotes."""
+    text = str(text)
+    return text if len(text) <= limit else f"{text[: max(limit, 16) - 3]}..."
 
 
 class _BoundedRepr(reprlib.Repr):

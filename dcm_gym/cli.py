@@ -5,6 +5,7 @@ from __future__ import annotations
 import typer
 
 from dcm_gym.jobs import baseline, bench, cache, demo, demonstrations, evaluate, rollout, train
+from dcm_gym.jobs._options import guarded
 
 app = typer.Typer(
     help="DCM/CoM planning, bounded CoM hulls and learned VRP placement (Mesesan et al. 2018).",
@@ -12,13 +13,14 @@ app = typer.Typer(
     add_completion=False,
     pretty_exceptions_show_locals=False,
 )
-app.command("demo")(demo.command)
-app.command("demonstrations")(demonstrations.command)
-app.command("train")(train.command)
-app.command("evaluate")(evaluate.command)
-app.command("baseline")(baseline.command)
-app.command("rollout")(rollout.command)
-app.command("bench")(bench.command)
+# every command runs inside the one error context: bad input is one line on stderr, exit 2
+app.command("demo")(guarded(demo.command))
+app.command("demonstrations")(guarded(demonstrations.command))
+app.command("train")(guarded(train.command))
+app.command("evaluate")(guarded(evaluate.command))
+app.command("baseline")(guarded(baseline.command))
+app.command("rollout")(guarded(rollout.command))
+app.command("bench")(guarded(bench.command))
 app.add_typer(cache.app, name="cache")
 
 

@@ -8,6 +8,7 @@ from pathlib import Path
 import pytest
 
 from dcm_gym import runs
+from dcm_gym.errors import InvalidArgumentError
 
 
 @pytest.fixture
@@ -65,12 +66,14 @@ def test_concurrent_jobs_never_share_a_folder(tmp_path, frozen_stamp):
     assert all(path.is_dir() for path in got)
 
 
-def test_explicit_out_is_created_or_reused(tmp_path):
+def test_explicit_out_is_created_and_a_used_one_refused(tmp_path):
     out = tmp_path / "a" / "b"
     assert runs.make_run_dir("job", out) == out
-    assert out.is_dir()
+    assert out.is_dir() and (out / runs.RUN_MARKER).is_file()
     (out / "keep.txt").write_text("x")
-    assert runs.make_run_dir("job", str(out)) == out
+    runs.finish_run(out)
+    with pytest.raises(InvalidArgumentError, match=r"not empty; pass --overwrite"):
+        runs.make_run_dir("job", str(out))
     assert (out / "keep.txt").exists()
 
 

@@ -83,7 +83,7 @@ def test_linear_schedule_and_activation_resolution(tmp_path):
 @pytest.mark.parametrize(
     ("text", "match"),
     [
-        ("{ not yaml: [", "invalid YAML"),
+        ("{ not yaml: [", "not valid YAML"),
         ("- a list\n", "mapping at the top level"),
         ("Other-v0:\n  n_timesteps: 10\n  policy: MlpPolicy\n", "no settings for env id"),
         (f"{ENV_ID}:\n  policy: MlpPolicy\n", "n_timesteps"),

@@ -10,6 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
+from dcm_gym._atomic import save_figure
 from dcm_gym.dcm.trajectory import Trajectory
 
 __all__ = ["plot_trajectory"]
@@ -58,6 +59,4 @@ def plot_trajectory(trajectory: Trajectory, path: Path | str, samples: int = 600
             sub.set_title("time plots (grey: waypoint times)")
             sub.legend(loc="best", fontsize=8, ncol=3)
     sub.set_xlabel("t [s]")
-    path = Path(path)
-    fig.savefig(path, dpi=110)
-    return path
+    return save_figure(fig, Path(path), dpi=110)

@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 from scipy.spatial import ConvexHull
 
+from dcm_gym._atomic import save_figure
 from dcm_gym._validation import as_float_array, positive_scalar
 from dcm_gym.dcm import Trajectory, as_interpolation, time_constant, waypoint_matrices
 from dcm_gym.dcm.examples import EXAMPLE_VRPS
@@ -175,7 +176,7 @@ def _trajectory_figure(example: dict, path: Path) -> dict:
     )
     right.legend(loc="upper left", fontsize=7)
     _set_axes_3d(right, H_x)
-    figure.savefig(path, dpi=120)
+    save_figure(figure, path, dpi=120)
 
     volume_x = hull_volume(H_x)
     volume_2 = hull_volume(vertices)
@@ -223,7 +224,7 @@ def _fig6(path: Path) -> dict:
     ax.set_title(f"Bounded convex hull (Fig. 6): {bounds}", fontsize=8)
     ax.set_aspect("equal")
     ax.legend(loc="upper right", fontsize=7)
-    figure.savefig(path, dpi=120)
+    save_figure(figure, path, dpi=120)
     return {"fig6_points": int(len(Q)), "fig6_vertices": int(len(vertices))}
 
 

@@ -12,9 +12,13 @@ import json
 from pathlib import Path
 from typing import Annotated
 
+import numpy as np
 import typer
 
-from dcm_gym.jobs._options import exit_on_error
+from dcm_gym._atomic import save_figure, write_text
+from dcm_gym._validation import short
+from dcm_gym.jobs._options import Overwrite, exit_on_error
+from dcm_gym.runs import finish_run, make_run_dir
 
 __all__ = ["command", "run_baseline", "format_report", "PAPER", "OPTIMIZERS"]
 
@@ -39,6 +43,7 @@ def run_baseline(
     seed: int = 0,
     plots: bool = True,
     progress: bool = False,
+    overwrite: bool = False,
 ) -> dict:
     """Run rest VRPs and one optimizer on a scenario; write the report and figures.
 
@@ -50,6 +55,7 @@ def run_baseline(
         seed: CMA-ES seed (Nelder-Mead is deterministic).
         plots: write the figures.
         progress: show a tqdm progress bar.
+        overwrite: empty and reuse ``out_dir`` when it holds an earlier run.
 
     Returns:
         A JSON-ready dict: scenario, optimizer, rest_seconds, rest_feasible, initial_cost,
@@ -57,19 +63,27 @@ def run_baseline(
         out_dir and the report text.
 
     Raises:
-        ScenarioError: unknown scenario. InvalidArgumentError: unknown optimizer.
+        ScenarioError: unknown scenario. InvalidArgumentError: unknown optimizer, or an
+            ``out_dir`` that is a file or a non-empty folder (without ``overwrite``).
     """
     from dcm_gym import scenarios
     from dcm_gym.errors import InvalidArgumentError
-    from dcm_gym.jobs._runs import make_run_dir
     from dcm_gym.planning import cmaes, cost_model, nelder_mead, solve_rest_vrps
     from dcm_gym.planning.placement import ALIASES
 
     optimizer = ALIASES.get(str(optimizer).strip().lower(), optimizer)
     if optimizer not in OPTIMIZERS:
-        raise InvalidArgumentError(f"optimizer: must be one of {OPTIMIZERS}, got {optimizer!r}")
+        raise InvalidArgumentError(
+            f"optimizer: must be one of {OPTIMIZERS}, got {short(optimizer)}"
+        )
+    if isinstance(max_iterations, bool) or not isinstance(max_iterations, int | np.integer):
+        raise InvalidArgumentError(
+            f"max_iterations: expected an integer, got {short(max_iterations)}"
+        )
+    if max_iterations < 1:
+        raise InvalidArgumentError(f"max_iterations: must be >= 1, got {max_iterations}")
     scenario = scenarios.load(scenario_name)
-    run_dir = make_run_dir("baseline", out_dir)
+    run_dir = make_run_dir("baseline", out_dir, overwrite=overwrite)  # after every check
     rest = solve_rest_vrps(scenario)
     V0 = rest.vrps[scenario.waypoint_stances]
     model = cost_model(scenario)
@@ -120,8 +134,9 @@ def run_baseline(
         files = _write_figures(scenario, V0, result, model, run_dir)
     summary["files"] = [str(f) for f in files]
     summary["report"] = format_report(summary)
-    (run_dir / "report.md").write_text(summary["report"] + "\n")
-    (run_dir / "report.json").write_text(json.dumps(summary, indent=2))
+    write_text(run_dir / "report.md", summary["report"] + "\n")
+    write_text(run_dir / "report.json", json.dumps(summary, indent=2))
+    finish_run(run_dir)  # last: the COMPLETE marker lists every file above
     return summary
 
 
@@ -135,7 +150,7 @@ def _write_figures(scenario, V0, result, model, run_dir: Path) -> list[Path]:
         title=f"{scenario.name}: contacts, normals and V_ini (cf. paper Fig. 9)",
     )
     path = run_dir / "fig9_initial.png"
-    fig.savefig(path, dpi=120, bbox_inches="tight")
+    save_figure(fig, path, dpi=120, bbox_inches="tight")
     files.append(path)
     fig, _ = plot_scenario(
         scenario,
@@ -147,14 +162,14 @@ def _write_figures(scenario, V0, result, model, run_dir: Path) -> list[Path]:
         ),
     )
     path = run_dir / "fig10_optimal.png"
-    fig.savefig(path, dpi=120, bbox_inches="tight")
+    save_figure(fig, path, dpi=120, bbox_inches="tight")
     files.append(path)
     paper = (
         (PAPER["initial_cost"], PAPER["final_cost"]) if scenario.name == "toro_hemisphere" else None
     )
     fig, _ = plot_cost_history({result.method: result.history}, paper=paper)
     path = run_dir / "cost_history.png"
-    fig.savefig(path, dpi=120, bbox_inches="tight")
+    save_figure(fig, path, dpi=120, bbox_inches="tight")
     files.append(path)
     return files
 
@@ -217,6 +232,7 @@ def command(
     iterations: Annotated[int, typer.Option("--iterations", "-n", help="iterations")] = 200,
     seed: Annotated[int, typer.Option("--seed", help="CMA-ES seed")] = 0,
     no_plots: Annotated[bool, typer.Option("--no-plots", help="skip the figures")] = False,
+    overwrite: Overwrite = False,
 ) -> None:
     """Rest VRPs, then minimize g(V) (paper Sec. VI); print the report, write figures."""
     with exit_on_error():
@@ -228,6 +244,7 @@ def command(
             seed=seed,
             plots=not no_plots,
             progress=True,
+            overwrite=overwrite,
         )
     typer.echo(summary["report"])
     typer.echo("")

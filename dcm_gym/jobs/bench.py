@@ -9,6 +9,8 @@ from typing import Annotated
 
 import typer
 
+from dcm_gym.errors import InvalidArgumentError
+
 __all__ = ["command"]
 
 
@@ -20,17 +22,20 @@ def command(
         list[str] | None, typer.Option(help="Run only these topics, e.g. --only dcm --only hulls.")
     ] = None,
 ) -> None:
-    """Run each benchmark script and print its markdown section (see benchmarks/RESULTS.md)."""
+    """Run each benchmark script and print its markdown section (see benchmarks/RESULTS.md).
+
+    Runs inside the commands' error context (:func:`dcm_gym.jobs._options.guarded`): a bad
+    ``--dir`` or ``--only`` is one ``error:`` line and exit status 2.
+    """
     if not directory.is_dir():
-        raise typer.BadParameter(
-            f"{directory} is not a folder; run from the repository root or pass --dir",
-            param_hint="--dir",
+        raise InvalidArgumentError(
+            f"--dir: {directory} is not a folder; run from the repository root or pass --dir"
         )
     scripts = sorted(directory.glob("bench_*.py"))
     if only:
         scripts = [s for s in scripts if s.stem.removeprefix("bench_") in set(only)]
     if not scripts:
-        raise typer.BadParameter(f"no matching bench_*.py in {directory}", param_hint="--only")
+        raise InvalidArgumentError(f"--only: no matching bench_*.py in {directory}")
     failed = []
     for script in scripts:
         typer.echo(f"\n## {script.name}\n")

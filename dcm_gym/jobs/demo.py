@@ -22,7 +22,9 @@ from typing import Annotated
 import numpy as np
 import typer
 
-from dcm_gym.jobs._runs import make_run_dir
+from dcm_gym._atomic import write_text
+from dcm_gym.jobs._options import Overwrite
+from dcm_gym.runs import finish_run, make_run_dir
 
 __all__ = ["command", "trajectory_example"]
 
@@ -64,7 +66,9 @@ def _json_default(value):
 
 
 def command(
-    out: Annotated[Path | None, typer.Option(help="Run folder (default runs/demo-<time>).")] = None,
+    out: Annotated[
+        Path | None, typer.Option(help="Run folder, new or empty (default runs/demo-<time>).")
+    ] = None,
     scenario: Annotated[str, typer.Option(help="Scenario of steps 3 and 5.")] = DEFAULT_SCENARIO,
     n_scenarios: Annotated[
         int, typer.Option(min=1, help="Held-out generated scenarios in the comparison.")
@@ -77,9 +81,17 @@ def command(
         bool,
         typer.Option(help="Also roll the toro_hemisphere plans out under the disturbance cases."),
     ] = True,
+    overwrite: Overwrite = False,
 ) -> None:
     """Run the whole pipeline on the embedded default scenario and write a run folder."""
-    out_dir = make_run_dir("demo", out)
+    from dcm_gym import scenarios
+
+    scenarios.load(scenario)  # bad input is refused before any step runs or folder is made
+    if rollout:
+        from dcm_gym.training.evaluate import _rollout_function
+
+        _rollout_function()  # the sim extra, checked before the steps that do not need it
+    out_dir = make_run_dir("demo", out, overwrite=overwrite)
     steps: list[tuple[str, callable]] = [
         ("trajectory", lambda: trajectory_example(out_dir)),
         ("hulls", lambda: _hulls(out_dir)),
@@ -96,7 +108,8 @@ def command(
         result["step_seconds"] = round(time.perf_counter() - start, 2)
         summary[name] = result
         typer.echo(_format_step(name, result))
-    (out_dir / "summary.json").write_text(json.dumps(summary, indent=2, default=_json_default))
+    write_text(out_dir / "summary.json", json.dumps(summary, indent=2, default=_json_default))
+    finish_run(out_dir)  # last: the COMPLETE marker lists every file of every step
     typer.echo(f"[demo] wrote {out_dir}/summary.json and figures in {out_dir}")
 
 

@@ -7,7 +7,7 @@ from typing import Annotated
 
 import typer
 
-from dcm_gym.jobs._options import RayAddress, exit_on_error
+from dcm_gym.jobs._options import Overwrite, RayAddress, exit_on_error
 
 
 def command(
@@ -31,23 +31,32 @@ def command(
         Path | None,
         typer.Option(help="Experiment YAML whose env_kwargs the policy trains with."),
     ] = Path("configs/experiments/shipped.yml"),
-    out: Annotated[Path, typer.Option(help="Output .npz file.")] = Path(
-        "runs/demonstrations/demonstrations.npz"
-    ),
+    out: Annotated[
+        Path,
+        typer.Option(
+            help="Output file (.npz appended when missing); an existing one only with "
+            "--overwrite, never a folder."
+        ),
+    ] = Path("runs/demonstrations/demonstrations.npz"),
     max_evaluations: Annotated[
         int, typer.Option(min=1, help="Margin evaluations per scenario (Nelder-Mead).")
     ] = 1000,
     workers: Annotated[int, typer.Option(min=1, help="Worker processes (or local Ray CPUs).")] = 2,
     ray_address: RayAddress = None,
     progress: Annotated[bool, typer.Option(help="Show a progress bar.")] = True,
+    overwrite: Overwrite = False,
 ) -> None:
     """Collect (observation, margin-optimal action) pairs; see dcm_gym.training.imitation."""
     from dcm_gym.scenarios.families import FAMILIES, family_scenes
     from dcm_gym.scenarios.variants import variants as make_variants
     from dcm_gym.training.config import load_experiment_config
-    from dcm_gym.training.imitation import collect_demonstrations_parallel
+    from dcm_gym.training.imitation import (
+        check_demonstrations_out,
+        collect_demonstrations_parallel,
+    )
 
     with exit_on_error():
+        path = check_demonstrations_out(out, overwrite=overwrite)  # the file written
         settings = load_experiment_config(experiment)
         items: list = list(range(seed, seed + count))
         for name in variants or []:
@@ -62,8 +71,9 @@ def command(
             max_evaluations=max_evaluations,
             workers=workers,
             ray_address=ray_address,
-            out=out,
+            out=path,
             progress=progress,
+            overwrite=overwrite,
         )
     feasible = float((data["margins"] <= 0.0).mean())
-    typer.echo(f"{len(data['seeds'])} demonstrations ({100 * feasible:.0f} % certified) in {out}")
+    typer.echo(f"{len(data['seeds'])} demonstrations ({100 * feasible:.0f} % certified) in {path}")

@@ -13,7 +13,7 @@ from typing import Annotated
 
 import typer
 
-from dcm_gym.jobs._options import RayAddress, exit_on_error
+from dcm_gym.jobs._options import Overwrite, RayAddress, exit_on_error
 
 
 def command(
@@ -23,7 +23,8 @@ def command(
     ] = None,
     n_scenarios: Annotated[int, typer.Option(min=0, help="Held-out generated scenarios.")] = 50,
     out: Annotated[
-        Path | None, typer.Option(help="Run folder (default runs/evaluate-<UTC time>).")
+        Path | None,
+        typer.Option(help="Run folder, new or empty (default runs/evaluate-<UTC time>)."),
     ] = None,
     nm_iterations: Annotated[
         int, typer.Option(min=1, help="Nelder-Mead iterations (paper: 200).")
@@ -83,18 +84,18 @@ def command(
     ] = None,
     workers: Annotated[int, typer.Option(min=1, help="Worker processes (or local Ray CPUs).")] = 1,
     ray_address: RayAddress = None,
+    overwrite: Overwrite = False,
 ) -> None:
     """Write table.md, results.csv/json and figures comparing the methods.
 
     Without --suite/--scenario the scenes are toro_hemisphere and N held-out generated ones;
     each suite and the user scenarios get their own table section.
     """
-    from dcm_gym.jobs._runs import make_run_dir
     from dcm_gym.training import METHODS, run_comparison
 
     with exit_on_error():
         result = run_comparison(
-            make_run_dir("evaluate", out),
+            out,
             policy_path=policy,
             n_scenarios=n_scenarios,
             nm_iterations=nm_iterations,
@@ -112,6 +113,7 @@ def command(
             workers=workers,
             ray_address=ray_address,
             methods=tuple(method) if method else METHODS,
+            overwrite=overwrite,
         )
     typer.echo(result["table"])
     typer.echo(f"wrote {result['out_dir']}")

@@ -19,8 +19,11 @@ from typing import Annotated
 import numpy as np
 import typer
 
+from dcm_gym._atomic import write_text
+from dcm_gym._validation import short
 from dcm_gym.errors import InvalidArgumentError
-from dcm_gym.jobs._runs import make_run_dir
+from dcm_gym.jobs._options import Overwrite
+from dcm_gym.runs import check_out_folder, finish_run, make_run_dir
 
 __all__ = ["command", "run_rollout", "format_report", "BASELINES"]
 
@@ -29,7 +32,7 @@ __all__ = ["command", "run_rollout", "format_report", "BASELINES"]
 BASELINES = ("nelder_mead", "rest", "cmaes", "robust", "margin_descent")
 
 
-def _waypoints(scenario, V, baseline: str, policy: str | Path | None, iterations: int):
+def _waypoints(scenario, V, baseline: str, policy, iterations: int):
     """VRP waypoints and a description of where they came from."""
     from dcm_gym import planning
     from dcm_gym.planning.placement import ALIASES
@@ -37,19 +40,17 @@ def _waypoints(scenario, V, baseline: str, policy: str | Path | None, iterations
     if V is not None:
         return np.asarray(V, dtype=float), {"source": "given"}
     if policy is not None:
-        from dcm_gym.training.policy import load_policy
-
         started = time.perf_counter()
-        placed = planning.place(scenario, "policy", policy=load_policy(policy))
+        placed = planning.place(scenario, "policy", policy=policy)
         return np.array(placed.V), {
-            "source": f"policy {policy}",
+            "source": f"policy {policy.path}",
             "cost": placed.g,
             "initial_cost": placed.details["initial_g"],
             "seconds": time.perf_counter() - started,
         }
     method = ALIASES.get(str(baseline).strip().lower(), baseline)
     if method not in BASELINES:
-        raise InvalidArgumentError(f"baseline: must be one of {BASELINES}, got {baseline!r}")
+        raise InvalidArgumentError(f"baseline: must be one of {BASELINES}, got {short(baseline)}")
     if method == "rest":
         placed = planning.place(scenario, "rest")
         return np.array(placed.V), {"source": "rest VRPs (36)", "cost": placed.g}
@@ -69,6 +70,15 @@ def _waypoints(scenario, V, baseline: str, policy: str | Path | None, iterations
     }
 
 
+def _checked_policy(policy):
+    """The policy of ``--policy`` loaded (a damaged folder is a ConfigError), or None."""
+    if policy is None:
+        return None
+    from dcm_gym.training.policy import load_policy
+
+    return load_policy(policy)
+
+
 def run_rollout(
     scenario_name: str,
     out_dir: str | Path | None = None,
@@ -81,6 +91,7 @@ def run_rollout(
     seed: int = 0,
     hold: float = 0.5,
     fps: float = 20.0,
+    overwrite: bool = False,
 ) -> dict:
     """Plan durations for V on a scenario, simulate the motion and write the outputs.
 
@@ -96,6 +107,7 @@ def run_rollout(
         seed: seed of the rollout's initial CoM offset.
         hold: simulated time after the motion, s.
         fps: GIF frames per simulated second.
+        overwrite: empty and reuse ``out_dir`` when it holds an earlier run.
 
     Returns:
         A JSON-ready dict: scenario, waypoint source, planner_seconds, motion_duration and the
@@ -104,17 +116,22 @@ def run_rollout(
 
     Raises:
         ScenarioError: unknown scenario. InfeasibleError: the duration planner found no
-        feasible durations. InvalidArgumentError: bad V or options.
+        feasible durations. InvalidArgumentError: bad V or options, or an ``out_dir``
+        that is a file or a non-empty folder (without ``overwrite``). ConfigError: a
+        damaged policy folder.
     """
     from dcm_gym import scenarios
+
+    scenario = scenarios.load(scenario_name)  # bad input is refused before pybullet loads
+    check_out_folder(out_dir, overwrite=overwrite)
+    policy = _checked_policy(policy)
+    V, source = _waypoints(scenario, V, baseline, policy, iterations)
     from dcm_gym.sim.executability import plan_for_rollout
     from dcm_gym.sim.rollout import rollout_plan
     from dcm_gym.timing import PAPER_MOTION_SECONDS, PAPER_PLANNER_SECONDS, plan_report
 
-    run_dir = make_run_dir("rollout", out_dir)
-    scenario = scenarios.load(scenario_name)
-    V, source = _waypoints(scenario, V, baseline, policy, iterations)
     plan = plan_for_rollout(V, scenario)
+    run_dir = make_run_dir("rollout", out_dir, overwrite=overwrite)  # after every check
     record = rollout_plan(
         plan, scenario, hold=hold, seed=seed, frame_fps=fps if gif else 0.0, frame_size=(400, 300)
     )
@@ -137,8 +154,8 @@ def run_rollout(
         "out_dir": str(run_dir),
     }
     summary["report"] = format_report(summary)
-    with open(run_dir / "rollout.json", "w") as stream:
-        json.dump(summary, stream, indent=2, default=str)
+    write_text(run_dir / "rollout.json", json.dumps(summary, indent=2, default=str))
+    finish_run(run_dir)  # last: the COMPLETE marker lists every file above
     return summary
 
 
@@ -187,14 +204,17 @@ def command(
     gif: Annotated[bool, typer.Option("--gif/--no-gif", help="Write rollout.gif.")] = True,
     iterations: Annotated[int, typer.Option(help="Nelder-Mead iterations.")] = 200,
     seed: Annotated[int, typer.Option(help="Seed of the initial CoM offset.")] = 0,
+    overwrite: Overwrite = False,
 ) -> None:
     """Plan durations for a VRP placement and roll the motion out on the PyBullet humanoid."""
     from dcm_gym.jobs._options import exit_on_error
     from dcm_gym.planning.placement import ALIASES
 
-    if ALIASES.get(baseline.strip().lower(), baseline) not in BASELINES:
-        raise typer.BadParameter(f"must be one of {BASELINES}", param_hint="--baseline")
     with exit_on_error():
+        if ALIASES.get(baseline.strip().lower(), baseline) not in BASELINES:
+            raise InvalidArgumentError(
+                f"--baseline: must be one of {BASELINES}, got {short(baseline)}"
+            )
         summary = run_rollout(
             scenario,
             out,
@@ -203,6 +223,7 @@ def command(
             policy=policy,
             iterations=iterations,
             seed=seed,
+            overwrite=overwrite,
         )
     typer.echo(summary["report"])
     typer.echo(f"[rollout] wrote {summary['out_dir']}")

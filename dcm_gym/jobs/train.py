@@ -7,7 +7,7 @@ from typing import Annotated
 
 import typer
 
-from dcm_gym.jobs._options import exit_on_error
+from dcm_gym.jobs._options import Overwrite, exit_on_error
 
 
 def command(
@@ -33,6 +33,7 @@ def command(
     ] = None,
     progress: Annotated[bool, typer.Option(help="Show a progress bar.")] = True,
     verbose: Annotated[int, typer.Option(min=0, max=2, help="SB3 verbosity.")] = 0,
+    overwrite: Overwrite = False,
 ) -> None:
     """Train an agent; save model.zip, vecnormalize.pkl and config.yml to the run folder."""
     from dcm_gym.training import train
@@ -49,6 +50,7 @@ def command(
             vec_env=vec_env,
             progress_bar=progress,
             verbose=verbose,
+            overwrite=overwrite,
         )
     typer.echo(
         f"trained {algo} for {run.timesteps} steps in {run.seconds:.1f} s; saved {run.model_path}"

@@ -16,6 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
+from dcm_gym._atomic import atomic_path, save_figure
 from dcm_gym.errors import InvalidArgumentError
 from dcm_gym.sim.monitor import (
     SUCCESS_COM_ERROR,
@@ -165,7 +166,8 @@ class RolloutRecord:
             raise InvalidArgumentError("frames: this rollout recorded no frames (frame_fps=0)")
         path = Path(path)
         duration_ms = 1000.0 / max(self.frame_fps, 1e-6)
-        iio.imwrite(path, np.stack(self.frames), duration=duration_ms, loop=0)
+        with atomic_path(path) as temporary:  # never a partial GIF under the final name
+            iio.imwrite(temporary, np.stack(self.frames), duration=duration_ms, loop=0)
         return path
 
     def plot(self, path: Path | str, title: str | None = None) -> Path:
@@ -175,9 +177,7 @@ class RolloutRecord:
         see :meth:`figure`.
         """
         fig = self.figure(title)
-        path = Path(path)
-        fig.savefig(path, dpi=110)
-        return path
+        return save_figure(fig, Path(path), dpi=110)
 
     def figure(self, title: str | None = None):
         """The figure of :meth:`plot`: a fall is a red line; the primary failure a dashed line.

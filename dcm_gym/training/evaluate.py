@@ -50,11 +50,13 @@ Layout: this module holds :func:`run_comparison` and exports the public names of
 from __future__ import annotations
 
 import csv
+import io
 import json
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+from dcm_gym._atomic import write_text
 from dcm_gym.errors import InvalidArgumentError
 from dcm_gym.training.evaluation.cases import (
     METHODS,
@@ -101,7 +103,7 @@ __all__ = [
 
 
 def run_comparison(
-    out_dir: str | Path,
+    out_dir: str | Path | None,
     policy_path: str | Path | None = None,
     n_scenarios: int = 50,
     nm_iterations: int = 200,
@@ -124,11 +126,15 @@ def run_comparison(
     protocol_seed: int = 0,
     workers: int = 1,
     ray_address: str | None = None,
+    overwrite: bool = False,
 ) -> dict[str, Any]:
     """Run every method on the evaluation scenarios and write a table and figures.
 
     Args:
-        out_dir: folder for ``results.csv``, ``results.json``, ``table.md`` and the figures.
+        out_dir: run folder for ``results.csv``, ``results.json``, ``table.md`` and the
+            figures (:func:`dcm_gym.runs.make_run_dir`: new or empty; None for
+            ``runs/evaluate-<UTC time>``). Made after every argument is checked; every file
+            is written atomically and the ``COMPLETE`` marker last.
         policy_path: a trained policy folder; default the shipped policy.
         n_scenarios: held-out generated scenarios (``dcm_gym.scenarios.held_out``), >= 0.
         nm_iterations: Nelder-Mead iterations (the paper's 200).
@@ -167,6 +173,7 @@ def run_comparison(
             rows equal a serial run's except for the wall-clock ``seconds``.
         ray_address: run on Ray: ``"auto"`` (a running cluster), a ``ray://`` address, or
             ``"local"``; needs the ``ray`` extra.
+        overwrite: empty and reuse ``out_dir`` when it holds an earlier run.
 
     Returns:
         ``{"out_dir", "summary" (method -> statistics over the held-out rows, or the first
@@ -176,14 +183,16 @@ def run_comparison(
     Raises:
         InvalidArgumentError: unknown method, negative counts, no scenario at all, bad
             ``workers`` / ``ray_address``, ``rollouts`` without pybullet installed, ``robust``
-            without ``rollouts``, or an unknown protocol or bad protocol seed.
+            without ``rollouts``, an unknown protocol or bad protocol seed, or an ``out_dir``
+            that is a file or a non-empty folder (without ``overwrite``).
         ScenarioError: an unknown suite or an unreadable scenario file.
+        ConfigError: a damaged policy folder (the message names the file).
     """
     from tqdm.auto import tqdm
 
     from dcm_gym.parallel import check_parallel_arguments, map_ordered
     from dcm_gym.planning.placement import ALIASES
-    from dcm_gym.runs import make_run_dir
+    from dcm_gym.runs import check_out_folder, finish_run, make_run_dir
 
     if isinstance(methods, str):
         methods = (methods,)
@@ -210,11 +219,11 @@ def run_comparison(
     cases_of_protocol = _protocol_cases(robust, rollouts, protocol, protocol_seed)
     chosen = [m for m in METHODS if m in methods]
     cases = _cases(include_toro, n_scenarios, held_out_seed, suites, scenario_paths)
-    out = make_run_dir("evaluate", out_dir)
-
+    check_out_folder(out_dir, overwrite=overwrite)
     policy = None
     if {"policy", "policy+nm", "policy+descent"} & set(chosen):
         policy = _policy(None if policy_path is None else str(policy_path))
+    out = make_run_dir("evaluate", out_dir, overwrite=overwrite)  # after every check
 
     jobs = []
     seen: dict[str, int] = {}  # scenes so far per group, for rollout_limit
@@ -286,8 +295,8 @@ def run_comparison(
             count = len({r["scenario"] for r in rows if r["group"] == g})
             table += f"\n\n**{_group_title(g)}** ({count} scenes)\n\n" + _section(stats)
     _write_rows(out, rows)
-    (out / "summary.json").write_text(json.dumps(summary, indent=2))
-    (out / "groups.json").write_text(json.dumps(group_summaries, indent=2))
+    write_text(out / "summary.json", json.dumps(summary, indent=2))
+    write_text(out / "groups.json", json.dumps(group_summaries, indent=2))
     header = _table_header(policy, cases, nm_iterations, refine_iterations)
     if rollouts:
         header += _rollout_header(rollout_limit, rollout_seed, len(rolled), include_toro)
@@ -297,10 +306,11 @@ def run_comparison(
             f"disturbance protocol (seed {int(protocol_seed)}): "
             f"{', '.join(case.name for case in cases_of_protocol)}.\n\n"
         )
-    (out / "table.md").write_text(header + table + "\n")
+    write_text(out / "table.md", header + table + "\n")
     written: list[str] = []
     if figures:
         written = _figures(out, rows, summary, policy)
+    finish_run(out)  # last: the COMPLETE marker lists every file above
     return {
         "out_dir": str(out),
         "summary": summary,
@@ -332,11 +342,12 @@ def _section(summary: dict[str, dict[str, Any]]) -> str:
 
 
 def _write_rows(out: Path, rows: list[dict[str, Any]]) -> None:
-    (out / "results.json").write_text(json.dumps(rows, indent=1))
+    write_text(out / "results.json", json.dumps(rows, indent=1))
     if not rows:
         return
     fields = list(dict.fromkeys(key for row in rows for key in row))  # rollout keys may be partial
-    with (out / "results.csv").open("w", newline="") as handle:
-        writer = csv.DictWriter(handle, fieldnames=fields, restval="")
-        writer.writeheader()
-        writer.writerows(rows)
+    handle = io.StringIO(newline="")
+    writer = csv.DictWriter(handle, fieldnames=fields, restval="")
+    writer.writeheader()
+    writer.writerows(rows)
+    write_text(out / "results.csv", handle.getvalue())

@@ -15,17 +15,22 @@ Demonstrations are stored as ``.npz`` (``observations``, ``actions``, ``margins`
 
 from __future__ import annotations
 
+import zipfile
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from dcm_gym._atomic import atomic_path
+from dcm_gym._validation import clip
 from dcm_gym.errors import ConfigError, InvalidArgumentError
 
 __all__ = [
     "collect_demonstrations",
     "collect_demonstrations_parallel",
+    "check_demonstrations_out",
+    "demonstrations_path",
     "load_demonstrations",
     "mirror_demonstrations",
     "pretrain_policy",
@@ -42,6 +47,7 @@ def collect_demonstrations(
     max_evaluations: int = 1000,
     out: str | Path | None = None,
     progress: bool = True,
+    overwrite: bool = False,
 ) -> dict[str, np.ndarray]:
     """Margin-optimal target actions for training scenarios.
 
@@ -51,8 +57,11 @@ def collect_demonstrations(
         env_kwargs: :class:`VrpPlacementEnv` arguments of the policy (``max_step`` must be at
             least ``region_half_extents`` so that one step reaches the whole box).
         max_evaluations: margin evaluations of each :func:`robust_placement`.
-        out: optional ``.npz`` path to write.
+        out: optional file to write, :func:`demonstrations_path` of it (``.npz`` appended
+            when missing), atomically (a temporary file, then a rename); checked before any
+            work.
         progress: show a tqdm bar.
+        overwrite: replace an existing file ``out`` (else it is refused).
 
     Returns:
         ``observations`` (k, obs), ``actions`` (k, act) in [-1, 1], ``margins`` (k,) the worst
@@ -60,8 +69,9 @@ def collect_demonstrations(
         given as such) and ``names`` (k,) the scenario names.
 
     Raises:
-        InvalidArgumentError: nothing to collect, a held-out seed or scenario, or a step too
-            short for the box.
+        InvalidArgumentError: nothing to collect, a held-out seed or scenario, a step too
+            short for the box, or an ``out`` that is a folder or an existing file (without
+            ``overwrite``).
     """
     from tqdm.auto import tqdm
 
@@ -70,6 +80,8 @@ def collect_demonstrations(
     from dcm_gym.planning.robust import robust_placement
 
     items = check_training_items(seeds)
+    if out is not None:
+        check_demonstrations_out(out, overwrite=overwrite)
     kwargs = _env_kwargs(env_kwargs)
     env = VrpPlacementEnv(scenario="toro_hemisphere", **kwargs)
     _check_step(env)
@@ -158,10 +170,45 @@ def _check_step(env) -> None:
         )
 
 
+def demonstrations_path(out: str | Path) -> Path:
+    """The file a demonstrations ``out`` names.
+
+    ``out`` itself when it ends with ``.npz``, else ``out`` with ``.npz`` appended (the name
+    :func:`numpy.savez` would give it); the commands report this path.
+    """
+    path = Path(out)
+    return path if path.name.endswith(".npz") else path.with_name(path.name + ".npz")
+
+
+def check_demonstrations_out(out: str | Path, *, overwrite: bool = False) -> Path:
+    """Refuse an ``out`` that is a folder, or an existing file without ``overwrite``.
+
+    Returns:
+        :func:`demonstrations_path` of ``out``, the file that will be written.
+
+    Raises:
+        InvalidArgumentError: as described.
+    """
+    given = Path(out)
+    path = demonstrations_path(given)
+    if given.is_dir() or path.is_dir():
+        folder = given if given.is_dir() else path
+        raise InvalidArgumentError(
+            f"out: {clip(folder)} is a folder; give a file name such as "
+            f"{clip(folder / 'demonstrations.npz')}"
+        )
+    if path.exists() and not overwrite:
+        raise InvalidArgumentError(
+            f"out: {clip(path)} exists; pass --overwrite (overwrite=True) to replace it"
+        )
+    return path
+
+
 def _save(data: dict[str, np.ndarray], out: str | Path | None) -> None:
+    """Write the arrays to :func:`demonstrations_path` of ``out`` atomically."""
     if out is not None:
-        Path(out).parent.mkdir(parents=True, exist_ok=True)
-        np.savez_compressed(out, **data)
+        with atomic_path(demonstrations_path(out)) as temporary:
+            np.savez_compressed(temporary, **data)
 
 
 def collect_demonstrations_parallel(
@@ -174,6 +221,7 @@ def collect_demonstrations_parallel(
     out: str | Path | None = None,
     progress: bool = True,
     ray_address: str | None = None,
+    overwrite: bool = False,
 ) -> dict[str, np.ndarray]:
     """:func:`collect_demonstrations` split over ``workers`` processes or Ray (same result).
 
@@ -190,6 +238,7 @@ def collect_demonstrations_parallel(
         workers: worker processes, or the CPUs of a local Ray (``ray_address="local"``).
         chunk_size: seeds per job.
         ray_address: None (local processes), ``"local"``, ``"auto"`` or a ``ray://`` address.
+        overwrite: as :func:`collect_demonstrations`.
 
     Raises:
         InvalidArgumentError: as :func:`collect_demonstrations`, ``workers < 1``,
@@ -207,9 +256,16 @@ def collect_demonstrations_parallel(
         raise InvalidArgumentError(f"chunk_size: must be >= 1, got {chunk_size}")
     # the whole input is checked here, before any worker starts: errors are deterministic
     seeds = check_training_items(seeds)
+    if out is not None:
+        check_demonstrations_out(out, overwrite=overwrite)
     if ray_address is None and (workers == 1 or len(seeds) < 2):
         return collect_demonstrations(
-            seeds, env_kwargs, max_evaluations=max_evaluations, out=out, progress=progress
+            seeds,
+            env_kwargs,
+            max_evaluations=max_evaluations,
+            out=out,
+            progress=progress,
+            overwrite=overwrite,
         )
     check_env = VrpPlacementEnv(scenario="toro_hemisphere", **_env_kwargs(env_kwargs))
     _check_step(check_env)
@@ -251,14 +307,21 @@ def load_demonstrations(paths: str | Path | Sequence[str | Path]) -> dict[str, n
         path = Path(path)
         if not path.is_file():
             raise ConfigError(f"demonstrations: no file {path}")
-        with np.load(path) as data:
-            missing = [key for key in _KEYS if key not in data]
-            if missing:
-                raise ConfigError(f"demonstrations: {path} lacks {missing}")
-            for key in _KEYS:
-                parts[key].append(np.asarray(data[key]))
-            names = data["names"] if "names" in data else [f"random-{s}" for s in data["seeds"]]
-            parts["names"].append(np.asarray(names, dtype=str))
+        try:
+            with np.load(path) as data:
+                missing = [key for key in _KEYS if key not in data]
+                if missing:
+                    raise ConfigError(f"demonstrations: {path} lacks {missing}")
+                for key in _KEYS:
+                    parts[key].append(np.asarray(data[key]))
+                names = data["names"] if "names" in data else [f"random-{s}" for s in data["seeds"]]
+                parts["names"].append(np.asarray(names, dtype=str))
+        except ConfigError:
+            raise
+        except (OSError, ValueError, EOFError, zipfile.BadZipFile) as error:
+            raise ConfigError(
+                f"demonstrations: {path} is damaged or not a .npz file ({clip(error)})"
+            ) from None
     if not parts["seeds"]:
         raise ConfigError("demonstrations: no file given")
     try:

@@ -18,6 +18,8 @@ from typing import Any
 import numpy as np
 import yaml
 
+from dcm_gym._validation import short
+from dcm_gym._yaml import load_file
 from dcm_gym.errors import ConfigError, InvalidArgumentError, MissingDependencyError
 
 __all__ = [
@@ -353,7 +355,9 @@ def load_policy(
     on a single observation); None leaves it unchanged.
 
     Raises:
-        ConfigError: the folder lacks ``model.zip`` or ``config.yml``, or names an unknown algo.
+        ConfigError: the folder lacks ``model.zip`` or ``config.yml``, names an unknown algo,
+            or holds a damaged ``model.zip``, ``config.yml`` or ``vecnormalize.pkl`` (the
+            message names the file).
         MissingDependencyError: the ``train`` extra (torch, stable-baselines3) is missing.
     """
     torch, _ = require_train_extra("load_policy")
@@ -370,18 +374,32 @@ def load_policy(
         raise ConfigError(f"{folder}: no model.zip (expected a training run or policy folder)")
     if not config_path.is_file():
         raise ConfigError(f"{folder}: no config.yml next to model.zip")
-    record = yaml.safe_load(config_path.read_text()) or {}
+    record = load_file(config_path, ConfigError, what="policy config.yml") or {}
+    if not isinstance(record, dict):
+        raise ConfigError(f"{config_path}: expected a mapping, got {type(record).__name__}")
     algo = str(record.get("algo", "")).lower()
     algorithms = {"ppo": PPO, "sac": SAC}
     if algo not in algorithms:
-        raise ConfigError(f"{config_path}: algo: expected 'ppo' or 'sac', got {algo!r}")
-    model = algorithms[algo].load(model_path, device=device)
+        raise ConfigError(f"{config_path}: algo: expected 'ppo' or 'sac', got {short(algo)}")
+    try:
+        model = algorithms[algo].load(model_path, device=device)
+    except Exception as exc:  # noqa: BLE001 - SB3 raises many kinds for a damaged archive
+        raise ConfigError(
+            f"{model_path}: cannot be loaded as a {algo.upper()} model (damaged or not a "
+            f"stable-baselines3 archive: {type(exc).__name__}: {short(str(exc), 200)})"
+        ) from None
     normalizer = None
     stats = folder / "vecnormalize.pkl"
     if stats.is_file():
-        with stats.open("rb") as handle:
-            normalizer = pickle.load(handle)  # noqa: S301 - our own training output
-        normalizer.training = False
+        try:
+            with stats.open("rb") as handle:
+                normalizer = pickle.load(handle)  # noqa: S301 - our own training output
+            normalizer.training = False
+        except Exception as exc:  # noqa: BLE001 - unpickling fails in many ways
+            raise ConfigError(
+                f"{stats}: cannot be loaded as VecNormalize statistics (damaged: "
+                f"{type(exc).__name__}: {short(str(exc), 200)})"
+            ) from None
     return TrainedPolicy(model, normalizer, record, folder)
 
 

@@ -22,6 +22,7 @@ from typing import Any
 
 import yaml
 
+from dcm_gym._atomic import atomic_path, write_text
 from dcm_gym.errors import ConfigError, InvalidArgumentError
 from dcm_gym.training.config import (
     ALGOS,
@@ -82,6 +83,7 @@ def train(
     verbose: int = 0,
     device: str = "cpu",
     torch_threads: int | None = 1,
+    overwrite: bool = False,
 ) -> TrainingRun:
     """Train an agent and save model, normalization statistics and the settings used.
 
@@ -99,12 +101,15 @@ def train(
         device: torch device.
         torch_threads: ``torch.set_num_threads`` for this process (default 1: the networks
             are small, and more threads only contend with the environments); None leaves it.
+        overwrite: empty and reuse ``out`` when it holds an earlier run (else a non-empty
+            ``out`` is refused, before any training).
 
     Returns:
         The :class:`TrainingRun`.
 
     Raises:
-        InvalidArgumentError: unknown algo, non-positive timesteps or n_envs.
+        InvalidArgumentError: unknown algo, non-positive timesteps or n_envs, or an ``out``
+            that is a file or a non-empty folder (without ``overwrite``).
         ConfigError: malformed config or experiment file.
     """
     from dcm_gym.training.policy import require_train_extra
@@ -116,7 +121,7 @@ def train(
     from stable_baselines3.common.utils import set_random_seed
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecNormalize
 
-    from dcm_gym.runs import make_run_dir
+    from dcm_gym.runs import check_out_folder, finish_run, make_run_dir
 
     algo = str(algo).lower()
     if algo not in ALGOS:
@@ -133,12 +138,13 @@ def train(
     if vec_kind not in ("dummy", "subproc"):
         raise InvalidArgumentError(f"vec_env: expected 'dummy' or 'subproc', got {vec_kind!r}")
     vec_cls = SubprocVecEnv if vec_kind == "subproc" else DummyVecEnv
+    check_out_folder(out, overwrite=overwrite)
 
     if torch_threads is not None:
         import torch
 
         torch.set_num_threads(int(torch_threads))
-    run_dir = make_run_dir("train", out)
+    run_dir = make_run_dir("train", out, overwrite=overwrite)
     commit = git_commit()  # the code the run starts with (the tree may change while it runs)
     set_random_seed(seed)
     env = make_vec_env(
@@ -214,11 +220,13 @@ def train(
     seconds = time.perf_counter() - start
 
     model_path = run_dir / "model.zip"
-    model.save(model_path)
+    with atomic_path(model_path) as temporary:
+        model.save(temporary)
     vecnormalize_path = None
     if agent.normalize:
         vecnormalize_path = run_dir / "vecnormalize.pkl"
-        env.save(str(vecnormalize_path))
+        with atomic_path(vecnormalize_path) as temporary:
+            env.save(str(temporary))
     config_path = run_dir / "config.yml"
     _write_record(
         config_path,
@@ -238,6 +246,7 @@ def train(
     for callback in callbacks:
         if isinstance(callback, EvalCallback):
             callback.eval_env.close()
+    finish_run(run_dir)  # last: the COMPLETE marker lists every file of the run
     return TrainingRun(
         run_dir=run_dir,
         model_path=model_path,
@@ -403,4 +412,4 @@ def _write_record(
     }
     if pretrained is not None:
         record["pretrain"] = pretrained
-    path.write_text(yaml.safe_dump(record, sort_keys=False))
+    write_text(path, yaml.safe_dump(record, sort_keys=False))

@@ -15,6 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
+from dcm_gym._atomic import save_figure
 from dcm_gym.training.evaluation.robust import robust_figure
 from dcm_gym.training.evaluation.rollouts import _CAUSE_COLORS, ROLLOUT_CAUSES
 
@@ -65,7 +66,7 @@ def _figures(out: Path, rows, summary, policy) -> list[str]:
     axes.set_title(f"held-out scenarios (n = {summary[methods[0]]['n']})", fontsize=9)
     axes.legend(fontsize=8)
     figure.tight_layout()
-    figure.savefig(out / "g_bar.png")
+    save_figure(figure, out / "g_bar.png")
     written.append(str(out / "g_bar.png"))
 
     figure = Figure(figsize=(6, 4), dpi=110)
@@ -96,7 +97,7 @@ def _figures(out: Path, rows, summary, policy) -> list[str]:
     axes.set_ylabel("final g(V)")
     axes.legend(fontsize=7)
     figure.tight_layout()
-    figure.savefig(out / "g_vs_time.png")
+    save_figure(figure, out / "g_vs_time.png")
     written.append(str(out / "g_vs_time.png"))
 
     if policy is not None:
@@ -136,7 +137,7 @@ def _figures(out: Path, rows, summary, policy) -> list[str]:
                 axes.set_ylabel("mean g, deterministic")
                 axes.set_title("EvalCallback on validation scenarios", fontsize=9)
             figure.tight_layout()
-            figure.savefig(out / "training_curves.png")
+            save_figure(figure, out / "training_curves.png")
             written.append(str(out / "training_curves.png"))
 
     if any("n_rollouts" in stats for stats in summary.values()):
@@ -178,5 +179,5 @@ def _rollout_figure(out: Path, summary) -> str:
     axes.set_title("PyBullet rollouts of each method's final waypoints", fontsize=9)
     axes.legend(fontsize=7, loc="center left", bbox_to_anchor=(1.0, 0.5))
     figure.tight_layout()
-    figure.savefig(out / "rollout_success.png")
+    save_figure(figure, out / "rollout_success.png")
     return str(out / "rollout_success.png")

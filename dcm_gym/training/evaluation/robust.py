@@ -20,6 +20,8 @@ from typing import Any
 
 import numpy as np
 
+from dcm_gym._atomic import save_figure
+
 __all__ = ["ROBUST_COLUMNS", "case_column"]
 
 #: Columns every robust row gets, besides one ``robust:<case>`` column per case.
@@ -293,5 +295,5 @@ def robust_figure(out: Path, summary: dict[str, dict[str, Any]]) -> str | None:
     right.set_title("per disturbance case", fontsize=9)
     figure.tight_layout()
     path = Path(out) / "robust_success.png"
-    figure.savefig(path)
+    save_figure(figure, path)
     return str(path)
