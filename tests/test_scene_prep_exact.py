@@ -90,10 +90,12 @@ def test_merged_facets_are_the_triangulated_hulls_facets(name):
 def test_polytope_rows_equal_those_of_the_triangulated_hull(name):
     # the whole WrenchPolytope: its rows are the reference hull's facets mapped to the cone
     scenario = _scene(name)
+    checked = 0
     for stance in scenario.stances:
         gens, points = _cross_section(stance)
         if points is None:
-            continue
+            continue  # an unpointed cone: tests below
+        checked += 1
         poly = polytope.WrenchPolytope(stance, scenario.robot.weight)
         # cone rows a . w <= 0: a is orthogonal to the facet's generators and
         # nonpositive on all; compare with the reference facets moved the same way
@@ -105,6 +107,7 @@ def test_polytope_rows_equal_those_of_the_triangulated_hull(name):
         assert _same_rows(poly.A, normals, 1e-9)
         assert np.all(poly.b == 0.0) and poly.E.shape[0] == 0
         assert np.max(gens @ poly.A.T) <= 1e-9
+    assert checked >= 2, f"{name}: {checked} pointed stances compared"
 
 
 def _numpy_unique_rows(rows, decimals=9):
@@ -218,6 +221,7 @@ def test_active_set_solves_random_qps_exactly():
 def test_active_set_from_a_wrong_working_set():
     # a guess of the wrong rows (all, or random ones) still ends at the minimizer or at None
     rng = np.random.default_rng(12)
+    tried = solved = 0
     for _ in range(200):
         p, c, g, h, a, b = _random_qp(rng)
         ref = _piqp(p, c, g, h, a, b)
@@ -225,8 +229,12 @@ def test_active_set_from_a_wrong_working_set():
         guesses.append(rng.choice(g.shape[0], size=min(3, g.shape[0]), replace=False))
         for guess in guesses:
             found = solve_active_set(p, c, g, h, a, b, working=guess, max_changes=40)
-            if found is not None:
-                np.testing.assert_allclose(found[0], ref, atol=1e-6 * max(1.0, np.abs(ref).max()))
+            tried += 1
+            if found is None:
+                continue  # None is allowed (piqp takes over); a wrong answer is not
+            solved += 1
+            np.testing.assert_allclose(found[0], ref, atol=1e-6 * max(1.0, np.abs(ref).max()))
+    assert solved >= tried // 2, f"only {solved} of {tried} wrong-start solves ended at a point"
 
 
 def test_active_set_refuses_an_infeasible_qp():
@@ -265,6 +273,7 @@ def test_rest_steps_are_the_qp_minimizers(name, monkeypatch):
 
     monkeypatch.setattr(rest_problem_module, "solve_active_set", capture)
     rng = np.random.default_rng(7)
+    checked = 0
     for i, (problem, x0, w0, radius, force0) in enumerate(_step_cases(name, rng)):
         problem._working = None
         captured.clear()
@@ -273,6 +282,7 @@ def test_rest_steps_are_the_qp_minimizers(name, monkeypatch):
         if found is None:
             assert i % 4 >= 2, (name, i)  # off the search path piqp may take over
             continue
+        checked += 1
         p, c, g, h, a, b = qp
         z = found[0]
         np.testing.assert_allclose(np.concatenate([w - w0, dx]), z[: problem.nw + 3], atol=1e-14)
@@ -282,6 +292,8 @@ def test_rest_steps_are_the_qp_minimizers(name, monkeypatch):
         value, value_ref = 0.5 * z @ p @ z + c @ z, 0.5 * ref @ p @ ref + c @ ref
         assert value <= value_ref + 1e-12 * scale * max(1.0, abs(value_ref)), (name, i)
         np.testing.assert_allclose(z, ref, atol=1e-4)  # piqp's own accuracy is ~1e-7..1e-5
+    stances = len(_scene(name).stances)
+    assert checked >= 2 * stances, f"{name}: {checked} of {4 * stances} step QPs checked"
 
 
 @pytest.mark.parametrize("name", SCENES)

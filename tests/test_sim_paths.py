@@ -7,14 +7,13 @@ closest-point queries that the planner itself uses.
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
-from hypothesis import strategies as st
 
 pytest.importorskip("pybullet")
 
 from dcm_gym.contacts import Contact  # noqa: E402
 from dcm_gym.sim import Humanoid, HumanoidSpec, Simulation  # noqa: E402
 from dcm_gym.sim.limbs import LimbPlanner, interpolate_rotation  # noqa: E402
+from tests._seeds import seed_for  # noqa: E402
 
 
 def _world(sphere_centre=None, radius=0.15):
@@ -129,36 +128,53 @@ def test_the_descent_after_the_hemisphere_keeps_room_for_a_lagging_foot():
         sim.close()
 
 
-@settings(max_examples=12, deadline=None)
-@given(
-    st.floats(0.15, 0.45),
-    st.floats(-0.12, 0.12),
-    st.floats(0.06, 0.16),
-)
-def test_a_path_reported_clear_never_touches_the_obstacle(x, dy, radius):
-    """Property: the planner's ``clear`` flag is truthful against the closed-form distance."""
-    centre = np.array([x, -0.1 + dy, 0.0])
-    sim, humanoid = _world(centre, radius)
-    try:
-        state = humanoid.read_state()
-        start, _ = humanoid.end_pose(state, "right_leg")
-        if _box_sphere_distance(
-            start, np.eye(3), np.asarray(humanoid.limbs["right_leg"].end_half_extents), centre,
-            radius,
-        ) < 0.02:  # fmt: skip
-            return  # the sphere covers the start foot: no path can leave
-        target = _foot_contact([0.65, -0.1, 0.0])
-        if np.linalg.norm(np.array([0.65, -0.1, 0.0]) - centre) < radius + 0.13:
-            return  # the sphere covers the target
-        planner = LimbPlanner(sim, humanoid)
-        path = planner.plan("right_leg", state, 0.0, 0.8, target, _foot_contact(start))
-        half = np.asarray(humanoid.limbs["right_leg"].end_half_extents)
-        _, poses = _sample(path, 500)
-        worst = min(_box_sphere_distance(p, r, half, centre, radius) for p, _, r in poses)
-        if path.clear:
-            assert worst > -1e-3
-    finally:
-        sim.close()
+def test_a_path_reported_clear_never_touches_the_obstacle():
+    """Property: the planner's ``clear`` flag is truthful against the closed-form distance.
+
+    Spheres of random place and size near the right foot's straight path; cases whose sphere
+    covers the start or the target foot are drawn again. Every path reported clear is
+    checked; in enough of the cases the straight path (no push-out) would hit the sphere, so
+    that the planner had something to avoid.
+    """
+    seed = seed_for("sim_paths", 12)
+    rng = np.random.default_rng(seed)
+    counts = {"clear": 0, "blocked": 0, "in the way": 0, "redrawn": 0}
+    target_position = np.array([0.65, -0.1, 0.0])
+    while counts["clear"] + counts["blocked"] < 12:
+        x, dy, radius = rng.uniform(0.15, 0.45), rng.uniform(-0.12, 0.12), rng.uniform(0.06, 0.16)
+        centre = np.array([x, -0.1 + dy, 0.0])
+        if np.linalg.norm(target_position - centre) < radius + 0.13:
+            counts["redrawn"] += 1  # the sphere covers the target
+            continue
+        sim, humanoid = _world(centre, radius)
+        try:
+            state = humanoid.read_state()
+            start, _ = humanoid.end_pose(state, "right_leg")
+            half = np.asarray(humanoid.limbs["right_leg"].end_half_extents)
+            if _box_sphere_distance(start, np.eye(3), half, centre, radius) < 0.02:
+                counts["redrawn"] += 1  # the sphere covers the start foot: no path can leave
+                continue
+            planner = LimbPlanner(sim, humanoid)
+            target = _foot_contact(target_position)
+            path = planner.plan("right_leg", state, 0.0, 0.8, target, _foot_contact(start))
+            _, poses = _sample(path, 500)
+            worst = min(_box_sphere_distance(p, r, half, centre, radius) for p, _, r in poses)
+            if path.clear:
+                assert worst > -1e-3, (seed, x, dy, radius, worst)
+                counts["clear"] += 1
+            else:
+                counts["blocked"] += 1
+            straight = LimbPlanner(sim, humanoid, iterations=0)
+            unplanned = straight.plan("right_leg", state, 0.0, 0.8, target, _foot_contact(start))
+            _, poses = _sample(unplanned, 500)
+            hit = min(_box_sphere_distance(p, r, half, centre, radius) for p, _, r in poses)
+            counts["in the way"] += int(hit < 0.0)
+        finally:
+            sim.close()
+    print(counts)
+    assert counts["clear"] >= 6, f"seed {seed}: too few paths were clear (checked): {counts}"
+    assert counts["in the way"] >= 2, f"seed {seed}: the spheres were rarely in the way: {counts}"
+    assert counts["redrawn"] < 60, f"seed {seed}: {counts}"
 
 
 def test_rotation_interpolation_reaches_the_target():
