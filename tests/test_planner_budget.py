@@ -122,7 +122,9 @@ def test_one_evaluation_budget_is_shared_by_the_margins(repro, monkeypatch):
         return result
 
     monkeypatch.setattr(search, "evaluate_problem", counted)
-    with pytest.raises(BudgetExhaustedError, match="searched before: torso margin 0.03 m"):
+    with pytest.raises(
+        BudgetExhaustedError, match="searched before: no torso check; torso margin 0.03 m"
+    ):
         plan_for_rollout(V, scene, time_budget=None, max_evaluations=500)
-    # the capped first margin (400) and the weakest margin's search share the 500
+    # the plain search, the capped first margin (400) and the weakest margin share the 500
     assert 400 < len(made) <= 500

@@ -116,11 +116,13 @@ def plan_for_rollout(V, scenario, *, body_clearance=TORSO_MARGINS, **kwargs):
     preference; the margin of the returned plan is in ``plan.torso_margin``. The search order
     keeps the time bounded where the preferred margins fail:
 
-    1. the first margin, its search capped at :data:`OPTIONAL_MARGIN_EVALUATIONS`;
-    2. the weakest (smallest) margin, a full search; if it fails, the plan without the torso
-       check is sought: when it does not exist either, no margin can succeed (a wrench/reach
-       failure), else the failure is the torso's (``torso_clear_only``);
-    3. the margins between, in order, each capped; the first that succeeds is returned, else
+    1. the plan without the torso check (typically a few dozen evaluations when it exists):
+       when it does not exist, no margin can succeed (a wrench/reach failure, one full
+       search spent on it);
+    2. the first margin, its search capped at :data:`OPTIONAL_MARGIN_EVALUATIONS`;
+    3. the weakest (smallest) margin, a full search; its failure is the torso's
+       (``torso_clear_only``);
+    4. the margins between, in order, each capped; the first that succeeds is returned, else
        the weakest margin's plan.
 
     One budget (``time_budget`` s and ``max_evaluations`` of
@@ -155,16 +157,16 @@ def plan_for_rollout(V, scenario, *, body_clearance=TORSO_MARGINS, **kwargs):
             _set_margin(plan, margin)
         return plan, error
 
-    if weakest != 0:  # the preferred margin first, its search capped
+    plain, plain_error = _search(budget, "no torso check", V, scenario, None, kwargs)
+    if plain is None:  # a wrench/reach failure: no torso margin can help
+        plain_error.torso_clear_only = False
+        raise plain_error
+    if weakest != 0:  # the preferred margin, its search capped
         plan, _ = search(0, OPTIONAL_MARGIN_EVALUATIONS)
         if plan is not None:
             return plan
     fallback, error = search(weakest, None)
-    if fallback is None:
-        plain, plain_error = _search(budget, "no torso check", V, scenario, None, kwargs)
-        if plain is None:  # a wrench/reach failure: no torso margin can help
-            plain_error.torso_clear_only = False
-            raise plain_error
+    if fallback is None:  # durations exist, but none keeps the torso clear
         error.torso_clear_only = True
         raise error
     for index in range(1, len(margins)):
