@@ -23,6 +23,7 @@ from collections.abc import Callable, Iterable, Iterator, Sequence
 from contextlib import contextmanager
 from typing import Any
 
+from dcm_gym._validation import short
 from dcm_gym.errors import InvalidArgumentError
 
 __all__ = ["map_ordered", "check_parallel_arguments", "limit_threads"]
@@ -72,10 +73,11 @@ def check_parallel_arguments(workers: int, ray_address: str | None) -> tuple[int
         InvalidArgumentError: naming the argument.
     """
     if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
-        raise InvalidArgumentError(f"workers: must be an integer >= 1, got {workers!r}")
+        raise InvalidArgumentError(f"workers: must be an integer >= 1, got {short(workers)}")
     if ray_address is not None and (not isinstance(ray_address, str) or not ray_address):
         raise InvalidArgumentError(
-            f"ray_address: expected 'auto', 'local', or a Ray address string, got {ray_address!r}"
+            "ray_address: expected 'auto', 'local', or a Ray address string, got "
+            f"{short(ray_address)}"
         )
     return int(workers), ray_address
 

@@ -18,6 +18,7 @@ from typing import Any
 
 import numpy as np
 
+from dcm_gym._validation import short
 from dcm_gym.errors import InvalidArgumentError, ScenarioError
 from dcm_gym.planning.scene import (
     PreparedScenario,
@@ -221,7 +222,7 @@ def prepare_scenario(scenario: object) -> PreparedScenario:
         not isinstance(scenario, str) or scenario in SPLITS
     ):
         raise InvalidArgumentError(
-            f"scenario: expected one scenario name, path or Scenario, got {scenario!r}"
+            f"scenario: expected one scenario name, path or Scenario, got {short(scenario)}"
         )
     key, build = FixedSource([scenario]).draw(np.random.default_rng(0))
     return prepared(key, build)

@@ -9,7 +9,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from dcm_gym._validation import as_float_array
+from dcm_gym._validation import as_float_array, short
 from dcm_gym.envs.observation import ObservationLayout, build_observation, stance_geometry
 from dcm_gym.envs.sources import PreparedScenario, make_source, prepared, rekeyed
 from dcm_gym.envs.threads import limit_worker_threads
@@ -178,7 +178,7 @@ class VrpPlacementEnv(gym.Env):
             )
             raise InvalidArgumentError(
                 f"render_mode: expected one of {self.metadata['render_modes']} or None, "
-                f"got {render_mode!r}{hint}"
+                f"got {short(render_mode)}{hint}"
             )
         self.render_mode = render_mode
         limit_worker_threads()
@@ -193,7 +193,7 @@ class VrpPlacementEnv(gym.Env):
         self.terminate_on_success = bool(terminate_on_success)
         if isinstance(redraw_feasible, bool) or not isinstance(redraw_feasible, int | np.integer):
             raise InvalidArgumentError(
-                f"redraw_feasible: expected an integer >= 0, got {redraw_feasible!r}"
+                f"redraw_feasible: expected an integer >= 0, got {short(redraw_feasible)}"
             )
         if redraw_feasible < 0:
             raise OutOfRangeError(f"redraw_feasible: must be >= 0, got {redraw_feasible}")
@@ -402,14 +402,14 @@ def _checked_options(options) -> dict[str, Any]:
 
 def _positive_int(name: str, value) -> int:
     if isinstance(value, bool) or int(value) != value or int(value) < 1:
-        raise OutOfRangeError(f"{name}: must be an integer >= 1, got {value!r}")
+        raise OutOfRangeError(f"{name}: must be an integer >= 1, got {short(value)}")
     return int(value)
 
 
 def _positive_float(name: str, value) -> float:
     number = float(value)
     if not np.isfinite(number) or number <= 0.0:
-        raise OutOfRangeError(f"{name}: must be finite and > 0, got {value!r}")
+        raise OutOfRangeError(f"{name}: must be finite and > 0, got {short(value)}")
     return number
 
 

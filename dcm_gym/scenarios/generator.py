@@ -25,6 +25,7 @@ import math
 
 import numpy as np
 
+from dcm_gym._validation import short
 from dcm_gym.errors import InvalidArgumentError, OutOfRangeError
 from dcm_gym.scenarios.scenario import Scenario, contact_frame, scenario_from_dict
 
@@ -47,7 +48,7 @@ _REACH = {"foot": [0.6, 1.04], "hand": [0.15, 0.7]}
 
 def _check_int(name: str, value, low: int) -> int:
     if isinstance(value, bool) or not isinstance(value, int | np.integer):
-        raise InvalidArgumentError(f"{name}: expected an integer, got {value!r}")
+        raise InvalidArgumentError(f"{name}: expected an integer, got {short(value)}")
     if value < low:
         raise OutOfRangeError(f"{name}: must be >= {low}, got {value}")
     return int(value)

@@ -15,6 +15,7 @@ import math
 
 import numpy as np
 
+from dcm_gym._validation import short
 from dcm_gym.errors import InvalidArgumentError, OutOfRangeError
 
 __all__ = ["VARIANT_HELD_OUT_START", "variant", "variants"]
@@ -52,7 +53,7 @@ def variant(scenario, seed: int, *, position_jitter: float = 0.03, max_tilt: flo
     from dcm_gym.scenarios.scenario import scenario_from_dict, scenario_to_dict
 
     if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
-        raise InvalidArgumentError(f"seed: expected an integer >= 0, got {seed!r}")
+        raise InvalidArgumentError(f"seed: expected an integer >= 0, got {short(seed)}")
     if not (np.isfinite(position_jitter) and position_jitter >= 0.0):
         raise OutOfRangeError(f"position_jitter: must be finite and >= 0 m, got {position_jitter}")
     if not (0.0 <= max_tilt <= math.pi / 4):
@@ -79,5 +80,5 @@ def variants(scenario, count: int, seed: int = 0, **kwargs) -> list:
         OutOfRangeError: ``count < 1``.
     """
     if isinstance(count, bool) or int(count) != count or int(count) < 1:
-        raise OutOfRangeError(f"count: must be an integer >= 1, got {count!r}")
+        raise OutOfRangeError(f"count: must be an integer >= 1, got {short(count)}")
     return [variant(scenario, int(seed) + k, **kwargs) for k in range(int(count))]

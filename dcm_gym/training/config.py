@@ -31,6 +31,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from dcm_gym._validation import short
 from dcm_gym._yaml import load_file
 from dcm_gym.errors import ConfigError
 
@@ -272,7 +273,7 @@ def parse_python_literal(text: str, where: str = "value") -> Any:
         tree = ast.parse(text.strip(), mode="eval")
         return _literal(tree.body)
     except (SyntaxError, ValueError) as exc:
-        raise ConfigError(f"{where}: cannot parse {text!r} ({exc})") from None
+        raise ConfigError(f"{where}: cannot parse {short(text)} ({exc})") from None
 
 
 def linear_schedule(initial_value: float):
@@ -314,7 +315,7 @@ def _activation(value: Any):
 
     name = value.split(".")[-1]
     if name not in _ACTIVATIONS:
-        raise ConfigError(f"policy_kwargs.activation_fn: unknown activation {value!r}")
+        raise ConfigError(f"policy_kwargs.activation_fn: unknown activation {short(value)}")
     return getattr(nn, name)
 
 
@@ -325,7 +326,9 @@ def _schedule_start(where: str, value: str) -> float:
     except ValueError:
         start = None
     if kind != "lin" or start is None:
-        raise ConfigError(f"{where}: expected a number or 'lin_<initial value>', got {value!r}")
+        raise ConfigError(
+            f"{where}: expected a number or 'lin_<initial value>', got {short(value)}"
+        )
     return start
 
 
@@ -347,9 +350,11 @@ def _normalization(where: str, env_id: str, value: Any) -> tuple[bool, dict[str,
 
 def _integer(where: str, env_id: str, key: str, value: Any, low: int) -> int:
     if isinstance(value, bool) or not isinstance(value, int | float):
-        raise ConfigError(f"{where}: {env_id}.{key}: expected a number, got {value!r}")
+        raise ConfigError(f"{where}: {env_id}.{key}: expected a number, got {short(value)}")
     if float(value) != int(value) or int(value) < low:
-        raise ConfigError(f"{where}: {env_id}.{key}: expected an integer >= {low}, got {value!r}")
+        raise ConfigError(
+            f"{where}: {env_id}.{key}: expected an integer >= {low}, got {short(value)}"
+        )
     return int(value)
 
 

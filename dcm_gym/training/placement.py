@@ -11,6 +11,7 @@ from __future__ import annotations
 import time
 from pathlib import Path
 
+from dcm_gym._validation import short
 from dcm_gym.errors import InvalidArgumentError
 from dcm_gym.planning.placement import Placement, register_method, result
 
@@ -57,7 +58,7 @@ def _start(scene, start, policy) -> Placement:
         return policy_placement(scene, policy=policy)
     if not isinstance(start, Placement) or start.method != "policy":
         raise InvalidArgumentError(
-            f"start: expected the Placement of method 'policy' to refine, got {start!r}"
+            f"start: expected the Placement of method 'policy' to refine, got {short(start)}"
         )
     return start
 
