@@ -11,12 +11,16 @@
   plain definition ``clip(V + clip(a, -1, 1) max_step, V_ini - h, V_ini + h)``.
 
 The default suite runs a short version of each (derandomized, so it is reproducible); the
-``slow`` marker runs the long versions (1e5 env steps) with fresh random draws.
+``slow`` marker runs the long versions (1e5 env steps) with fresh random draws. Every run
+counts its outcomes and fails when one side was never reached (no scene refused, or none
+loaded and costed). The env fuzz prints its seed and names it in every failure; set
+``DCM_GYM_TEST_SEED_ENV_FUZZ_LONG`` (or ``..._SHORT``) to replay one.
 """
 
 import copy
 import math
 import tempfile
+from collections import Counter
 from pathlib import Path
 
 import numpy as np
@@ -29,6 +33,7 @@ from dcm_gym import planning, scenarios
 from dcm_gym._validation import short
 from dcm_gym.envs import VrpPlacementEnv
 from dcm_gym.errors import DcmGymError
+from tests._seeds import seed_for
 
 SMALL = yaml.safe_load(
     """
@@ -183,26 +188,43 @@ def malformed_scenes(draw):
     return data
 
 
-def _check_loaded(scenario):
-    """A scene that loads gives finite rest VRPs and a finite g(V_ini) in [0, n]."""
+def _clear_error(exc, bad_input: bool = True) -> None:
+    """A refusal has a short message that says something; bad input is a ValueError subclass
+    (a solver that gives up on a loaded scene may raise another DcmGymError, SolverError)."""
+    if bad_input:
+        assert isinstance(exc, ValueError), f"bad input is a ValueError subclass: {exc!r}"
+    assert 0 < len(str(exc)) < 2000, "the message stays short even for huge inputs"
+
+
+def _check_loaded(scenario) -> str:
+    """A scene that loads gives finite rest VRPs and a finite g(V_ini) in [0, n].
+
+    Returns what was checked: ``"costed"`` (rest VRPs and g), ``"no cost"`` (rest VRPs; g
+    refused with a clear error), ``"no rest"`` (the rest VRPs refused with a clear error) or
+    ``"too big"`` (loaded and valid, more than MAX_COSTED_WAYPOINTS waypoints to cost).
+    """
     assert isinstance(scenario, scenarios.Scenario)
     if scenario.n_waypoints > MAX_COSTED_WAYPOINTS:
-        return
+        return "too big"
     try:
         rest = planning.rest_vrps(scenario)
-    except DcmGymError:
-        return  # e.g. a stance with no rest CoM: a clear error, not a NaN
+    except DcmGymError as exc:  # e.g. a stance with no rest CoM: a clear error, not a NaN
+        _clear_error(exc, bad_input=False)
+        return "no rest"
     assert rest.shape == (scenario.n_stances, 3) and np.all(np.isfinite(rest))
     V = planning.initial_waypoints(scenario)
     assert V.shape == (scenario.n_waypoints, 3) and np.all(np.isfinite(V))
     try:
         g = planning.cost(V, scenario)
-    except DcmGymError:
-        return
+    except DcmGymError as exc:
+        _clear_error(exc, bad_input=False)
+        return "no cost"
     assert isinstance(g, float) and math.isfinite(g) and 0.0 <= g <= scenario.n_waypoints
+    return "costed"
 
 
-def _load_then_check(data, via_yaml: bool):
+def _load_then_check(data, via_yaml: bool) -> str:
+    """``"refused"`` (a clear DcmGymError on load) or what :func:`_check_loaded` checked."""
     try:
         if via_yaml:
             with tempfile.TemporaryDirectory() as folder:
@@ -212,10 +234,9 @@ def _load_then_check(data, via_yaml: bool):
         else:
             scenario = scenarios.scenario_from_dict(data, where="fuzz")
     except DcmGymError as exc:
-        assert isinstance(exc, ValueError), "bad input is a ValueError subclass"
-        assert len(str(exc)) < 2000, "the message stays short even for huge inputs"
-        return
-    _check_loaded(scenario)
+        _clear_error(exc)
+        return "refused"
+    return _check_loaded(scenario)
 
 
 FUZZ_SETTINGS = {
@@ -224,17 +245,30 @@ FUZZ_SETTINGS = {
 }
 
 
-@settings(max_examples=150, derandomize=True, **FUZZ_SETTINGS)
-@given(malformed_scenes(), st.booleans())
-def test_malformed_scenes_raise_only_dcm_gym_errors(data, via_yaml):
-    _load_then_check(data, via_yaml)
+def _fuzz_scenes(examples: int, derandomize: bool) -> Counter:
+    """Run the malformed-scene property; return how many examples ended in each outcome."""
+    outcomes: Counter = Counter()
+
+    @settings(max_examples=examples, derandomize=derandomize, **FUZZ_SETTINGS)
+    @given(malformed_scenes(), st.booleans())
+    def check(data, via_yaml):
+        outcomes[_load_then_check(data, via_yaml)] += 1
+
+    check()
+    return outcomes
+
+
+def test_malformed_scenes_raise_only_dcm_gym_errors():
+    outcomes = _fuzz_scenes(150, derandomize=True)
+    # both sides were exercised: scenes refused, and scenes that loaded and were costed
+    # (at this derandomized draw 139 and 11)
+    assert outcomes["refused"] >= 30 and outcomes["costed"] >= 5, outcomes
 
 
 @pytest.mark.slow
-@settings(max_examples=1000, **FUZZ_SETTINGS)
-@given(malformed_scenes(), st.booleans())
-def test_malformed_scenes_raise_only_dcm_gym_errors_long(data, via_yaml):
-    _load_then_check(data, via_yaml)
+def test_malformed_scenes_raise_only_dcm_gym_errors_long():
+    outcomes = _fuzz_scenes(1000, derandomize=False)
+    assert outcomes["refused"] >= 200 and outcomes["costed"] >= 20, outcomes
 
 
 # Every leaf of SMALL (and every list / mapping) set to each of these, one at a time.
@@ -258,6 +292,7 @@ def test_every_field_of_a_small_scene_set_to_a_bad_value(value):
     ``"huge"`` is a list of 1e5 zeros; ``"extra keys"`` adds the unknown keys ``1`` and
     ``"zz"`` to every mapping instead.
     """
+    outcomes: Counter = Counter()
     for path in _paths(SMALL):
         data = copy.deepcopy(SMALL)
         if value == "extra keys":
@@ -270,11 +305,13 @@ def test_every_field_of_a_small_scene_set_to_a_bad_value(value):
         else:
             data = _set(data, path, HUGE["zeros"]() if value == "huge" else copy.deepcopy(value))
         try:
-            _load_then_check(data, via_yaml=False)
+            outcomes[_load_then_check(data, via_yaml=False)] += 1
         except AssertionError as exc:
             raise AssertionError(f"{path} = {short(value)}: {exc}") from None
         except Exception as exc:
             raise AssertionError(f"{path} = {short(value)}: {type(exc).__name__}: {exc}") from exc
+    assert sum(outcomes.values()) >= 10, outcomes  # the sweep reached the fields
+    assert outcomes["refused"] >= 1, outcomes  # and a bad value is refused somewhere
 
 
 @st.composite
@@ -292,28 +329,39 @@ def mangled_yaml_text(draw):
     return text[:start] + insert + text[stop:]
 
 
-def _load_text_then_check(raw: bytes):
+def _load_text_then_check(raw: bytes) -> str:
     with tempfile.TemporaryDirectory() as folder:
         path = Path(folder) / "mangled.yaml"
         path.write_bytes(raw)
         try:
             scenario = scenarios.scenario_from_yaml(path)
-        except DcmGymError:
-            return
-    _check_loaded(scenario)
+        except DcmGymError as exc:
+            _clear_error(exc)
+            return "refused"
+    return _check_loaded(scenario)
 
 
-@settings(max_examples=40, derandomize=True, **FUZZ_SETTINGS)
-@given(mangled_yaml_text())
-def test_mangled_yaml_files_raise_only_dcm_gym_errors(raw):
-    _load_text_then_check(raw)
+def _fuzz_texts(examples: int, derandomize: bool) -> Counter:
+    outcomes: Counter = Counter()
+
+    @settings(max_examples=examples, derandomize=derandomize, **FUZZ_SETTINGS)
+    @given(mangled_yaml_text())
+    def check(raw):
+        outcomes[_load_text_then_check(raw)] += 1
+
+    check()
+    return outcomes
+
+
+def test_mangled_yaml_files_raise_only_dcm_gym_errors():
+    outcomes = _fuzz_texts(40, derandomize=True)
+    assert outcomes["refused"] >= 5 and outcomes["costed"] >= 5, outcomes  # 29 and 11 here
 
 
 @pytest.mark.slow
-@settings(max_examples=1000, **FUZZ_SETTINGS)
-@given(mangled_yaml_text())
-def test_mangled_yaml_files_raise_only_dcm_gym_errors_long(raw):
-    _load_text_then_check(raw)
+def test_mangled_yaml_files_raise_only_dcm_gym_errors_long():
+    outcomes = _fuzz_texts(1000, derandomize=False)
+    assert outcomes["refused"] >= 100 and outcomes["costed"] >= 50, outcomes
 
 
 # ----------------------------------------------------------------------------- env fuzz
@@ -416,11 +464,23 @@ def _env_fuzz(n_steps: int, pool: list, seed: int) -> dict:
     return counts
 
 
+def _seeded_env_fuzz(n_steps: int, pool: list, seed: int) -> dict:
+    """:func:`_env_fuzz` with the seed in every failure's message."""
+    try:
+        counts = _env_fuzz(n_steps, pool, seed)
+    except AssertionError as exc:
+        raise AssertionError(f"env fuzz seed {seed}: {exc}") from exc
+    except Exception as exc:
+        raise AssertionError(f"env fuzz seed {seed}: {type(exc).__name__}: {exc}") from exc
+    counts["seed"] = seed
+    return counts
+
+
 def test_env_fuzz_short():
     """2e3 random steps over the shipped scenes and a few generated ones."""
     pool = scenarios.names() + ["random-3", scenarios.held_out(1)[0]]
-    counts = _env_fuzz(2_000, pool, seed=0)
-    assert counts["refused"] > 100 and counts["clipped"] > 200 and counts["episodes"] > 50
+    counts = _seeded_env_fuzz(2_000, pool, seed_for("env_fuzz_short", 0))
+    assert counts["refused"] > 100 and counts["clipped"] > 200 and counts["episodes"] > 50, counts
 
 
 @pytest.mark.slow
@@ -431,5 +491,6 @@ def test_env_fuzz_long():
         + [f"random-{seed}" for seed in scenarios.training_seeds(15, seed=int(1e5))]
         + scenarios.held_out(15, seed=3)
     )
-    counts = _env_fuzz(100_000, pool, seed=int(np.random.SeedSequence().entropy % 2**32))
-    assert counts["refused"] > 5_000 and counts["episodes"] > 3_000
+    # fresh entropy unless DCM_GYM_TEST_SEED_ENV_FUZZ_LONG is set; printed and in the messages
+    counts = _seeded_env_fuzz(100_000, pool, seed_for("env_fuzz_long", None))
+    assert counts["refused"] > 5_000 and counts["episodes"] > 3_000, counts
