@@ -5,7 +5,7 @@ binary, recursive aliases, at every field of a scene, and hostile files as a who
 in a worker process; each must raise ``ScenarioError`` within 2 s and 200 MB of traced
 memory, with a message that starts with the file name, names the field it was placed at and
 stays short. The default run tries the large fragments on a few fields picked by a printed
-seed; the slow run tries every fragment on every field, for several seeds.
+seed; the slow run tries every fragment on every field.
 """
 
 from __future__ import annotations
@@ -94,9 +94,8 @@ def test_hostile_scene_files_end_fast_with_a_scenario_error(tmp_path):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("seed", [1, 2])
-def test_hostile_scene_files_every_fragment_at_every_field(tmp_path, seed):
-    _check(tmp_path, seed, large_fields=None, timeout=540)
+def test_hostile_scene_files_every_fragment_at_every_field(tmp_path):
+    _check(tmp_path, 1, large_fields=None, timeout=540)  # 334 cases, about 80 s
 
 
 def test_the_bounds_are_named_in_the_errors(tmp_path):

@@ -2,8 +2,10 @@
 and restarting it into the same ``--out`` with ``--overwrite`` gives the uninterrupted result.
 
 ``dcm-gym evaluate`` (a run folder) and ``dcm-gym demonstrations`` (one ``.npz`` file) each run
-three times as real processes: once uninterrupted (the reference), once killed after a random
-share of the reference's wall time (the seed is printed), once restarted with ``--overwrite``.
+three times as real processes: once uninterrupted (the reference), once killed with SIGKILL at
+a random moment (the seed is printed; for evaluate a moment of the work after its run folder
+appears, writing included; for demonstrations past most of the imports), once restarted with
+``--overwrite``.
 After the kill, the folder must not pass :func:`dcm_gym.runs.is_complete` (unless the run had
 finished) and every file under a final name must be whole; a plain restart must be refused;
 the restarted run must equal the reference (the rows without wall times, every array).
@@ -29,7 +31,7 @@ from dcm_gym._atomic import is_temporary
 ROOT = Path(__file__).resolve().parents[1]
 EVALUATE = ["evaluate", "--no-toro", "--n-scenarios", "4", "--no-progress"]
 EVALUATE += ["--method", "rest", "--method", "nelder_mead", "--nm-iterations", "40"]
-DEMONSTRATIONS = ["demonstrations", "--count", "6", "--max-evaluations", "60"]
+DEMONSTRATIONS = ["demonstrations", "--count", "10", "--max-evaluations", "60"]
 DEMONSTRATIONS += ["--workers", "1", "--no-progress"]
 DEMONSTRATIONS += ["--experiment", str(ROOT / "configs" / "experiments" / "shipped.yml")]
 TIMING_KEYS = ("seconds",)
@@ -47,15 +49,27 @@ def _start(args: list[str], cwd: Path) -> subprocess.Popen:
     )
 
 
-def _run(args: list[str], cwd: Path) -> tuple[int, str, float]:
+def _appeared(process: subprocess.Popen, path: Path | None) -> float:
+    """Seconds until ``path`` exists (0 without one), polled while the process runs."""
     started = time.perf_counter()
+    while path is not None and not path.exists() and process.poll() is None:
+        time.sleep(0.005)
+    return time.perf_counter() - started
+
+
+def _run(args: list[str], cwd: Path, marker: Path | None = None) -> tuple[int, str, float]:
+    """Exit status, stderr, and the seconds from ``marker`` appearing (or the start) to the end."""
     process = _start(args, cwd)
+    _appeared(process, marker)
+    started = time.perf_counter()
     _, stderr = process.communicate(timeout=300)
     return process.returncode, stderr, time.perf_counter() - started
 
 
-def _killed(args: list[str], cwd: Path, after: float) -> int:
+def _killed(args: list[str], cwd: Path, after: float, marker: Path | None = None) -> int:
+    """Start, wait for ``marker`` (the run folder's), then SIGKILL ``after`` seconds later."""
     process = _start(args, cwd)
+    _appeared(process, marker)
     try:
         process.wait(timeout=after)
     except subprocess.TimeoutExpired:
@@ -71,13 +85,14 @@ def _rows(folder: Path) -> list[dict]:
 
 def _check_evaluate(tmp_path: Path, rng: random.Random) -> None:
     reference, out = tmp_path / "reference", tmp_path / "out"
-    code, stderr, seconds = _run([*EVALUATE, "--out", str(reference)], tmp_path)
+    marker = reference / runs.RUN_MARKER  # the work starts when the folder is made
+    code, stderr, seconds = _run([*EVALUATE, "--out", str(reference)], tmp_path, marker)
     assert code == 0, stderr
     assert runs.is_complete(reference)
 
-    after = rng.uniform(0.3, 0.95) * seconds
-    code = _killed([*EVALUATE, "--out", str(out)], tmp_path, after)
-    print(f"evaluate: reference {seconds:.1f} s, killed after {after:.2f} s (exit {code})")
+    after = rng.uniform(0.0, 1.0) * seconds  # a moment of the work, the writing included
+    code = _killed([*EVALUATE, "--out", str(out)], tmp_path, after, out / runs.RUN_MARKER)
+    print(f"evaluate: work {seconds:.2f} s, killed {after:.2f} s into it (exit {code})")
     if code == 0:  # it finished first: then it is the complete result
         assert runs.is_complete(out) and _rows(out) == _rows(reference)
     else:
@@ -110,9 +125,9 @@ def _check_demonstrations(tmp_path: Path, rng: random.Random) -> None:
     assert code == 0, stderr
     expected = _arrays(reference)
 
-    after = rng.uniform(0.3, 0.95) * seconds
+    after = rng.uniform(0.4, 1.0) * seconds  # mostly past the imports, into the work
     code = _killed([*DEMONSTRATIONS, "--out", str(out)], tmp_path, after)
-    print(f"demonstrations: reference {seconds:.1f} s, killed after {after:.2f} s (exit {code})")
+    print(f"demonstrations: {seconds:.2f} s, killed after {after:.2f} s (exit {code})")
     assert code in (0, -signal.SIGKILL)
     if out.exists():  # only ever the whole file under its final name
         assert _arrays(out) == expected, "a killed run left a partial file under the final name"
