@@ -25,6 +25,7 @@ from __future__ import annotations
 from importlib import resources
 from pathlib import Path
 
+from dcm_gym._atomic import write_text
 from dcm_gym._validation import short
 from dcm_gym.errors import ScenarioError
 from dcm_gym.scenarios.best_known import best_known, best_known_waypoints
@@ -152,8 +153,7 @@ def save(scenario: Scenario, path: str | Path) -> Path:
     if not isinstance(scenario, Scenario):
         raise ScenarioError(f"scenario: expected a Scenario, got {type(scenario).__name__}")
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(yaml.safe_dump(scenario_to_dict(scenario), sort_keys=False))
+    write_text(path, yaml.safe_dump(scenario_to_dict(scenario), sort_keys=False))  # atomic
     return path
 
 

@@ -39,6 +39,7 @@ from typing import Any
 import numpy as np
 import yaml
 
+from dcm_gym._atomic import save_figure, write_text
 from dcm_gym.errors import InvalidArgumentError
 
 __all__ = ["BASELINE_METHODS", "DEFAULT_BUDGETS", "run_baselines", "learning_curve"]
@@ -207,7 +208,7 @@ def run_baselines(
     groups = list(dict.fromkeys(r["group"] for r in rows))
     tables = {group: _table(group, methods, results, rows) for group in groups}
     for group, table in tables.items():
-        (out / f"table_{group}.md").write_text(table + "\n")
+        write_text(out / f"table_{group}.md", table + "\n")
     written = [_curve_figure(out / "learning_curves.png", methods, results)] if figures else []
     summary = {
         "out_dir": str(out),
@@ -221,7 +222,7 @@ def run_baselines(
         "figures": written,
         "rows": rows,
     }
-    (out / "results.json").write_text(json.dumps(summary, indent=2))
+    write_text(out / "results.json", json.dumps(summary, indent=2))
     return summary
 
 
@@ -381,5 +382,5 @@ def _curve_figure(path: Path, methods, results) -> str:
     if ax.get_legend_handles_labels()[0]:
         ax.legend(fontsize=8)
     fig.tight_layout()
-    fig.savefig(path, dpi=120)
+    save_figure(fig, path, dpi=120)
     return str(path)
