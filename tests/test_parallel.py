@@ -101,6 +101,63 @@ def test_local_ray_rows_equal_the_serial_rows(tmp_path):
     assert _rows_without_timing(distributed["rows"]) == _rows_without_timing(serial["rows"])
 
 
+def _rows_without_clocks(rows):
+    """Rows without the wall-clock columns (``seconds`` and any ``*_seconds``)."""
+    return [
+        {k: v for k, v in r.items() if k != "seconds" and not k.endswith("seconds")} for r in rows
+    ]
+
+
+def _evaluate_policy_rollouts(tmp_path, label, rollout_limit=None, **kwargs):
+    """The shipped policy on 2 development walks (random-1000003, -1000004), rolled out."""
+    pytest.importorskip("pybullet")
+    pytest.importorskip("stable_baselines3")
+    from dcm_gym.training.evaluate import run_comparison
+
+    return run_comparison(
+        tmp_path / label,
+        n_scenarios=2,
+        held_out_seed=3,
+        methods=("policy",),
+        include_toro=False,
+        rollouts=True,
+        rollout_limit=rollout_limit,
+        progress=False,
+        figures=False,
+        **kwargs,
+    )
+
+
+def _check_policy_rows(rows, rolled: int):
+    assert [r["scenario"] for r in rows] == ["random-1000003", "random-1000004"]
+    assert all(r["method"] == "policy" and r.get("policy_certified") for r in rows)
+    assert sum("rollout_success" in r for r in rows) == rolled
+    for r in rows[:rolled]:  # the rollout ran: a measured CoM error, not a default
+        assert r["durations_feasible"] and 0.0 < r["rollout_com_error_max"] < 0.05
+
+
+def test_worker_processes_place_with_the_policy_and_roll_out_as_the_serial_run(tmp_path):
+    # the policy's placement (torch in each worker) and a PyBullet rollout, bit for bit
+    serial = _evaluate_policy_rollouts(tmp_path, "serial", rollout_limit=1)
+    pooled = _evaluate_policy_rollouts(tmp_path, "pooled", rollout_limit=1, workers=2)
+    _check_policy_rows(serial["rows"], rolled=1)
+    assert _rows_without_clocks(pooled["rows"]) == _rows_without_clocks(serial["rows"])
+
+
+@pytest.mark.slow
+def test_local_ray_places_with_the_policy_and_rolls_out_as_the_serial_run(tmp_path):
+    pytest.importorskip("ray")
+    import ray
+
+    serial = _evaluate_policy_rollouts(tmp_path, "serial")
+    try:
+        distributed = _evaluate_policy_rollouts(tmp_path, "ray", workers=2, ray_address="local")
+    finally:
+        ray.shutdown()
+    _check_policy_rows(serial["rows"], rolled=2)
+    assert _rows_without_clocks(distributed["rows"]) == _rows_without_clocks(serial["rows"])
+
+
 def test_ray_missing_gives_a_clear_error(monkeypatch):
     import builtins
 
