@@ -31,7 +31,8 @@ def test_no_suite_scene_starts_feasible(name):
         assert g == pytest.approx(entry["g_ini"], abs=0.05), entry_key(entry)
 
 
-def test_suites_cover_every_family_and_hard_is_hard():
+def test_suites_cover_every_family_and_the_files_say_hard_is_hard():
+    # what the suite files record (the choice rules of benchmarks/make_suites.py)
     from dcm_gym.scenarios.families import FAMILIES
 
     standard = suite_entries("standard")
@@ -42,6 +43,16 @@ def test_suites_cover_every_family_and_hard_is_hard():
     assert all(e["g_nm"] > 0.0 for e in hard)
     assert np.mean([e["g_nm"] for e in hard]) >= 0.2
     assert all(e["g_nm"] == 0.0 for e in suite_entries("easy"))
+
+
+@pytest.mark.parametrize(("name", "index"), [("hard", 3), ("hard", 15), ("hard", 27), ("easy", 1)])
+def test_hard_is_hard_and_easy_is_easy_recomputed(name, index):
+    # the paper's baseline re-run now on a few scenes (the slow test below runs more): the
+    # recorded g_nm is what Nelder-Mead-200 from V_ini reaches, > 0 on hard, 0 on easy
+    entry, scene = suite_entries(name)[index], suite(name)[index]
+    result = nelder_mead(scene, None, 200)
+    assert result.cost == pytest.approx(entry["g_nm"], abs=1e-3), entry_key(entry)
+    assert (result.cost > 0.0) if name == "hard" else (result.cost == 0.0), entry_key(entry)
 
 
 @pytest.mark.slow
