@@ -17,7 +17,8 @@ from dcm_gym import scenarios  # noqa: E402
 from dcm_gym.sim import controller as controller_module  # noqa: E402
 from dcm_gym.sim.executability import rollout_waypoints  # noqa: E402
 
-#: Nelder-Mead's g(V) = 0 waypoints on a held-out scene: while the right hand holds the rail,
+#: Nelder-Mead's g(V) = 0 waypoints on a development scene (dcm_gym.scenarios.splits: the
+#: held-out comparison whose rollouts were debugged): while the right hand holds the rail,
 #: the right foot must push forward with about 0.45 of its normal force (friction 0.63).
 SCENE = "random-1000032"
 V = [

@@ -28,7 +28,8 @@ from dcm_gym.timing import plan_durations  # noqa: E402
 
 @pytest.fixture(scope="module")
 def world():
-    """A generated scene with rails/walls and a tilted-hand support plate, in PyBullet."""
+    """A development scene (dcm_gym.scenarios.splits) with rails/walls and a tilted-hand
+    support plate, in PyBullet."""
     scenario = scenarios.load("random-1000022")
     clearance = torso_clearance(scenario, margin=0.0)
     sim = Simulation()
@@ -63,10 +64,12 @@ def test_world_solids_are_the_bodies_pybullet_gets(world):
     assert any(n.startswith("support") for n in names)  # a rotated support plate is checked too
 
 
-@settings(max_examples=60, deadline=None)
-@given(st.floats(-0.2, 0.2), st.floats(-0.25, 0.25), st.floats(-0.25, 0.25))
-def test_clear_agrees_with_pybullet(world, dx, dy, dz):
-    """CoM points around the one that puts the torso's CoM on the rail's inner top edge."""
+def test_clear_agrees_with_pybullet(world):
+    """CoM points around the one that puts the torso's CoM on the rail's inner top edge.
+
+    Points within PyBullet's contact margin of the boundary are not judged; the others must
+    agree, and both sides (clear and colliding) must be met among them.
+    """
     scenario, clearance, sim, humanoid = world
     rail = next(s for s in world_solids(scenario) if s.name == "obstacle0")
     edge = rail.center + [
@@ -74,11 +77,21 @@ def test_clear_agrees_with_pybullet(world, dx, dy, dz):
         -np.sign(rail.center[1]) * rail.half_extents[1],
         rail.half_extents[2],
     ]
-    com = edge + np.array([dx, dy, dz]) - [0.0, 0.0, 0.05]
-    distance = _pybullet_distance(sim, humanoid, clearance, com)
-    if abs(distance) < 0.005:
-        return  # on the boundary, within PyBullet's contact margin
-    assert bool(clearance.clear(com)[0]) == (distance > 0.0)
+    verdicts = {"clear": 0, "colliding": 0, "on the boundary": 0}
+
+    @settings(max_examples=60, deadline=None, derandomize=True)
+    @given(st.floats(-0.2, 0.2), st.floats(-0.25, 0.25), st.floats(-0.25, 0.25))
+    def check(dx, dy, dz):
+        com = edge + np.array([dx, dy, dz]) - [0.0, 0.0, 0.05]
+        distance = _pybullet_distance(sim, humanoid, clearance, com)
+        if abs(distance) < 0.005:
+            verdicts["on the boundary"] += 1  # within PyBullet's contact margin
+            return
+        assert bool(clearance.clear(com)[0]) == (distance > 0.0), (dx, dy, dz, distance)
+        verdicts["clear" if distance > 0.0 else "colliding"] += 1
+
+    check()
+    assert verdicts["clear"] >= 5 and verdicts["colliding"] >= 5, verdicts  # 12 and 46 here
 
 
 def test_points_known_to_collide_and_to_be_clear(world):
@@ -102,8 +115,8 @@ def test_the_rollout_planner_keeps_the_torso_clear():
     with the torso check the planner finds durations with a clear torso. No durations keep
     the first (3 cm) margin here, so the planner must fall back to the next one, not to the
     bare no-overlap margin that leaves the chest grazing the rail in PyBullet (10 kN at touch)."""
-    # the first held-out scene (of 60) whose Nelder-Mead plan does so with the rest VRPs of
-    # the strictly convex distribution (34')
+    # the first held-out scene (of 60; now a development scene, dcm_gym.scenarios.splits)
+    # whose Nelder-Mead plan does so with the rest VRPs of the strictly convex distribution (34')
     scenario = scenarios.load("random-1000025")
     V = planning.nelder_mead(scenario, max_iterations=200).V
     plain = plan_durations(V, scenario)

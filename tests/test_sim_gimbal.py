@@ -17,7 +17,7 @@ from dcm_gym import scenarios  # noqa: E402
 from dcm_gym.sim import controller as controller_module  # noqa: E402
 from dcm_gym.sim.executability import rollout_waypoints  # noqa: E402
 
-#: A g(V) = 0 placement (the shipped policy's of commit 26c5f03) on a held-out scene: the
+#: A g(V) = 0 placement (the shipped policy's of commit 26c5f03) on a development scene: the
 #: left arm starts hovering over the rail h0 in gimbal lock (roll 1.6 rad).
 SCENE = "random-1000038"
 V = [
@@ -57,7 +57,7 @@ def test_an_arm_starting_in_gimbal_lock_lands_off_its_limits_and_the_plan_walks(
     assert verdict.success, verdict.detail
 
 
-#: Nelder-Mead's g(V) = 0 waypoints on a held-out scene whose left hand lets go of its wall
+#: Nelder-Mead's g(V) = 0 waypoints on a development scene whose left hand lets go of its wall
 #: with the shoulder roll 0.23 rad from its limit (inside the band the null-space push acts in).
 RELEASE_SCENE = "random-1000042"
 RELEASE_V = [
