@@ -114,17 +114,22 @@ def test_one_evaluation_budget_is_shared_by_the_margins(repro, monkeypatch):
 
     scene, V = repro
     made = []
-    original = search.evaluate_problem
+    single, many = search.evaluate_problem, search.evaluate_problem_many
 
-    def counted(problem, durations, dt):
-        result = original(problem, durations, dt)  # raises once the budget is spent
+    def counted_single(problem, durations, dt):
+        result = single(problem, durations, dt)  # raises once the budget is spent
         made.append(dt)
         return result
 
-    monkeypatch.setattr(search, "evaluate_problem", counted)
-    with pytest.raises(
-        BudgetExhaustedError, match="searched before: no torso check; torso margin 0.03 m"
-    ):
+    def counted_many(problem, candidates, dt):
+        results = many(problem, candidates, dt)
+        made.extend([dt] * len(results))
+        return results
+
+    monkeypatch.setattr(search, "evaluate_problem", counted_single)
+    monkeypatch.setattr(search, "evaluate_problem_many", counted_many)
+    with pytest.raises(BudgetExhaustedError, match="searched before: no torso check; .*0.03 m"):
         plan_for_rollout(V, scene, time_budget=None, max_evaluations=500)
-    # the plain search, the capped first margin (400) and the weakest margin share the 500
+    # the plain search, the re-checks of its durations and the capped margins (400 each)
+    # share the 500
     assert 400 < len(made) <= 500

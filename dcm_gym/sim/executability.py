@@ -19,6 +19,7 @@ import numpy as np
 from dcm_gym.errors import BudgetExhaustedError, InfeasibleError, OutOfRangeError
 from dcm_gym.sim.clearance import BodyAwareFeasibility, torso_clearance
 from dcm_gym.timing.budget import SharedBudget
+from dcm_gym.timing.search import confirm_durations
 from dcm_gym.timing.settings import DEFAULT_TIME_BUDGET
 
 __all__ = [
@@ -119,11 +120,10 @@ def plan_for_rollout(V, scenario, *, body_clearance=TORSO_MARGINS, **kwargs):
     1. the plan without the torso check (typically a few dozen evaluations when it exists):
        when it does not exist, no margin can succeed (a wrench/reach failure, one full
        search spent on it);
-    2. the first margin, its search capped at :data:`OPTIONAL_MARGIN_EVALUATIONS`;
-    3. the weakest (smallest) margin, a full search; its failure is the torso's
-       (``torso_clear_only``);
-    4. the margins between, in order, each capped; the first that succeeds is returned, else
-       the weakest margin's plan.
+    2. then for each margin in order: that plan's durations re-checked with the torso at the
+       margin (two evaluations; returned if they pass), else a search at the margin, capped
+       at :data:`OPTIONAL_MARGIN_EVALUATIONS` for all but the weakest (smallest) margin,
+       whose full search's failure is the torso's (``torso_clear_only``).
 
     One budget (``time_budget`` s and ``max_evaluations`` of
     :class:`~dcm_gym.timing.TimingSettings`, default 30 s) bounds all of these searches
@@ -154,28 +154,30 @@ def plan_for_rollout(V, scenario, *, body_clearance=TORSO_MARGINS, **kwargs):
             budget, f"torso margin {margin:g} m", V, scenario, feasibility, kwargs, cap
         )
         if plan is not None:
-            _set_margin(plan, margin)
+            _set_margin(plan, margin, budget)
         return plan, error
 
     plain, plain_error = _search(budget, "no torso check", V, scenario, None, kwargs)
     if plain is None:  # a wrench/reach failure: no torso margin can help
         plain_error.torso_clear_only = False
         raise plain_error
-    if weakest != 0:  # the preferred margin, its search capped
-        plan, _ = search(0, OPTIONAL_MARGIN_EVALUATIONS)
+    for index, margin in enumerate(margins):
+        feasibility = BodyAwareFeasibility(scenario.robot, torso_clearance(scenario, margin))
+        budget.options(kwargs)  # raises if nothing is left
+        confirmed = confirm_durations(
+            plain, V, scenario, feasibility=feasibility, **_timing(kwargs)
+        )
+        budget.spent(f"the plain plan's durations at torso margin {margin:g} m", 2)
+        if confirmed is not None:  # the plain plan keeps the torso clear at this margin
+            _set_margin(confirmed, margin, budget)
+            return confirmed
+        plan, error = search(index, None if index == weakest else OPTIONAL_MARGIN_EVALUATIONS)
         if plan is not None:
             return plan
-    fallback, error = search(weakest, None)
-    if fallback is None:  # durations exist, but none keeps the torso clear
-        error.torso_clear_only = True
-        raise error
-    for index in range(1, len(margins)):
-        if index == weakest:
-            break
-        plan, _ = search(index, OPTIONAL_MARGIN_EVALUATIONS)
-        if plan is not None:
-            return plan
-    return fallback
+        if index == weakest:  # durations exist, but none keeps the torso clear
+            error.torso_clear_only = True
+            raise error
+    raise AssertionError("unreachable: the weakest margin returns or raises")  # pragma: no cover
 
 
 def _search(budget, what: str, V, scenario, feasibility, kwargs, cap: int | None = None):
@@ -206,6 +208,11 @@ def _search(budget, what: str, V, scenario, feasibility, kwargs, cap: int | None
     return plan, None
 
 
+def _timing(kwargs) -> dict:
+    """The planner options of ``kwargs`` without the budget (a confirmation is two checks)."""
+    return {k: v for k, v in kwargs.items() if k not in ("time_budget", "max_evaluations")}
+
+
 def _spent(kwargs) -> str:
     settings = kwargs.get("settings")
     total = kwargs.get("time_budget", getattr(settings, "time_budget", DEFAULT_TIME_BUDGET))
@@ -231,9 +238,16 @@ def _margins(body_clearance) -> tuple[float, ...]:
     return tuple(float(v) for v in values)
 
 
-def _set_margin(plan, margin: float | None) -> None:
+def _set_margin(plan, margin: float | None, budget=None) -> None:
+    """Record the torso margin on the plan and, with ``budget``, the whole planner time.
+
+    ``planner_seconds`` of a plan from :func:`plan_for_rollout` covers every search it ran
+    (the plain one, the margins tried), not only the one that produced the plan.
+    """
     try:
         object.__setattr__(plan, "torso_margin", margin)
+        if budget is not None:
+            object.__setattr__(plan, "planner_seconds", budget.elapsed())
     except AttributeError:  # pragma: no cover - a plan type with slots
         pass
 

@@ -29,7 +29,7 @@ from dcm_gym.timing.plan import (
     contact_label,
     plan_report,
 )
-from dcm_gym.timing.search import plan_durations
+from dcm_gym.timing.search import confirm_durations, plan_durations
 from dcm_gym.timing.settings import DEFAULT_TIME_BUDGET, MAX_SAMPLE_STEP, TimingSettings
 
 __all__ = [
@@ -44,6 +44,7 @@ __all__ = [
     "SharedBudget",
     "SwingInterval",
     "TimingSettings",
+    "confirm_durations",
     "contact_label",
     "evaluate_durations",
     "plan_durations",

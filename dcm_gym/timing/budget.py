@@ -56,6 +56,10 @@ class SharedBudget:
             left["max_evaluations"] = remaining_evals
         return left
 
+    def elapsed(self) -> float:
+        """Wall seconds since the budget started."""
+        return time.perf_counter() - self.started
+
     def spent(self, what: str, evaluations: int) -> None:
         """Record a finished search: what it was and how many evaluations it used."""
         self.tried.append(what)

@@ -170,11 +170,71 @@ def evaluate_problem(problem: Problem, durations: np.ndarray, dt: float) -> Dura
         BudgetExhaustedError: the problem's deadline has passed or its evaluation budget is
             spent (the search turns it into the error that says what was tried).
     """
-    if problem.max_evaluations is not None and problem.evaluations >= problem.max_evaluations:
-        raise BudgetExhaustedError(f"{problem.evaluations} evaluations")
+    return evaluate_problem_many(problem, [durations], dt)[0]
+
+
+def evaluate_problem_many(problem: Problem, candidates, dt: float) -> list[DurationEvaluation]:
+    """Evaluate several duration vectors at once (each counts an evaluation).
+
+    The same result per vector as :func:`evaluate_problem`; the feasibility checks of all of
+    them go to one batch call per stance (the duration search's candidates for one phase).
+    Within the evaluation budget, only the leading candidates that fit are evaluated (the
+    list returned may be shorter than ``candidates``; the next call raises).
+
+    Raises:
+        BudgetExhaustedError: the problem's deadline has passed or its evaluation budget is
+            spent before the first candidate.
+    """
+    candidates = list(candidates)
+    if problem.max_evaluations is not None:
+        left = problem.max_evaluations - problem.evaluations
+        if left <= 0:
+            raise BudgetExhaustedError(f"{problem.evaluations} evaluations")
+        candidates = candidates[:left]
     if problem.deadline is not None and time.perf_counter() > problem.deadline:
         raise BudgetExhaustedError(f"{problem.settings.time_budget:g} s")
-    problem.evaluations += 1
+    problem.evaluations += len(candidates)
+    sampled = [_sample(problem, durations, dt) for durations in candidates]
+
+    # Group the feasibility requests by stance so each stance is one batch call.
+    requests: dict[bytes, tuple[Stance, list[tuple[int, str]]]] = {}
+    for spec in problem.phases:
+        roles = [("before", spec.before)]
+        if spec.swing is not None:
+            roles += [("swing", spec.swing), ("after", spec.after)]
+        for role, stance in roles:
+            requests.setdefault(stance.key, (stance, []))[1].append((spec.index, role))
+    masks = [[{} for _ in problem.phases] for _ in candidates]
+    for stance, uses in requests.values():
+        rows = [
+            np.concatenate([np.arange(offsets[i], offsets[i + 1]) for i, _ in uses])
+            for _traj, _local, offsets, _com, _wrench in sampled
+        ]
+        com = np.concatenate([c[r] for (_t, _l, _o, c, _w), r in zip(sampled, rows, strict=True)])
+        wrench = np.concatenate(
+            [w[r] for (_t, _l, _o, _c, w), r in zip(sampled, rows, strict=True)]
+        )
+        feasible = np.asarray(problem.checker.feasible_batch(com, stance, wrench), dtype=bool)
+        pos = 0
+        for k, (_traj, _local, offsets, _com, _wrench) in enumerate(sampled):
+            for i, role in uses:
+                size = offsets[i + 1] - offsets[i]
+                masks[k][i][role] = feasible[pos : pos + size]
+                pos += size
+    return [
+        _assemble(problem, durations, traj, local, masks[k])
+        for k, (durations, (traj, local, _offsets, _com, _wrench)) in enumerate(
+            zip(candidates, sampled, strict=True)
+        )
+    ]
+
+
+def _sample(problem: Problem, durations, dt: float):
+    """Sample the trajectory of ``durations``.
+
+    Returns the trajectory, its local sample times per phase, the phases' sample offsets and
+    the CoM and wrench at every sample.
+    """
     traj = Trajectory(
         problem.V, problem.xi_f, problem.x_s, durations, problem.robot.b, problem.interpolation
     )
@@ -185,27 +245,12 @@ def evaluate_problem(problem: Problem, durations: np.ndarray, dt: float) -> Dura
     times = np.minimum(times, traj.duration)
     sample = traj.sample(times)
     wrench = com_wrench(sample.com, sample.vrp, problem.robot)
+    return traj, local, offsets, sample.com, wrench
 
-    # Group the feasibility requests by stance so each stance is one batch call.
-    requests: dict[bytes, tuple[Stance, list[tuple[int, str]]]] = {}
-    for spec in problem.phases:
-        roles = [("before", spec.before)]
-        if spec.swing is not None:
-            roles += [("swing", spec.swing), ("after", spec.after)]
-        for role, stance in roles:
-            requests.setdefault(stance.key, (stance, []))[1].append((spec.index, role))
-    masks: list[dict[str, np.ndarray]] = [{} for _ in problem.phases]
-    for stance, uses in requests.values():
-        rows = np.concatenate([np.arange(offsets[i], offsets[i + 1]) for i, _ in uses])
-        feasible = np.asarray(
-            problem.checker.feasible_batch(sample.com[rows], stance, wrench[rows]), dtype=bool
-        )
-        pos = 0
-        for i, role in uses:
-            size = offsets[i + 1] - offsets[i]
-            masks[i][role] = feasible[pos : pos + size]
-            pos += size
 
+def _assemble(problem: Problem, durations, traj, local, masks) -> DurationEvaluation:
+    """The evaluation of one duration vector from its per-phase feasibility masks."""
+    starts = traj.phase_start_times
     results: list[_PhaseResult] = []
     for spec, t_loc in zip(problem.phases, local, strict=True):
         step = float(t_loc[1] - t_loc[0])

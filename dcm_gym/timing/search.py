@@ -23,12 +23,12 @@ import numpy as np
 from dcm_gym.contacts import WrenchFeasibility
 from dcm_gym.errors import BudgetExhaustedError
 from dcm_gym.timing.assembly import infeasible_error, make_plan
-from dcm_gym.timing.evaluate import DurationEvaluation, evaluate_problem
+from dcm_gym.timing.evaluate import DurationEvaluation, evaluate_problem, evaluate_problem_many
 from dcm_gym.timing.phases import Problem, make_problem
 from dcm_gym.timing.plan import DurationPlan
 from dcm_gym.timing.settings import TimingSettings, resolve_settings
 
-__all__ = ["plan_durations"]
+__all__ = ["confirm_durations", "plan_durations"]
 
 
 def plan_durations(
@@ -111,6 +111,44 @@ def plan_durations(
         raise _budget_error(problem, started, str(exhausted)) from None
 
 
+def confirm_durations(
+    plan: DurationPlan,
+    V,
+    scenario,
+    *,
+    feasibility: WrenchFeasibility,
+    xi_f=None,
+    x_s=None,
+    settings: TimingSettings | None = None,
+    **options,
+) -> DurationPlan | None:
+    """``plan``'s durations re-checked with another checker: its plan if they pass, else None.
+
+    The check of a search's result (at ``dt`` and at ``dt / check_refinement``, at the
+    plan's switch margin), with ``feasibility`` (for example a stricter, body-aware one); the
+    switch times are chosen anew for its masks. Costs two evaluations instead of a search.
+
+    Args:
+        plan: a :class:`DurationPlan` of ``V`` on ``scenario``.
+        V: VRP waypoints (n, 3), m, as for :func:`plan_durations`.
+        scenario: the :class:`~dcm_gym.scenarios.Scenario` of the plan.
+        feasibility: the checker to confirm the durations with.
+        xi_f: DCM target point (3,), m (default ``V[-1]``).
+        x_s: CoM start point (3,), m (default ``V[0]``).
+        settings: the :class:`~dcm_gym.timing.TimingSettings` (default: ``TimingSettings()``).
+        **options: TimingSettings fields overriding ``settings``.
+    """
+    started = time.perf_counter()
+    settings = resolve_settings("confirm_durations", settings, options)
+    problem = make_problem(V, scenario, settings, xi_f=xi_f, x_s=x_s, feasibility=feasibility)
+    problem.settings = dataclasses.replace(problem.settings, switch_margin=plan.switch_margin)
+    step = problem.settings.dt
+    if not evaluate_problem(problem, plan.durations, step).feasible:
+        return None
+    fine = evaluate_problem(problem, plan.durations, step / problem.settings.check_refinement)
+    return make_plan(problem, fine, started, 0) if fine.feasible else None
+
+
 def _plan(problem: Problem, first_guesses, floor: float, started: float) -> DurationPlan:
     """The searches of :func:`plan_durations`: margins x first guesses x sample refinements."""
     settings = problem.settings
@@ -185,15 +223,22 @@ def _search(problem: Problem, tau0: np.ndarray, dt: float) -> tuple[DurationEval
         for i in _sweep_order(best):
             if best.feasible:
                 break
-            current = best.durations[i]
-            for value in _candidates(current, settings.t_min, settings.t_max, settings.grid_size):
-                tau = best.durations.copy()
-                tau[i] = value
-                ev = evaluate_problem(problem, tau, dt)
+            # every candidate differs from the best only in phase i (an improvement found
+            # among them changes phase i alone), so all are evaluated in one batch and
+            # taken in order as one at a time would be
+            values = _candidates(
+                best.durations[i], settings.t_min, settings.t_max, settings.grid_size
+            )
+            taus = np.repeat(best.durations[None], values.size, axis=0)
+            taus[:, i] = values
+            evaluations = evaluate_problem_many(problem, taus, dt)
+            for ev in evaluations:
                 if ev.violation < best.violation - 1e-12:
                     best, improved = ev, True
                     if ev.feasible:
                         break
+            if len(evaluations) < values.size and not best.feasible:
+                evaluate_problem_many(problem, taus[len(evaluations) :], dt)  # raises: spent
         if not improved:
             break
     return best, sweeps

@@ -1,0 +1,76 @@
+"""Batched duration evaluations and the re-check of a plan's durations (the planner's speed-ups).
+
+``evaluate_problem_many`` checks the duration search's candidates for one phase in one batch
+per stance; each result must be the one-at-a-time evaluation's (the single path is checked
+against brute force in tests/test_durations.py). ``confirm_durations`` re-checks a plan's
+durations with a stricter checker; its verdict is compared with ``evaluate_durations`` run
+directly with that checker.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from dcm_gym import planning, scenarios
+from dcm_gym.contacts import WrenchFeasibility
+from dcm_gym.timing import (
+    TimingSettings,
+    confirm_durations,
+    evaluate_durations,
+    plan_durations,
+)
+from dcm_gym.timing.evaluate import evaluate_problem, evaluate_problem_many
+from dcm_gym.timing.phases import make_problem
+
+
+@pytest.mark.parametrize("name", ["flat_walk", "wall_support"])
+def test_batched_evaluations_equal_one_at_a_time(name):
+    scene = scenarios.load(name)
+    V = planning.initial_waypoints(scene)
+    seed = 3
+    rng = np.random.default_rng(seed)
+    candidates = rng.uniform(0.1, 1.5, size=(6, scene.n_waypoints - 1))
+    problem = make_problem(V, scene, TimingSettings().bounded(scene))
+    batch = evaluate_problem_many(problem, candidates, 0.01)
+    assert problem.evaluations == 6
+    for tau, ev in zip(candidates, batch, strict=True):
+        one = evaluate_problem(problem, tau, 0.01)
+        np.testing.assert_array_equal(ev.durations, tau)
+        assert ev.violation == one.violation, f"seed {seed}"
+        np.testing.assert_array_equal(ev.phase_violation, one.phase_violation)
+        assert ev.lift_off == one.lift_off and ev.touch_down == one.touch_down
+    # the candidates differ, and so do their switch times: a batch that mixed them would not
+    assert len({ev.lift_off for ev in batch}) == 6
+
+
+class NoLateSamples(WrenchFeasibility):
+    """A stricter checker: every CoM sample ahead of x = x_cut fails."""
+
+    def __init__(self, robot, x_cut: float) -> None:
+        super().__init__(robot)
+        self.x_cut = x_cut
+
+    def feasible_batch(self, X, stance, W, backend=None):
+        ok = super().feasible_batch(X, stance, W, backend=backend)
+        return ok & (np.asarray(X)[:, 0] < self.x_cut)
+
+
+def test_confirm_durations_agrees_with_a_direct_evaluation():
+    scene = scenarios.load("flat_walk")
+    V = planning.initial_waypoints(scene)
+    plan = plan_durations(V, scene)
+    same = confirm_durations(plan, V, scene, feasibility=WrenchFeasibility(scene.robot))
+    assert same is not None
+    np.testing.assert_array_equal(same.durations, plan.durations)
+    # a checker that refuses the end of the walk: the durations no longer pass
+    x_end = float(plan.trajectory.sample(np.array([plan.trajectory.duration])).com[0, 0])
+    strict = NoLateSamples(scene.robot, x_cut=x_end - 0.05)
+    assert confirm_durations(plan, V, scene, feasibility=strict) is None
+    direct = evaluate_durations(V, scene, plan.durations, feasibility=strict, dt=0.0025)
+    assert not direct.feasible
+    # a checker that refuses nothing the walk reaches: they pass
+    loose = NoLateSamples(scene.robot, x_cut=x_end + 1.0)
+    kept = confirm_durations(plan, V, scene, feasibility=loose)
+    assert kept is not None
+    assert evaluate_durations(V, scene, kept.durations, feasibility=loose, dt=0.0025).feasible
