@@ -248,6 +248,33 @@ def test_export_policy_best_final_and_missing_checkpoint(ppo_run, tmp_path):
         export_policy(ppo_run, tmp_path / "missing", checkpoint=12345)
 
 
+def test_export_policy_interrupted_leaves_no_partial_file(ppo_run, tmp_path, monkeypatch):
+    """A copy that dies half-way (disk full) leaves no partial file and no config.yml."""
+    import shutil
+
+    import dcm_gym.training.policy as policy_module
+    from dcm_gym.training import export_policy
+
+    real = shutil.copyfile
+    calls = []
+
+    def dying(source, target, *args, **kwargs):
+        calls.append(target)
+        if len(calls) == 2:  # the second file: half written, then the disk is full
+            Path(target).write_bytes(b"partial")
+            raise OSError(28, "No space left on device")
+        return real(source, target, *args, **kwargs)
+
+    monkeypatch.setattr(policy_module.shutil, "copyfile", dying)
+    with pytest.raises(OSError, match="No space"):
+        export_policy(ppo_run, tmp_path / "out", checkpoint="final")
+    left = [p for p in (tmp_path / "out").rglob("*") if p.is_file()]
+    assert len(calls) == 2
+    assert all(p.read_bytes() != b"partial" for p in left), left
+    assert not (tmp_path / "out" / "config.yml").exists()
+    assert [p.name for p in left] == ["model.zip"]  # the one finished copy, complete
+
+
 # ----------------------------------------------------------------------------- pretraining
 def test_pretrain_settings_are_checked(tmp_path):
     path = tmp_path / "exp.yml"

@@ -18,6 +18,7 @@ from typing import Any
 import numpy as np
 import yaml
 
+from dcm_gym._atomic import atomic_path, write_text
 from dcm_gym._validation import short
 from dcm_gym._yaml import load_file
 from dcm_gym.errors import ConfigError, InvalidArgumentError, MissingDependencyError
@@ -475,16 +476,25 @@ def export_policy(run_dir: str | Path, dest: str | Path, checkpoint: str | int =
     if not model.is_file():
         raise ConfigError(f"{run}: no model at {model.name} (checkpoint_freq must divide it)")
     out.mkdir(parents=True, exist_ok=True)
-    shutil.copyfile(model, out / "model.zip")
+    _copy_atomic(model, out / "model.zip")  # each file complete or absent, never partial
     if stats.is_file():
-        shutil.copyfile(stats, out / "vecnormalize.pkl")
+        _copy_atomic(stats, out / "vecnormalize.pkl")
     elif (out / "vecnormalize.pkl").exists():
         (out / "vecnormalize.pkl").unlink()
     record["selection"] = selection
     record["run_folder"] = str(run)
-    (out / "config.yml").write_text(yaml.safe_dump(record, sort_keys=False))
     if (run / "monitor").is_dir():
-        shutil.copytree(run / "monitor", out / "monitor", dirs_exist_ok=True)
+        for source in sorted((run / "monitor").rglob("*")):
+            if source.is_file():
+                _copy_atomic(source, out / "monitor" / source.relative_to(run / "monitor"))
     if evaluations.is_file():
-        shutil.copyfile(evaluations, out / "evaluations.npz")
+        _copy_atomic(evaluations, out / "evaluations.npz")
+    # config.yml last: a folder without it is not a policy (load_policy refuses it)
+    write_text(out / "config.yml", yaml.safe_dump(record, sort_keys=False))
     return out
+
+
+def _copy_atomic(source: Path, target: Path) -> None:
+    """Copy a file through a temporary file beside ``target`` and a rename."""
+    with atomic_path(target) as temporary:
+        shutil.copyfile(source, temporary)
