@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dcm_gym.cli import app
+from dcm_gym.cli import main
 
 if __name__ == "__main__":
-    app(prog_name="dcm-gym")
+    main()

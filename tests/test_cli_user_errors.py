@@ -104,6 +104,10 @@ def test_every_command_reports_bad_input_in_one_line(policies, bomb, tmp_path, m
     [
         (["rollout", "--scenario", "does_not_exist"], "unknown scenario 'does_not_exist'"),
         (["evaluate", "--policy", "POLICY", "--n-scenarios", "1", "--method", "policy"], "model"),
+        # usage errors of the command line itself: one line too, not a usage box
+        (["evaluate", "--workers", "abc"], "Invalid value for '--workers'"),
+        (["evaluat"], "No such command 'evaluat'"),
+        (["rollout", "--bogus"], "No such option: --bogus"),
     ],
 )
 def test_the_console_script_prints_no_traceback(args, expected, policies, tmp_path):
