@@ -74,3 +74,24 @@ def test_confirm_durations_agrees_with_a_direct_evaluation():
     kept = confirm_durations(plan, V, scene, feasibility=loose)
     assert kept is not None
     assert evaluate_durations(V, scene, kept.durations, feasibility=loose, dt=0.0025).feasible
+
+
+def test_a_batch_takes_only_the_candidates_the_time_left_holds():
+    """At the last batch's rate, a batch evaluates what fits before the deadline, else raises."""
+    import time
+
+    from dcm_gym.errors import BudgetExhaustedError
+
+    scene = scenarios.load("flat_walk")
+    V = planning.initial_waypoints(scene)
+    problem = make_problem(V, scene, TimingSettings().bounded(scene))
+    candidates = np.full((6, scene.n_waypoints - 1), 0.5)
+    problem.seconds_per_evaluation = 10.0  # as if each evaluation took 10 s
+    problem.deadline = time.perf_counter() + 25.0  # room for two and a half
+    assert len(evaluate_problem_many(problem, candidates, 0.01)) == 2
+    assert problem.evaluations == 2
+    problem.seconds_per_evaluation = 10.0
+    problem.deadline = time.perf_counter() + 5.0  # not even one
+    with pytest.raises(BudgetExhaustedError):
+        evaluate_problem_many(problem, candidates, 0.01)
+    assert problem.evaluations == 2

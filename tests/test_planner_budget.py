@@ -87,7 +87,7 @@ def test_reproducer_answers_within_the_budget(repro):
     with pytest.raises(InfeasibleError) as info:
         plan_for_rollout(V, scene, time_budget=2.0)
     elapsed = time.perf_counter() - start
-    assert elapsed < 2.0 + 1.0
+    assert elapsed < 2.0 + 0.5
     if isinstance(info.value, BudgetExhaustedError):
         assert "ran out of its budget (2 s)" in str(info.value)
     # the verdict of the rollout paths names the planner, within the budget too

@@ -178,12 +178,14 @@ def evaluate_problem_many(problem: Problem, candidates, dt: float) -> list[Durat
 
     The same result per vector as :func:`evaluate_problem`; the feasibility checks of all of
     them go to one batch call per stance (the duration search's candidates for one phase).
-    Within the evaluation budget, only the leading candidates that fit are evaluated (the
-    list returned may be shorter than ``candidates``; the next call raises).
+    Within the budget, only the leading candidates that fit are evaluated (the list returned
+    may be shorter than ``candidates``; the next call raises): as many as the evaluations
+    left, and as many as the time left holds at the rate of the problem's last batch, so
+    that the search ends before its deadline, not one batch after it.
 
     Raises:
-        BudgetExhaustedError: the problem's deadline has passed or its evaluation budget is
-            spent before the first candidate.
+        BudgetExhaustedError: the problem's deadline has passed (or is nearer than one
+            evaluation) or its evaluation budget is spent, before the first candidate.
     """
     candidates = list(candidates)
     if problem.max_evaluations is not None:
@@ -191,8 +193,12 @@ def evaluate_problem_many(problem: Problem, candidates, dt: float) -> list[Durat
         if left <= 0:
             raise BudgetExhaustedError(f"{problem.evaluations} evaluations")
         candidates = candidates[:left]
-    if problem.deadline is not None and time.perf_counter() > problem.deadline:
-        raise BudgetExhaustedError(f"{problem.settings.time_budget:g} s")
+    started = time.perf_counter()
+    if problem.deadline is not None:
+        fits = (problem.deadline - started) / max(problem.seconds_per_evaluation, 1e-9)
+        if fits < 1.0:
+            raise BudgetExhaustedError(f"{problem.settings.time_budget:g} s")
+        candidates = candidates[: int(fits)]
     problem.evaluations += len(candidates)
     sampled = [_sample(problem, durations, dt) for durations in candidates]
 
@@ -221,12 +227,15 @@ def evaluate_problem_many(problem: Problem, candidates, dt: float) -> list[Durat
                 size = offsets[i + 1] - offsets[i]
                 masks[k][i][role] = feasible[pos : pos + size]
                 pos += size
-    return [
+    results = [
         _assemble(problem, durations, traj, local, masks[k])
         for k, (durations, (traj, local, _offsets, _com, _wrench)) in enumerate(
             zip(candidates, sampled, strict=True)
         )
     ]
+    if candidates:
+        problem.seconds_per_evaluation = (time.perf_counter() - started) / len(candidates)
+    return results
 
 
 def _sample(problem: Problem, durations, dt: float):

@@ -78,6 +78,7 @@ class Problem:
     swings: list[SwingPair]
     evaluations: int = 0
     deadline: float | None = None
+    seconds_per_evaluation: float = 0.0  # of the last batch evaluated (evaluate.py)
     max_evaluations: int | None = None
     tried: list[str] = field(default_factory=list)
 
