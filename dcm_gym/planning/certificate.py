@@ -170,16 +170,17 @@ class FeasibilityCertificate:
             reach_of = group.reach
             # nearest and farthest point of each waypoint's Q_i, per contact; the points in
             # component-major layout P^T @ O_i^T (the cost model's, no BLAS stalls)
+            # of all the group's waypoints at once (their O_i^T side by side)
             positions = reach_of.positions_T.T
-            for i in group.waypoints:
-                q = PTs @ model.coefficient_vertices_T(i)  # (k, 3, M_i)
-                d = q[:, None, :, :] - positions[None, :, :, None]  # (k, contacts, 3, M_i)
-                dist_sq = np.einsum("kcdm,kcdm->kcm", d, d)
-                near = np.sqrt(np.maximum(dist_sq.min(axis=2), 0.0))
-                far = np.sqrt(np.maximum(dist_sq.max(axis=2), 0.0))
-                worst = np.maximum(reach_of.low - near, far - reach_of.high)
-                reach[:, i] = np.max(worst, axis=1)
             waypoints = group.waypoints
+            vertices_T, starts = self._group_vertices(group)
+            q = PTs @ vertices_T  # (k, 3, sum M_i)
+            d = q[:, None, :, :] - positions[None, :, :, None]  # (k, contacts, 3, sum M_i)
+            dist_sq = np.einsum("kcdm,kcdm->kcm", d, d)
+            near = np.sqrt(np.maximum(np.minimum.reduceat(dist_sq, starts, axis=2), 0.0))
+            far = np.sqrt(np.maximum(np.maximum.reduceat(dist_sq, starts, axis=2), 0.0))
+            worst = np.maximum(reach_of.low[:, None] - near, far - reach_of.high[:, None])
+            reach[:, waypoints] = np.max(worst, axis=1)  # (k, waypoints)
             if wrench_rows is None:
                 stance = model.scenario.stances[group.stance]
                 for j in range(k):
@@ -206,17 +207,60 @@ class FeasibilityCertificate:
             offsets.append(table[:, :, 0].reshape(k, -1))
         if coefficients:
             C = np.concatenate(coefficients, axis=1)  # (k, rows, n + 2)
-            rows = C.shape[1]
-            support = _support(
-                C.reshape(k * rows, -1),
-                np.tile(self._row_lower, (k, 1)),
-                np.tile(self._row_capacity, (k, 1)),
-                np.tile(self._row_slack, (k, 1)),
-            ).reshape(k, rows)
-            support += np.concatenate(offsets, axis=1)
-            worst = np.maximum.reduceat(support, self._row_starts, axis=1)
+            h = np.concatenate(offsets, axis=1)  # (k, rows)
+            worst = self._worst_rows(C, h)
             wrench[:, self._row_waypoints] = worst - self.limit
         return np.maximum(reach, wrench) + SAFETY
+
+    def _worst_rows(self, C: np.ndarray, h: np.ndarray) -> np.ndarray:
+        """Largest ``max over Lambda_i of lambda @ c_r + h_r`` over each waypoint's rows, (k, w).
+
+        The exact support is a greedy fill (a sort per row); it is formed only for the rows
+        that can attain their waypoint's largest value. Every row's value lies between two
+        bounds formed without sorting, from ``base = c . lower`` and the leftover mass
+        ``slack``: at most ``base + slack max(c)``, at least the value of one feasible point
+        (as much of the leftover as fits on the largest coefficient, the rest on the
+        smallest). A row whose upper bound is below the largest lower bound of its waypoint
+        cannot be the largest; the others get the exact support. The result is the one of
+        the exact support of every row.
+        """
+        k, rows, _ = C.shape
+        lower = self._row_lower[None]  # (1, rows, N)
+        capacity = self._row_capacity[None]
+        slack = self._row_slack[None, :, 0]  # (1, rows)
+        base = np.einsum("krn,rn->kr", C, self._row_lower) + h
+        top = C.argmax(axis=2)
+        c_max = np.take_along_axis(C, top[..., None], axis=2)[..., 0]
+        c_min = C.min(axis=2)
+        on_top = np.minimum(
+            slack,
+            np.take_along_axis(np.broadcast_to(capacity, C.shape), top[..., None], axis=2)[..., 0],
+        )
+        upper = base + slack * c_max
+        below = base + on_top * c_max + (slack - on_top) * c_min
+        starts = self._row_starts
+        owner = np.repeat(np.arange(starts.size), np.diff(np.append(starts, rows)))
+        best_low = np.maximum.reduceat(below, starts, axis=1)[:, owner]  # (k, rows)
+        exact = upper >= best_low - _SELECTION_TOLERANCE
+        jj, rr = np.nonzero(exact)
+        values = np.full((k, rows), -np.inf)
+        values[jj, rr] = (
+            _support(C[jj, rr], lower[0][rr], capacity[0][rr], self._row_slack[rr]) + h[jj, rr]
+        )
+        return np.maximum.reduceat(values, starts, axis=1)
+
+    def _group_vertices(self, group) -> tuple[np.ndarray, np.ndarray]:
+        """``[O_i^T ...]`` (n + 2, sum M_i) of a group's waypoints and each one's first column.
+
+        Built on first use (a model without Algorithm-1 vertices raises there, as before).
+        """
+        cache = self.__dict__.setdefault("_vertices_of_group", {})
+        key = id(group)
+        if key not in cache:
+            blocks = [self.model.coefficient_vertices_T(int(i)) for i in group.waypoints]
+            starts = np.cumsum([0] + [b.shape[1] for b in blocks[:-1]])
+            cache[key] = (np.ascontiguousarray(np.hstack(blocks)), starts.astype(np.intp))
+        return cache[key]
 
     def margins_and_gradient(self, V) -> tuple[np.ndarray, np.ndarray]:
         """The margins of :meth:`waypoint_margins` (n,) and their Jacobian (n, n, 3) in V.
@@ -233,6 +277,10 @@ class FeasibilityCertificate:
         """True only if g(V) of (38) is exactly 0 (every hull point of every waypoint passes)."""
         return bool(np.all(self.waypoint_margins(V) <= 0.0))
 
+
+#: Rows whose upper bound comes this close to the best lower bound of their waypoint get the
+#: exact support too (far above the rounding of the bounds, which are O(1)).
+_SELECTION_TOLERANCE = 1e-7
 
 _CERTIFICATES: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 

@@ -319,7 +319,7 @@ def _nearest_certified_step(
     def worst(step: float) -> float:
         return float(np.max(certificate.waypoint_margins(rest + step * direction)))
 
-    f_low = worst(0.0)
+    f_low = _rest_margin(certificate, rest)
     if f_low <= 0.0:
         return 0.0
     low, high, f_high = 0.0, 1.0, float(proposal_margin)
@@ -345,6 +345,15 @@ def _nearest_certified_step(
             side = -1
         widths.append(high - low)
     return high
+
+
+def _rest_margin(certificate, rest: np.ndarray) -> float:
+    """The worst certificate margin at the rest VRPs, computed once per certificate and V."""
+    known = certificate.__dict__.setdefault("_worst_margin_at", {})
+    key = rest.tobytes()
+    if key not in known:
+        known[key] = float(np.max(certificate.waypoint_margins(rest)))
+    return known[key]
 
 
 def load_policy(
