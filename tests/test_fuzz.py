@@ -141,6 +141,15 @@ def _set(data, path, value):
     return data
 
 
+def _scaled(number, factor: float):
+    """``number * factor``; an int too large for a float (an earlier "huge" mutation) stays
+    huge instead of raising OverflowError in the generator."""
+    try:
+        return number * factor
+    except OverflowError:
+        return number
+
+
 def _mutate(data, draw):
     """Apply one random mutation to ``data`` (a deep copy) and return the result."""
     paths = list(_paths(data))
@@ -155,10 +164,10 @@ def _mutate(data, draw):
         return data
     if operation == "scale" and _is_number(target):
         factor = draw(st.sampled_from([0.0, -1.0, 1e-6, 1e6, 1e308, -1e308, math.nan]))
-        return _set(data, path, target * factor)
+        return _set(data, path, _scaled(target, factor))
     if operation == "nudge" and _is_number(target):
         if draw(st.booleans()):
-            return _set(data, path, target * draw(st.floats(0.5, 2.0)))
+            return _set(data, path, _scaled(target, draw(st.floats(0.5, 2.0))))
         return _set(data, path, draw(st.sampled_from(EDGES)))
     if operation == "special":
         return _set(data, path, draw(st.sampled_from(SPECIAL)))
