@@ -125,6 +125,9 @@ class FeasibilityCertificate:
         change = np.flatnonzero(np.r_[True, owner[1:] != owner[:-1]]) if owner.size else owner
         self._row_starts = change
         self._row_waypoints = owner[change]
+        self._row_group = (
+            np.cumsum(np.r_[True, owner[1:] != owner[:-1]]) - 1 if owner.size else owner
+        )
 
     def waypoint_margins(self, V) -> np.ndarray:
         """Worst normalized violation per waypoint, (n,): ``<= 0`` iff all of ``Q_i`` passes.
@@ -225,27 +228,20 @@ class FeasibilityCertificate:
         the exact support of every row.
         """
         k, rows, _ = C.shape
-        lower = self._row_lower[None]  # (1, rows, N)
-        capacity = self._row_capacity[None]
-        slack = self._row_slack[None, :, 0]  # (1, rows)
+        slack = self._row_slack[:, 0]  # (rows,)
         base = np.einsum("krn,rn->kr", C, self._row_lower) + h
-        top = C.argmax(axis=2)
+        top = C.argmax(axis=2)  # (k, rows)
         c_max = np.take_along_axis(C, top[..., None], axis=2)[..., 0]
         c_min = C.min(axis=2)
-        on_top = np.minimum(
-            slack,
-            np.take_along_axis(np.broadcast_to(capacity, C.shape), top[..., None], axis=2)[..., 0],
-        )
+        on_top = np.minimum(slack, self._row_capacity[np.arange(rows), top])
         upper = base + slack * c_max
         below = base + on_top * c_max + (slack - on_top) * c_min
         starts = self._row_starts
-        owner = np.repeat(np.arange(starts.size), np.diff(np.append(starts, rows)))
-        best_low = np.maximum.reduceat(below, starts, axis=1)[:, owner]  # (k, rows)
-        exact = upper >= best_low - _SELECTION_TOLERANCE
-        jj, rr = np.nonzero(exact)
+        best_low = np.maximum.reduceat(below, starts, axis=1)[:, self._row_group]  # (k, rows)
+        jj, rr = np.nonzero(upper >= best_low - _SELECTION_TOLERANCE)
         values = np.full((k, rows), -np.inf)
-        values[jj, rr] = (
-            _support(C[jj, rr], lower[0][rr], capacity[0][rr], self._row_slack[rr]) + h[jj, rr]
+        values[jj, rr] = h[jj, rr] + _support(
+            C[jj, rr], self._row_lower[rr], self._row_capacity[rr], self._row_slack[rr]
         )
         return np.maximum.reduceat(values, starts, axis=1)
 

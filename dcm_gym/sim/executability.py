@@ -20,7 +20,6 @@ from dcm_gym.errors import BudgetExhaustedError, InfeasibleError, OutOfRangeErro
 from dcm_gym.sim.clearance import BodyAwareFeasibility, torso_clearance
 from dcm_gym.timing.budget import SharedBudget
 from dcm_gym.timing.search import confirm_durations
-from dcm_gym.timing.settings import DEFAULT_TIME_BUDGET
 
 __all__ = [
     "RolloutVerdict",
@@ -146,17 +145,6 @@ def plan_for_rollout(V, scenario, *, body_clearance=TORSO_MARGINS, **kwargs):
     margins = _margins(body_clearance)
     budget = SharedBudget(kwargs, getattr(scenario, "name", ""))
     weakest = int(np.argmin(margins))
-
-    def search(index: int, cap: int | None):
-        margin = margins[index]
-        feasibility = BodyAwareFeasibility(scenario.robot, torso_clearance(scenario, margin))
-        plan, error = _search(
-            budget, f"torso margin {margin:g} m", V, scenario, feasibility, kwargs, cap
-        )
-        if plan is not None:
-            _set_margin(plan, margin, budget)
-        return plan, error
-
     plain, plain_error = _search(budget, "no torso check", V, scenario, None, kwargs)
     if plain is None:  # a wrench/reach failure: no torso margin can help
         plain_error.torso_clear_only = False
@@ -164,15 +152,14 @@ def plan_for_rollout(V, scenario, *, body_clearance=TORSO_MARGINS, **kwargs):
     for index, margin in enumerate(margins):
         feasibility = BodyAwareFeasibility(scenario.robot, torso_clearance(scenario, margin))
         budget.options(kwargs)  # raises if nothing is left
-        confirmed = confirm_durations(
-            plain, V, scenario, feasibility=feasibility, **_timing(kwargs)
-        )
+        plan = confirm_durations(plain, V, scenario, feasibility=feasibility, **_timing(kwargs))
         budget.spent(f"the plain plan's durations at torso margin {margin:g} m", 2)
-        if confirmed is not None:  # the plain plan keeps the torso clear at this margin
-            _set_margin(confirmed, margin, budget)
-            return confirmed
-        plan, error = search(index, None if index == weakest else OPTIONAL_MARGIN_EVALUATIONS)
+        if plan is None:  # the plain plan does not keep the torso clear: search this margin
+            cap = None if index == weakest else OPTIONAL_MARGIN_EVALUATIONS
+            what = f"torso margin {margin:g} m"
+            plan, error = _search(budget, what, V, scenario, feasibility, kwargs, cap)
         if plan is not None:
+            _set_margin(plan, margin, budget)
             return plan
         if index == weakest:  # durations exist, but none keeps the torso clear
             error.torso_clear_only = True
@@ -198,7 +185,7 @@ def _search(budget, what: str, V, scenario, feasibility, kwargs, cap: int | None
     except BudgetExhaustedError as error:
         evaluations = error.report.get("evaluations", 0)
         if cap is None or evaluations < cap:
-            raise budget.error(_spent(kwargs), error) from None
+            raise budget.error(budget.limits(), error) from None
         budget.spent(f"{what} (stopped at {cap} evaluations)", evaluations)
         return None, error
     except InfeasibleError as error:
@@ -211,15 +198,6 @@ def _search(budget, what: str, V, scenario, feasibility, kwargs, cap: int | None
 def _timing(kwargs) -> dict:
     """The planner options of ``kwargs`` without the budget (a confirmation is two checks)."""
     return {k: v for k, v in kwargs.items() if k not in ("time_budget", "max_evaluations")}
-
-
-def _spent(kwargs) -> str:
-    settings = kwargs.get("settings")
-    total = kwargs.get("time_budget", getattr(settings, "time_budget", DEFAULT_TIME_BUDGET))
-    evals = kwargs.get("max_evaluations", getattr(settings, "max_evaluations", None))
-    parts = [f"{total:g} s"] if total is not None else []
-    parts += [f"{evals} evaluations"] if evals is not None else []
-    return " / ".join(parts) or "budget"
 
 
 def _margins(body_clearance) -> tuple[float, ...]:

@@ -65,6 +65,13 @@ class SharedBudget:
         self.tried.append(what)
         self.evaluations += int(evaluations)
 
+    def limits(self) -> str:
+        """The budget as words: ``"30 s"``, ``"500 evaluations"``, both, or ``"budget"``."""
+        total_time, total_evals = self._settings.time_budget, self._settings.max_evaluations
+        parts = [f"{total_time:g} s"] if total_time is not None else []
+        parts += [f"{total_evals} evaluations"] if total_evals is not None else []
+        return " / ".join(parts) or "budget"
+
     def error(self, spent: str, cause: BaseException | None = None) -> BudgetExhaustedError:
         """The error of a placement whose budget ran out (``cause``: the search's own)."""
         tried = "; ".join(self.tried) if self.tried else "nothing else"

@@ -12,6 +12,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -213,37 +214,39 @@ def evaluate_problem_many(problem: Problem, candidates, dt: float) -> list[Durat
     masks = [[{} for _ in problem.phases] for _ in candidates]
     for stance, uses in requests.values():
         rows = [
-            np.concatenate([np.arange(offsets[i], offsets[i + 1]) for i, _ in uses])
-            for _traj, _local, offsets, _com, _wrench in sampled
+            np.concatenate([np.arange(one.offsets[i], one.offsets[i + 1]) for i, _ in uses])
+            for one in sampled
         ]
-        com = np.concatenate([c[r] for (_t, _l, _o, c, _w), r in zip(sampled, rows, strict=True)])
-        wrench = np.concatenate(
-            [w[r] for (_t, _l, _o, _c, w), r in zip(sampled, rows, strict=True)]
-        )
+        com = np.concatenate([one.com[r] for one, r in zip(sampled, rows, strict=True)])
+        wrench = np.concatenate([one.wrench[r] for one, r in zip(sampled, rows, strict=True)])
         feasible = np.asarray(problem.checker.feasible_batch(com, stance, wrench), dtype=bool)
         pos = 0
-        for k, (_traj, _local, offsets, _com, _wrench) in enumerate(sampled):
+        for k, one in enumerate(sampled):
             for i, role in uses:
-                size = offsets[i + 1] - offsets[i]
+                size = one.offsets[i + 1] - one.offsets[i]
                 masks[k][i][role] = feasible[pos : pos + size]
                 pos += size
     results = [
-        _assemble(problem, durations, traj, local, masks[k])
-        for k, (durations, (traj, local, _offsets, _com, _wrench)) in enumerate(
-            zip(candidates, sampled, strict=True)
-        )
+        _assemble(problem, durations, one.trajectory, one.local, masks[k])
+        for k, (durations, one) in enumerate(zip(candidates, sampled, strict=True))
     ]
     if candidates:
         problem.seconds_per_evaluation = (time.perf_counter() - started) / len(candidates)
     return results
 
 
-def _sample(problem: Problem, durations, dt: float):
-    """Sample the trajectory of ``durations``.
+class _Samples(NamedTuple):
+    """The sampled trajectory of one duration vector."""
 
-    Returns the trajectory, its local sample times per phase, the phases' sample offsets and
-    the CoM and wrench at every sample.
-    """
+    trajectory: Trajectory
+    local: list[np.ndarray]  # local sample times per phase
+    offsets: np.ndarray  # first sample of each phase in com / wrench, (phases + 1,)
+    com: np.ndarray  # CoM at every sample (k, 3)
+    wrench: np.ndarray  # wrench at every sample (k, 6)
+
+
+def _sample(problem: Problem, durations, dt: float) -> _Samples:
+    """Sample the trajectory of ``durations``: the CoM and wrench at every sample."""
     traj = Trajectory(
         problem.V, problem.xi_f, problem.x_s, durations, problem.robot.b, problem.interpolation
     )
@@ -254,7 +257,7 @@ def _sample(problem: Problem, durations, dt: float):
     times = np.minimum(times, traj.duration)
     sample = traj.sample(times)
     wrench = com_wrench(sample.com, sample.vrp, problem.robot)
-    return traj, local, offsets, sample.com, wrench
+    return _Samples(traj, local, offsets, sample.com, wrench)
 
 
 def _assemble(problem: Problem, durations, traj, local, masks) -> DurationEvaluation:
