@@ -11,9 +11,7 @@ import pytest
 pytest.importorskip("pybullet")
 
 from dcm_gym import planning, scenarios  # noqa: E402
-from dcm_gym.contacts import Contact, Stance  # noqa: E402
 from dcm_gym.errors import InvalidArgumentError  # noqa: E402
-from dcm_gym.scenarios.scenario import Scenario  # noqa: E402
 from dcm_gym.sim import (  # noqa: E402
     PROTOCOLS,
     Disturbance,
@@ -26,6 +24,7 @@ from dcm_gym.sim import (  # noqa: E402
 )
 from dcm_gym.sim import rollout as rollout_module  # noqa: E402
 from dcm_gym.timing import plan_durations  # noqa: E402
+from tests._scenes import with_frictions  # noqa: E402
 
 
 class _FreeBody:
@@ -114,39 +113,10 @@ def _pybullet_com(physics, body) -> np.ndarray:
     return moment / total
 
 
-def _with_frictions(scenario, foot: float, hand: float) -> Scenario:
-    """The scenario with every foot contact at friction ``foot`` and every hand at ``hand``."""
-    contacts = {}
-    for stance in scenario.stances:
-        for c in stance:
-            contacts.setdefault(
-                c.name,
-                Contact(
-                    c.position,
-                    c.rotation,
-                    half_extents=c.half_extents,
-                    friction=foot if c.kind == "foot" else hand,
-                    max_normal_force=c.max_normal_force,
-                    name=c.name,
-                    kind=c.kind,
-                ),
-            )
-    return Scenario(
-        name=scenario.name + "-frictions",
-        stances=[Stance([contacts[c.name] for c in stance]) for stance in scenario.stances],
-        waypoint_stances=scenario.waypoint_stances,
-        robot=scenario.robot,
-        interpolation=scenario.interpolation,
-        t_min=scenario.t_min,
-        t_max=scenario.t_max,
-        obstacles=scenario.obstacles,
-    )
-
-
 def test_simulate_applies_mass_friction_offset_and_window_to_the_world(monkeypatch):
     """What ``simulate`` builds under a disturbance, read back from PyBullet before step one."""
     # wall_support: the ground under the feet, a plate on the wall under the hand
-    scenario = _with_frictions(scenarios.load("wall_support"), foot=0.6, hand=0.9)
+    scenario, _ = with_frictions(scenarios.load("wall_support"), foot=0.6, hand=0.9)
     plan = plan_durations(planning.initial_waypoints(scenario), scenario)
     seen = {}
 

@@ -21,33 +21,13 @@ from dcm_gym import planning, scenarios
 from dcm_gym.envs import sources
 from dcm_gym.planning import scene, scene_cache
 from dcm_gym.planning.scene_cache import entry, inputs
+from tests._scenes import count_builds
 
 SEED = scenarios.training_seeds(1, 7)[0]
 
 
 def _files(folder):
     return sorted(folder.glob("*.npz")) if folder.exists() else []
-
-
-def _count_builds(monkeypatch):
-    """Count rest-VRP solves and WrenchPolytope constructions (every build path)."""
-    import dcm_gym.contacts.polytope as polytope
-    import dcm_gym.planning.rest as rest
-
-    counts = {"rest": 0, "polytope": 0}
-    real_solve, real_init = rest.solve_rest_vrps, polytope.WrenchPolytope.__init__
-
-    def solve(*args, **kwargs):
-        counts["rest"] += 1
-        return real_solve(*args, **kwargs)
-
-    def init(self, *args, **kwargs):
-        counts["polytope"] += 1
-        real_init(self, *args, **kwargs)
-
-    monkeypatch.setattr(rest, "solve_rest_vrps", solve)
-    monkeypatch.setattr(polytope.WrenchPolytope, "__init__", init)
-    return counts
 
 
 def _forbid_building(monkeypatch):
@@ -69,9 +49,11 @@ def _random_V(scenario, rng, scale=0.05):
 
 
 def test_disk_hit_installs_the_stored_arrays_and_equals_a_fresh_build(disk_cache, monkeypatch):
-    with monkeypatch.context() as m:
-        counts = _count_builds(m)
+    counts, undo = count_builds()
+    try:
         cold = scene.prepared("k", lambda: scenarios.generate(SEED))
+    finally:
+        undo()
     n_stances = cold.scenario.n_stances
     # the counters see the fresh build: one solve, one polytope per stance
     assert counts == {"rest": 1, "polytope": n_stances}

@@ -16,38 +16,15 @@ from dcm_gym import scenarios
 from dcm_gym.envs import VrpPlacementEnv
 from dcm_gym.parallel import map_ordered
 from dcm_gym.planning import scene, scene_cache
+from tests._scenes import count_builds
 
 SEEDS = scenarios.training_seeds(3, 31)
-
-
-def _counting_builds():
-    """Count rest-VRP solves and WrenchPolytope constructions in this process; undo()."""
-    import dcm_gym.contacts.polytope as polytope
-    import dcm_gym.planning.rest as rest
-
-    counts = {"rest": 0, "polytope": 0}
-    real_solve, real_init = rest.solve_rest_vrps, polytope.WrenchPolytope.__init__
-
-    def solve(*args, **kwargs):
-        counts["rest"] += 1
-        return real_solve(*args, **kwargs)
-
-    def init(self, *args, **kwargs):
-        counts["polytope"] += 1
-        real_init(self, *args, **kwargs)
-
-    rest.solve_rest_vrps, polytope.WrenchPolytope.__init__ = solve, init
-
-    def undo():
-        rest.solve_rest_vrps, polytope.WrenchPolytope.__init__ = real_solve, real_init
-
-    return counts, undo
 
 
 def _prepare_in_worker(seed):
     """Prepare one generated scene in a worker; what was served and what had to be built."""
     scene.clear_cache()  # a worker that ran before (Ray reuses them) keeps nothing in memory
-    counts, undo = _counting_builds()
+    counts, undo = count_builds()
     try:
         prepared = scene.prepared(f"worker-{seed}", lambda: scenarios.generate(seed))
     finally:
@@ -145,7 +122,7 @@ def test_env_with_the_disk_cache_on(disk_cache, monkeypatch):
     assert 1 <= len(stored) <= 3
     # a new process would find only the files: nothing is built, the episodes are the same
     scene.clear_cache()
-    counts, undo = _counting_builds()
+    counts, undo = count_builds()
     try:
         warm = _episodes()
     finally:

@@ -11,9 +11,8 @@ import pytest
 pytest.importorskip("pybullet")
 
 from dcm_gym import planning, scenarios  # noqa: E402
-from dcm_gym.contacts import Contact, Stance  # noqa: E402
+from dcm_gym.contacts import Stance  # noqa: E402
 from dcm_gym.dcm import Trajectory  # noqa: E402
-from dcm_gym.scenarios.scenario import Scenario  # noqa: E402
 from dcm_gym.sim import (  # noqa: E402
     Disturbance,
     Humanoid,
@@ -26,6 +25,7 @@ from dcm_gym.sim import (  # noqa: E402
     surface_frictions,
 )
 from dcm_gym.timing import plan_durations  # noqa: E402
+from tests._scenes import with_frictions  # noqa: E402
 
 
 @pytest.fixture(scope="module")
@@ -94,45 +94,13 @@ def test_a_single_support_waypoint_out_of_the_support_fails(plans):
     assert record.failure_cause in ("fell", "tracking", "unplanned contact", "slip")
 
 
-def _with_friction(scenario, friction):
-    contacts = {}
-    for stance in scenario.stances:
-        for c in stance:
-            contacts.setdefault(
-                c.name,
-                Contact(
-                    c.position,
-                    c.rotation,
-                    half_extents=c.half_extents,
-                    friction=friction,
-                    max_normal_force=c.max_normal_force,
-                    name=c.name,
-                    kind=c.kind,
-                ),
-            )
-    stances = [Stance([contacts[c.name] for c in stance]) for stance in scenario.stances]
-    return (
-        Scenario(
-            name=scenario.name + "-slippery",
-            stances=stances,
-            waypoint_stances=scenario.waypoint_stances,
-            robot=scenario.robot,
-            interpolation=scenario.interpolation,
-            t_min=scenario.t_min,
-            t_max=scenario.t_max,
-            obstacles=scenario.obstacles,
-        ),
-        contacts,
-    )
-
-
 def test_low_scenario_friction_makes_the_same_plan_fail(plans):
     """The world takes the scenario's friction: at 0.05 the plan made for 0.7 slips or falls.
 
     On wall_support the hand on the wall holds part of the weight by friction alone.
     """
     scenario, plan = plans["wall_support"]
-    slippery, contacts = _with_friction(scenario, 0.05)
+    slippery, contacts = with_frictions(scenario, 0.05, 0.05, suffix="-slippery")
     assert surface_frictions(slippery)["ground"] == pytest.approx(0.05)
     segments = [
         (s.start, s.end, Stance([contacts[c.name] for c in s.stance]))
