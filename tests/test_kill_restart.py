@@ -95,9 +95,12 @@ def _check_evaluate(tmp_path: Path, rng: random.Random) -> None:
     print(f"evaluate: work {seconds:.2f} s, killed {after:.2f} s into it (exit {code})")
     if code == 0:  # it finished first: then it is the complete result
         assert runs.is_complete(out) and _rows(out) == _rows(reference)
+    elif runs.is_complete(out):  # killed after its last write, while the process exited
+        assert code == -signal.SIGKILL
+        assert _rows(out) == _rows(reference), "a killed run passes for a complete one"
+        assert _listing(out) == _listing(reference), "a killed run passes for a complete one"
     else:
         assert code == -signal.SIGKILL
-        assert not runs.is_complete(out), "a killed run passes for a complete one"
         for path in out.rglob("*.json") if out.is_dir() else []:
             if not is_temporary(path):
                 json.loads(path.read_text())  # every file under its final name is whole
@@ -109,9 +112,13 @@ def _check_evaluate(tmp_path: Path, rng: random.Random) -> None:
     assert code == 0, stderr
     assert runs.is_complete(out)
     assert _rows(out) == _rows(reference)
-    listing = json.loads((out / runs.COMPLETE_MARKER).read_text())["files"]
-    assert set(listing) == set(json.loads((reference / runs.COMPLETE_MARKER).read_text())["files"])
+    assert _listing(out) == _listing(reference)
     assert not [p.name for p in out.iterdir() if is_temporary(p)]
+
+
+def _listing(folder: Path) -> set[str]:
+    """The files a run folder's COMPLETE marker lists."""
+    return set(json.loads((folder / runs.COMPLETE_MARKER).read_text())["files"])
 
 
 def _arrays(path: Path) -> dict[str, list]:
