@@ -80,3 +80,86 @@ def test_policy_places_a_prepared_scene_as_one_env_step_would(policy):
         np.testing.assert_array_equal(placed.final_V, expected)
         assert placed.initial_cost == info["g"]
         assert placed.final_cost == pytest.approx(planning.cost(expected, scene), abs=1e-12)
+
+
+def test_act_gives_the_actions_of_sb3s_predict(policy):
+    """The direct forward pass equals ``model.predict(..., deterministic=True)`` bit for bit."""
+    env = policy.make_env(scenarios.load("toro_hemisphere"))
+    space = env.observation_space
+    seed = 3
+    rng = np.random.default_rng(seed)
+    for trial in range(40):  # spread past the action bounds, so predict's clip acts too
+        observation = (space.sample() * rng.uniform(0.0, 4.0)).astype(space.dtype)
+        normalized = policy.normalizer.normalize_obs(observation)
+        expected, _ = policy.model.predict(normalized, deterministic=True)
+        np.testing.assert_array_equal(
+            policy.act(observation), np.asarray(expected, dtype=np.float32), err_msg=f"{trial}"
+        )
+    policy.model.policy.set_training_mode(True)  # a model left in training mode by a caller
+    observation = space.sample().astype(space.dtype)
+    first = policy.act(observation)
+    assert not policy.model.policy.training
+    normalized = policy.normalizer.normalize_obs(observation)
+    expected, _ = policy.model.predict(normalized, deterministic=True)
+    np.testing.assert_array_equal(first, expected)
+
+
+class _Bumped:
+    """A certificate whose groups proven at the rest VRPs fail on part of the segment.
+
+    Wraps the real certificate: ``stance_margins_many`` adds +1 to the margins of the given
+    waypoints for V(s) with s in ``window`` on the segment from ``rest`` to ``proposal`` (so
+    they pass at both ends), which only a search that re-checks them can see.
+    """
+
+    def __init__(self, certificate, rest, proposal, bumped, window):
+        self.inner, self.rest, self.direction = certificate, rest, proposal - rest
+        self.bumped, self.n, self.window = np.asarray(bumped), certificate.n, window
+        self.__dict__["_split_at"] = {}
+
+    def _step(self, V):
+        return float(np.sum((V - self.rest) * self.direction) / np.sum(self.direction**2))
+
+    def margins(self, V):
+        values = self.inner.waypoint_margins(V).copy()
+        if self.window[0] < self._step(V) < self.window[1]:
+            values[self.bumped] += 1.0
+        return values
+
+    def waypoint_margins(self, V):
+        return self.margins(V)
+
+    def stance_margins_many(self, Vs, waypoints):
+        return np.array([self.margins(V)[np.asarray(waypoints)] for V in Vs])
+
+    def stance_closure(self, waypoints):
+        return self.inner.stance_closure(waypoints)
+
+
+def test_nearest_step_rechecks_the_groups_it_did_not_search(policy):
+    """A group proven at both ends that fails in between: the returned step must pass it too."""
+    from dcm_gym.planning.certificate import certificate_for
+    from dcm_gym.planning.scene import prepare
+    from dcm_gym.training.policy import NEAREST_HALVINGS, _nearest_certified_step
+
+    scene = prepare(scenarios.load("toro_hemisphere"))
+    certificate = certificate_for(scene.cost_model)
+    raw = policy.propose(scene, nearest=False)
+    assert raw.certified
+    rest, proposal = scene.rest, raw.final_V
+    plain = _nearest_certified_step(certificate, rest, proposal, -1e-3)
+    assert 0.0 < plain < 1.0
+    window = (0.5 * plain, 0.5 * (1.0 + plain))  # the unbumped step lies inside the bump
+    proven = np.flatnonzero(certificate.waypoint_margins(rest) <= 0.0)
+    others = np.setdiff1d(
+        np.arange(certificate.n),
+        certificate.stance_closure(np.flatnonzero(certificate.waypoint_margins(rest) > 0.0)),
+    )
+    assert others.size and set(others) <= set(proven)
+    bumped = _Bumped(certificate, rest, proposal, others, window)
+    step = _nearest_certified_step(bumped, rest, proposal, -1e-3)
+    # by the bumped margins on every waypoint: certified at the step, not just below it
+    assert np.all(bumped.margins(rest + step * (proposal - rest)) <= 0.0)
+    below = rest + (step - 2.0**-NEAREST_HALVINGS) * (proposal - rest)
+    assert np.max(bumped.margins(below)) > 0.0
+    assert step >= window[1]

@@ -28,10 +28,11 @@ signal for an optimizer or a policy.
 from __future__ import annotations
 
 import weakref
+from typing import NamedTuple
 
 import numpy as np
 
-from dcm_gym._validation import as_float_array
+from dcm_gym._validation import as_float_array, short
 from dcm_gym.errors import InvalidArgumentError
 from dcm_gym.planning.costmodel.prune import greedy_support as _support
 
@@ -78,6 +79,17 @@ def bounded_simplex_support(c: np.ndarray, lower: np.ndarray, upper: np.ndarray)
     return _support(c, lower, np.maximum(upper - lower, 0.0), np.maximum(slack, 0.0))
 
 
+class _RowTable(NamedTuple):
+    """Wrench rows of some stance groups: each row's bounded simplex and its waypoint."""
+
+    lower: np.ndarray  # (rows, n + 2) lower coefficient bounds
+    capacity: np.ndarray  # (rows, n + 2) upper - lower
+    slack: np.ndarray  # (rows, 1) the mass left after the lower bounds
+    starts: np.ndarray  # first row of each waypoint's run
+    waypoints: np.ndarray  # the waypoint of each run
+    group: np.ndarray  # (rows,) the run of each row
+
+
 class FeasibilityCertificate:
     """Exact ``g(V) == 0`` test and continuous per-waypoint margins for one cost model.
 
@@ -112,22 +124,20 @@ class FeasibilityCertificate:
             else:
                 parts = [data.Ab] if data.b.size else []
                 table = (parts, data.E, data.e)
+            owner = None
             if table is not None:
                 width = sum(Ab.shape[1] for Ab in table[0]) + 2 * table[2].size
-                row_owner += [np.repeat(group.waypoints, width)]
+                owner = np.repeat(group.waypoints, width)
+            row_owner.append(owner)
             self._groups.append((group, table))
 
         # every wrench row of every waypoint, in group order: its bounded simplex Lambda_i
-        owner = np.concatenate(row_owner) if row_owner else np.zeros(0, dtype=np.int64)
-        self._row_lower = model.lower[owner]
-        self._row_capacity = np.maximum(model.upper[owner] - model.lower[owner], 0.0)
-        self._row_slack = np.maximum(1.0 - self._row_lower.sum(axis=1), 0.0)[:, None]
-        change = np.flatnonzero(np.r_[True, owner[1:] != owner[:-1]]) if owner.size else owner
-        self._row_starts = change
-        self._row_waypoints = owner[change]
-        self._row_group = (
-            np.cumsum(np.r_[True, owner[1:] != owner[:-1]]) - 1 if owner.size else owner
-        )
+        self._row_owner = row_owner  # per group with a polytope: the waypoint of each row
+        self._rows = {}  # _RowTable per tuple of group indices, made on first use
+        self._all_groups = tuple(range(len(self._groups)))
+        self._group_of_waypoint = np.zeros(self.n, dtype=np.intp)
+        for index, (group, _) in enumerate(self._groups):
+            self._group_of_waypoint[group.waypoints] = index
 
     def waypoint_margins(self, V) -> np.ndarray:
         """Worst normalized violation per waypoint, (n,): ``<= 0`` iff all of ``Q_i`` passes.
@@ -159,17 +169,68 @@ class FeasibilityCertificate:
         Raises:
             ShapeError, NonFiniteError: bad Vs.
         """
-        model = self.model
         Vs = as_float_array("Vs", Vs, (None, self.n, 3))
+        return self._margins(Vs, self._all_groups)
+
+    def stance_margins_many(self, Vs, waypoints) -> np.ndarray:
+        """The margins of some waypoints only, for k waypoint sets, (k, len(waypoints)).
+
+        Only the stance groups holding these waypoints are evaluated; each value is the one
+        :meth:`waypoint_margins_many` gives (the same operations on the same arrays), so a
+        positive value proves the set uncertified. A line search that moves only where some
+        waypoints are unproven uses it, and certifies its result with every waypoint.
+
+        Args:
+            Vs: k VRP waypoint sets (k, n, 3), m.
+            waypoints: waypoint indices in ``[0, n)``.
+
+        Raises:
+            ShapeError, NonFiniteError: bad Vs.
+            InvalidArgumentError: an index outside ``[0, n)`` or none at all.
+        """
+        Vs = as_float_array("Vs", Vs, (None, self.n, 3))
+        chosen = np.asarray(waypoints)
+        if (
+            chosen.ndim != 1
+            or chosen.size == 0
+            or not np.issubdtype(chosen.dtype, np.integer)
+            or chosen.min() < 0
+            or chosen.max() >= self.n
+        ):
+            raise InvalidArgumentError(
+                f"waypoints: expected a non-empty 1-d array of indices in [0, {self.n}), "
+                f"got {short(waypoints)}"
+            )
+        groups = tuple(sorted(set(self._group_of_waypoint[chosen].tolist())))
+        return self._margins(Vs, groups)[:, chosen]
+
+    def stance_closure(self, waypoints) -> np.ndarray:
+        """Every waypoint of the stance groups that hold these waypoints, sorted.
+
+        :meth:`stance_margins_many` evaluates whole groups, so margins of a closed set and of
+        its complement split the work of :meth:`waypoint_margins_many` without overlap.
+        """
+        chosen = np.asarray(waypoints, dtype=np.intp).reshape(-1)
+        return np.flatnonzero(np.isin(self._group_of_waypoint, self._group_of_waypoint[chosen]))
+
+    def _margins(self, Vs: np.ndarray, groups: tuple[int, ...]) -> np.ndarray:
+        """Margins (k, n) of the given stance groups' waypoints (the others are ``-inf``)."""
+        model = self.model
         k = Vs.shape[0]
         Ps = np.concatenate([Vs, Vs[:, -1:], Vs[:, :1]], axis=1)  # P = [V; xi_f; x_s] each
         PTs = np.ascontiguousarray(np.swapaxes(Ps, 1, 2))  # (k, 3, n + 2)
         reach = np.full((k, self.n), -np.inf)
         wrench = np.full((k, self.n), -np.inf)
-        basis = np.vstack([np.zeros(3), np.eye(3)])  # q = 0, e_x, e_y, e_z
+        # wrench of (37) at q = 0, e_x, e_y, e_z for each v_i: affine in q, (k, n, 4, 7),
+        # formed once for every waypoint (row by row, so a group's slice is what it would
+        # get alone)
+        basis = np.tile(np.vstack([np.zeros(3), np.eye(3)]), (k * self.n, 1))
+        v = np.repeat(Vs.reshape(-1, 3), 4, axis=0)
+        w_all = model.origin_wrenches(basis, basis - v).reshape(k, self.n, 4, 7)
         coefficients: list[np.ndarray] = []
         offsets: list[np.ndarray] = []
-        for group, wrench_rows in self._groups:
+        for index in groups:
+            group, wrench_rows = self._groups[index]
             reach_of = group.reach
             # nearest and farthest point of each waypoint's Q_i, per contact; the points in
             # component-major layout P^T @ O_i^T (the cost model's, no BLAS stalls)
@@ -193,10 +254,7 @@ class FeasibilityCertificate:
                     wrench[j, waypoints] = np.where(failed > 0, 1.0, -np.inf)
                 continue
             parts, E, e = wrench_rows
-            # wrench of (37) at q = 0, e_x, e_y, e_z for each v_i: affine in q, (k, w, 4, 7)
-            q_basis = np.tile(basis, (k * waypoints.size, 1))
-            v = np.repeat(Ps[:, waypoints].reshape(-1, 3), 4, axis=0)
-            w = model.origin_wrenches(q_basis, q_basis - v).reshape(k, waypoints.size, 4, 7)
+            w = w_all[:, waypoints]
             values = [w @ Ab for Ab in parts]
             if e.size:
                 equality = w[..., :6] @ E - e
@@ -211,11 +269,29 @@ class FeasibilityCertificate:
         if coefficients:
             C = np.concatenate(coefficients, axis=1)  # (k, rows, n + 2)
             h = np.concatenate(offsets, axis=1)  # (k, rows)
-            worst = self._worst_rows(C, h)
-            wrench[:, self._row_waypoints] = worst - self.limit
+            rows = self._row_table(groups)
+            wrench[:, rows.waypoints] = self._worst_rows(C, h, rows) - self.limit
         return np.maximum(reach, wrench) + SAFETY
 
-    def _worst_rows(self, C: np.ndarray, h: np.ndarray) -> np.ndarray:
+    def _row_table(self, groups: tuple[int, ...]) -> _RowTable:
+        """The wrench rows of these stance groups, in group order (made once per tuple)."""
+        rows = self._rows.get(groups)
+        if rows is None:
+            owners = [self._row_owner[i] for i in groups if self._row_owner[i] is not None]
+            owner = np.concatenate(owners) if owners else np.zeros(0, dtype=np.int64)
+            lower = self.model.lower[owner]
+            change = np.r_[True, owner[1:] != owner[:-1]] if owner.size else owner.astype(bool)
+            rows = self._rows[groups] = _RowTable(
+                lower=lower,
+                capacity=np.maximum(self.model.upper[owner] - lower, 0.0),
+                slack=np.maximum(1.0 - lower.sum(axis=1), 0.0)[:, None],
+                starts=np.flatnonzero(change),
+                waypoints=owner[change],
+                group=np.cumsum(change) - 1,
+            )
+        return rows
+
+    def _worst_rows(self, C: np.ndarray, h: np.ndarray, rows: _RowTable) -> np.ndarray:
         """Largest ``max over Lambda_i of lambda @ c_r + h_r`` over each waypoint's rows, (k, w).
 
         The exact support is a greedy fill (a sort per row); it is formed only for the rows
@@ -227,23 +303,22 @@ class FeasibilityCertificate:
         cannot be the largest; the others get the exact support. The result is the one of
         the exact support of every row.
         """
-        k, rows, _ = C.shape
-        slack = self._row_slack[:, 0]  # (rows,)
-        base = np.einsum("krn,rn->kr", C, self._row_lower) + h
+        k, count, _ = C.shape
+        slack = rows.slack[:, 0]  # (rows,)
+        base = np.einsum("krn,rn->kr", C, rows.lower) + h
         top = C.argmax(axis=2)  # (k, rows)
         c_max = np.take_along_axis(C, top[..., None], axis=2)[..., 0]
         c_min = C.min(axis=2)
-        on_top = np.minimum(slack, self._row_capacity[np.arange(rows), top])
+        on_top = np.minimum(slack, rows.capacity[np.arange(count), top])
         upper = base + slack * c_max
         below = base + on_top * c_max + (slack - on_top) * c_min
-        starts = self._row_starts
-        best_low = np.maximum.reduceat(below, starts, axis=1)[:, self._row_group]  # (k, rows)
+        best_low = np.maximum.reduceat(below, rows.starts, axis=1)[:, rows.group]  # (k, rows)
         jj, rr = np.nonzero(upper >= best_low - _SELECTION_TOLERANCE)
-        values = np.full((k, rows), -np.inf)
+        values = np.full((k, count), -np.inf)
         values[jj, rr] = h[jj, rr] + _support(
-            C[jj, rr], self._row_lower[rr], self._row_capacity[rr], self._row_slack[rr]
+            C[jj, rr], rows.lower[rr], rows.capacity[rr], rows.slack[rr]
         )
-        return np.maximum.reduceat(values, starts, axis=1)
+        return np.maximum.reduceat(values, rows.starts, axis=1)
 
     def _group_vertices(self, group) -> tuple[np.ndarray, np.ndarray]:
         """``[O_i^T ...]`` (n + 2, sum M_i) of a group's waypoints and each one's first column.

@@ -133,10 +133,29 @@ class TrainedPolicy:
         )
 
     def act(self, observation: np.ndarray) -> np.ndarray:
-        """Deterministic action of the policy for one raw (unnormalized) observation."""
+        """Deterministic action of the policy for one raw (unnormalized) observation.
+
+        The same numbers as ``model.predict(observation, deterministic=True)``: the policy's
+        own ``_predict`` under ``no_grad``, then the clip (or unsquashing) to the action
+        space that ``predict`` applies. What ``predict`` adds per call is left out: it puts
+        the networks in eval mode (done once here) and checks the observation's layout (a
+        single observation of the env this policy was trained on).
+        """
+        torch, _ = require_train_extra("TrainedPolicy.act")
         if self.normalizer is not None:
             observation = self.normalizer.normalize_obs(observation)
-        action, _ = self.model.predict(observation, deterministic=True)
+        policy = self.model.policy
+        if policy.training:
+            policy.set_training_mode(False)
+        space = policy.observation_space
+        tensor = torch.as_tensor(np.asarray(observation).reshape((-1, *space.shape)))
+        with torch.no_grad():
+            action = policy._predict(tensor.to(policy.device), deterministic=True)
+        action = action.cpu().numpy().reshape(policy.action_space.shape)
+        if policy.squash_output:
+            action = policy.unscale_action(action)
+        else:
+            action = np.clip(action, policy.action_space.low, policy.action_space.high)
         return np.asarray(action, dtype=np.float32)
 
     def make_env(self, scenario: object = "toro_hemisphere"):
@@ -259,9 +278,7 @@ class TrainedPolicy:
         )
         V, evaluations, step = proposal, 0, 1.0
         certificate = certificate_for(model) if check else None
-        proposal_margin = (
-            float(np.max(certificate.waypoint_margins(proposal))) if check else float("inf")
-        )
+        proposal_margin = _proposal_margin(certificate, rest, proposal) if check else np.inf
         certified = proposal_margin <= 0.0  # certify(proposal), keeping its worst margin
         if certified:
             proposal_cost = 0.0
@@ -299,6 +316,41 @@ class TrainedPolicy:
         return env
 
 
+def _split(certificate, rest: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The rest VRPs' margins, the stance groups' waypoints unproven there, and the others.
+
+    Computed once per certificate and rest VRPs (a scene's are fixed).
+
+    Whole stance groups on each side (:meth:`FeasibilityCertificate.stance_closure`), so the
+    two sides' margins together are the certificate's margins, each computed once.
+    """
+    known = certificate.__dict__.setdefault("_split_at", {})
+    key = rest.tobytes()
+    if key not in known:
+        rest_margins = certificate.waypoint_margins(rest)
+        failing = np.flatnonzero(rest_margins > 0.0)
+        unproven = certificate.stance_closure(failing) if failing.size else failing
+        others = np.setdiff1d(np.arange(certificate.n), unproven)
+        known[key] = (rest_margins, unproven, others)
+    return known[key]
+
+
+def _proposal_margin(certificate, rest: np.ndarray, proposal: np.ndarray) -> float:
+    """The worst certificate margin at the proposal, or a positive lower bound of it.
+
+    The waypoints unproven at the rest VRPs are checked first: a positive margin there
+    rejects the proposal without the others (the value is then a lower bound, > 0).
+    """
+    _, unproven, others = _split(certificate, rest)
+    worst = -np.inf
+    for part in (unproven, others):
+        if part.size:
+            worst = max(worst, float(np.max(certificate.stance_margins_many(proposal[None], part))))
+            if worst > 0.0:
+                break
+    return worst
+
+
 def _nearest_certified_step(
     certificate, rest: np.ndarray, proposal: np.ndarray, proposal_margin: float
 ) -> float:
@@ -307,22 +359,41 @@ def _nearest_certified_step(
     On the segment ``V(s) = rest + s (proposal - rest)`` the worst certificate margin
     ``phi(s) = max_i m_i(V(s))`` is > 0 where V(s) is not certified and <= 0 where it is;
     ``phi(1) = proposal_margin <= 0``. ``s = 0`` is tried first. Then a bracket ``[low, high]``
-    with ``phi(low) > 0 >= phi(high)`` shrinks until it is ``2**-NEAREST_HALVINGS`` wide:
-    by the secant of the bracket ends (the Illinois variant of regula falsi, as the margins
-    are piecewise smooth in V), nudged at least a quarter of the tolerance inside, and by a
-    halving whenever two steps in a row did not halve the bracket. ``high`` is always a
-    step whose waypoints the certificate proved (g = 0 exactly), and it is returned.
+    with ``phi(low) > 0 >= phi(high)`` shrinks until it is ``2**-NEAREST_HALVINGS`` wide
+    (:func:`_regula_falsi`).
+
+    The search evaluates only the stance groups with a waypoint not certified at the rest
+    VRPs (:meth:`FeasibilityCertificate.stance_margins_many`): a positive margin there
+    proves a step uncertified, so ``low`` stays uncertified exactly. The other groups pass
+    at both ends of the segment; ``high`` is checked on them once, and if one fails there
+    the search runs again on every waypoint. ``high`` is always a step whose waypoints the
+    certificate proved (g = 0 exactly), and it is returned.
     """
-    tolerance = 2.0**-NEAREST_HALVINGS
+    rest_margins, unproven, others = _split(certificate, rest)
+    if unproven.size == 0:
+        return 0.0
     direction = proposal - rest
 
-    def worst(step: float) -> float:
-        return float(np.max(certificate.waypoint_margins(rest + step * direction)))
+    def worst(step: float, part: np.ndarray) -> float:
+        V = (rest + step * direction)[None]
+        return float(np.max(certificate.stance_margins_many(V, part)))
 
-    f_low = _rest_margin(certificate, rest)
-    if f_low <= 0.0:
-        return 0.0
-    low, high, f_high = 0.0, 1.0, float(proposal_margin)
+    f_low, f_high = float(np.max(rest_margins)), float(proposal_margin)
+    high = _regula_falsi(lambda step: worst(step, unproven), f_low, f_high)
+    if high == 1.0 or others.size == 0 or worst(high, others) <= 0.0:
+        return high  # (the proposal itself was certified on every waypoint by the caller)
+    every = np.arange(certificate.n)  # a group proven at both ends fails in between
+    return _regula_falsi(lambda step: worst(step, every), f_low, f_high)
+
+
+def _regula_falsi(worst, f_low: float, f_high: float) -> float:
+    """Shrink ``[0, 1]`` with ``worst(0) = f_low > 0 >= worst(1) = f_high`` to the tolerance.
+
+    The Illinois variant of regula falsi (see :func:`_nearest_certified_step`); returns the
+    upper end, where ``worst <= 0``.
+    """
+    tolerance = 2.0**-NEAREST_HALVINGS
+    low, high = 0.0, 1.0
     side = 0  # which end the last two steps kept (Illinois: halve the other end's value)
     widths = [high - low]
     while high - low > tolerance:
@@ -345,15 +416,6 @@ def _nearest_certified_step(
             side = -1
         widths.append(high - low)
     return high
-
-
-def _rest_margin(certificate, rest: np.ndarray) -> float:
-    """The worst certificate margin at the rest VRPs, computed once per certificate and V."""
-    known = certificate.__dict__.setdefault("_worst_margin_at", {})
-    key = rest.tobytes()
-    if key not in known:
-        known[key] = float(np.max(certificate.waypoint_margins(rest)))
-    return known[key]
 
 
 def load_policy(
