@@ -124,22 +124,57 @@ class ObservationLayout:
         Returns:
             The float32 observation vector, inside :meth:`space`.
         """
-        n = V.shape[0]
+        return self.fill(
+            self.template(geometry, V.shape[0]), geometry, V, displacement, feasible_fractions, cost
+        )
+
+    def template(self, geometry: StanceGeometry, n: int) -> np.ndarray:
+        """The entries of a scene's observations that do not depend on V (read-only).
+
+        The waypoint count and masks and the contact flags and normals; :meth:`fill` completes
+        a copy. Build it once per scene (the environment keeps one per prepared scene).
+
+        Args:
+            geometry: padded stance geometry of the scenario.
+            n: the scenario's number of waypoints.
+        """
         obs = np.zeros(self.size, dtype=np.float32)
-        obs[0] = cost / self.max_waypoints
         obs[1] = n / self.max_waypoints
         blocks = obs[GLOBAL_SIZE:].reshape(self.max_waypoints, self.waypoint_size)
         blocks[:n, 0] = 1.0
-        blocks[:n, 1:4] = displacement
-        blocks[:n, 4] = feasible_fractions
         contacts = blocks[:, WAYPOINT_HEAD:].reshape(
             self.max_waypoints, self.max_contacts, CONTACT_SIZE
         )
         contacts[:, :, 0:3] = geometry.flags
+        contacts[:, :, 6:9] = geometry.normals
+        low, high = self._cached_bounds()
+        np.clip(obs, low, high, out=obs)
+        obs.setflags(write=False)
+        return obs
+
+    def fill(
+        self,
+        template: np.ndarray,
+        geometry: StanceGeometry,
+        V: np.ndarray,
+        displacement: np.ndarray,
+        feasible_fractions: np.ndarray,
+        cost: float,
+    ) -> np.ndarray:
+        """The observation: a copy of :meth:`template` with the entries that depend on V.
+
+        Args and result as :meth:`build`, with the scene's ``template``.
+        """
+        n = V.shape[0]
+        obs = template.copy()
+        obs[0] = cost / self.max_waypoints
+        blocks = obs[GLOBAL_SIZE:].reshape(self.max_waypoints, self.waypoint_size)
+        blocks[:n, 1:4] = displacement
+        blocks[:n, 4] = feasible_fractions
+        contacts = blocks[:n, WAYPOINT_HEAD:].reshape(n, self.max_contacts, CONTACT_SIZE)
         relative = (geometry.positions[:n] - V[:, None, :]) / self.position_scale
         relative *= geometry.flags[:n, :, 0:1]
-        contacts[:n, :, 3:6] = relative
-        contacts[:, :, 6:9] = geometry.normals
+        contacts[:, :, 3:6] = relative
         low, high = self._cached_bounds()
         np.clip(obs, low, high, out=obs)
         return obs

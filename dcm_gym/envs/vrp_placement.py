@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import weakref
+from collections import OrderedDict
 from collections.abc import Mapping, Sequence
 from typing import Any
 
@@ -10,12 +12,16 @@ import numpy as np
 from gymnasium import spaces
 
 from dcm_gym._validation import as_float_array, short
-from dcm_gym.envs.observation import ObservationLayout, build_observation, stance_geometry
+from dcm_gym.envs.observation import ObservationLayout, stance_geometry
 from dcm_gym.envs.sources import PreparedScenario, make_source, prepared, rekeyed
 from dcm_gym.envs.threads import limit_worker_threads
 from dcm_gym.errors import DcmGymError, InvalidArgumentError, OutOfRangeError, ShapeError
 
 __all__ = ["VrpPlacementEnv"]
+
+#: Prepared scenes whose padded geometry and observation template an env keeps (the default
+#: pool of 1,000 and more).
+_VIEWS_KEPT = 2048
 
 
 class VrpPlacementEnv(gym.Env):
@@ -212,7 +218,8 @@ class VrpPlacementEnv(gym.Env):
         self._bounds = self.layout.bounds()
         self._current: PreparedScenario | None = None
         self._draw = None  # (key, builder) of the current scenario, what a pickle keeps
-        self._geometry = None
+        self._geometry = self._template = None
+        self._scene_views: OrderedDict[int, tuple] = OrderedDict()  # id(entry) -> views
         self._lower = self._upper = None
         self._V: np.ndarray | None = None
         self._cost = 0.0
@@ -293,15 +300,17 @@ class VrpPlacementEnv(gym.Env):
         state = dict(self.__dict__)
         state["_current"] = None
         state["_renderer"] = None
+        state["_scene_views"] = None
         return state
 
     def __setstate__(self, state: dict[str, Any]) -> None:
         self.__dict__.update(state)
+        self._scene_views = OrderedDict()
         limit_worker_threads()
         if self._draw is not None:
             key, build = self._draw
             self._draw = (rekeyed(key, build), build)
-            self._current = prepared(*self._draw)
+            self._use(prepared(*self._draw))
 
     # ------------------------------------------------------------------ accessors
     @property
@@ -344,9 +353,25 @@ class VrpPlacementEnv(gym.Env):
 
     # ------------------------------------------------------------------ internals
     def _use(self, entry: PreparedScenario) -> None:
-        self._geometry = stance_geometry(entry.scenario, self.layout)
-        self._lower = entry.rest - self.region_half_extents
-        self._upper = entry.rest + self.region_half_extents
+        """Make ``entry`` the current scene, with its padded geometry, template and box.
+
+        Those depend only on the scene and the env's settings, so they are kept per prepared
+        scene (weakly, :data:`_VIEWS_KEPT` of them, least recently used dropped): a one-step
+        env resets to a new scene every step.
+        """
+        views = self._scene_views.get(id(entry))
+        if views is None or views[0]() is not entry:
+            geometry = stance_geometry(entry.scenario, self.layout)
+            lower = entry.rest - self.region_half_extents
+            upper = entry.rest + self.region_half_extents
+            template = self.layout.template(geometry, entry.rest.shape[0])
+            views = (weakref.ref(entry), geometry, template, lower, upper)
+            self._scene_views[id(entry)] = views
+            if len(self._scene_views) > _VIEWS_KEPT:
+                self._scene_views.popitem(last=False)
+        else:
+            self._scene_views.move_to_end(id(entry))
+        _, self._geometry, self._template, self._lower, self._upper = views
         self._current = entry
 
     def _set_waypoints(self, V: np.ndarray) -> None:
@@ -360,14 +385,11 @@ class VrpPlacementEnv(gym.Env):
         self._n_points = np.asarray(breakdown.n_points, dtype=int)
 
     def _observation(self) -> np.ndarray:
-        return build_observation(
-            self._current,
-            self._V,
-            self.layout,
-            self.region_half_extents,
-            geometry=self._geometry,
-            cost=self._cost,
-            feasible_fractions=self._fractions,
+        # what build_observation(self._current, self._V, self.layout,
+        # self.region_half_extents) gives, without re-validating the env's own arrays
+        displacement = (self._V - self._current.rest) / self.region_half_extents
+        return self.layout.fill(
+            self._template, self._geometry, self._V, displacement, self._fractions, self._cost
         )
 
     def _info(self) -> dict[str, Any]:

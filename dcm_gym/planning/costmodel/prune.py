@@ -125,7 +125,19 @@ class PrunedCounts:
             "low_sq": cat["low"],
             "high_sq": cat["high"],
             "data_of": data_of,
+            "pair_slices": {
+                i: slice(int(a), int(b))
+                for i, a, b in zip(
+                    waypoints_fused,
+                    pair_starts,
+                    [*pair_starts[1:], pairs_so_far],
+                    strict=True,
+                )
+            },
         }
+        table["static"] = np.concatenate(
+            [table["F"], table["T"], table["tz"], table["off"][:, None]], axis=1
+        )
         self._pruned = table
         return table
 
@@ -134,32 +146,37 @@ class PrunedCounts:
 
         Returns ``status`` (k, n) int8: 1 every point of Q_i passes, 0 every point fails, -1
         per-point test needed (also for waypoints of stances without a polytope, which the
-        caller sends to piqp), with the row values ``G`` (k, rows, 3), ``h`` (k, rows), the
-        open rows ``row_open`` (k, rows) and the open reach sides ``low_open``, ``high_open``
-        (k, pairs) of the stacked row and (waypoint, contact) tables.
+        caller sends to piqp), with the rows left open: ``open_set`` (m,) their point set j,
+        ``open_rows`` (m,) their rows of the stacked row table, ``open_G`` (m, 3) and
+        ``open_h`` (m,) their affine forms (in (j, row) order), and the open reach sides
+        ``low_open``, ``high_open`` (k, pairs) of the stacked (waypoint, contact) table.
+
+        Rows are screened from the cheapest bound to the exact one, each only where the
+        previous left them open: waypoints whose reach already fails need no row; then the
+        hull's bounding box; then the relaxation of the bounded simplex (capacities dropped);
+        then the exact greedy support. Every bound is sound with the margin :data:`SAFETY`,
+        so the rows left open and the per-point decisions do not depend on the order.
         """
         table = self._row_table()
-        k, N = Ps.shape[0], Ps.shape[1]
-        n = self.n
+        k, n = Ps.shape[0], self.n
         limit = self._limit
         robot = self.robot
         a = robot.mass / robot.b**2 / robot.weight  # f = a (q - v) + c e_z, normalized
         c = robot.mass * robot.gravity / robot.weight
         status = np.full((k, n), -1, dtype=np.int8)
         fused = table["waypoints"]
+        empty = np.zeros(0, dtype=np.int64)
+        result = {
+            "status": status,
+            "table": table,
+            "open_set": empty,
+            "open_rows": empty,
+            "open_G": np.zeros((0, 3)),
+            "open_h": np.zeros(0),
+        }
         if fused.size == 0:
-            return {"status": status, "table": table}
-        # bounding boxes of all hulls: supports of +-x, +-y, +-z over each Lambda_i
-        coords = np.swapaxes(Ps, 1, 2)  # (k, 3, N)
-        c_box = np.concatenate([coords, -coords], axis=1)  # (k, 6, N)
-        c_box = np.broadcast_to(c_box[:, None], (k, n, 6, N)).reshape(-1, N)
-        shape = (k, n, 6, N)
-        box = greedy_support(
-            c_box,
-            np.broadcast_to(self.lower[None, :, None], shape).reshape(c_box.shape),
-            np.broadcast_to(self._capacity[None, :, None], shape).reshape(c_box.shape),
-            np.broadcast_to(self._slack[None, :, None, None], (k, n, 6, 1)).reshape(-1, 1),
-        ).reshape(k, n, 6)
+            return result
+        box = self._hull_boxes(Ps)  # (k, n, 6): max x, y, z, then -min x, y, z
         # reach limits of every (waypoint, contact) pair against the hull's bounding box
         pair_wp, pos = table["pair_wp"], table["pos"]
         hi_b, lo_b = box[:, pair_wp, :3], -box[:, pair_wp, 3:]  # (k, pairs, 3)
@@ -171,56 +188,90 @@ class PrunedCounts:
         starts = table["pair_starts"]
         wp_fail = np.logical_or.reduceat(reach_fails, starts, axis=1)  # (k, fused)
         wp_open = np.logical_or.reduceat(high_open | low_open, starts, axis=1)
-        # rows: value at CoM q for fixed v = F.(a (q - v) + c e_z) + T.(a v x q + c q x e_z) - off
-        #   = q . (a F + a T x v + c (-T_y, T_x, 0)) + c F_z - a F.v - off
-        F, T = table["F"], table["T"]
-        G = h = row_open = None
-        with_rows = table["waypoints_with_rows"]
-        if with_rows.size:
-            v = Ps[:, table["row_wp"]]  # (k, rows, 3)
-            cross = np.stack(
-                [
-                    T[:, 1] * v[..., 2] - T[:, 2] * v[..., 1],
-                    T[:, 2] * v[..., 0] - T[:, 0] * v[..., 2],
-                    T[:, 0] * v[..., 1] - T[:, 1] * v[..., 0],
-                ],
-                axis=-1,
+        result["low_open"], result["high_open"] = low_open, high_open
+        failing = np.zeros((k, n), dtype=bool)
+        failing[:, fused] = wp_fail
+        opened = np.zeros((k, n), dtype=bool)
+        opened[:, fused] = wp_open
+        if table["row_wp"].size:
+            row_wp = table["row_wp"]
+            jj, rr = np.nonzero(~failing[:, row_wp])  # the rows of waypoints still alive
+            G, h = self._row_forms(Ps, jj, rr, a, c)
+            wp = row_wp[rr]
+            # bounding box: G.q + h over the box [lo, hi] of Q_i holds Q_i's values
+            hi_q, lo_q = box[jj, wp, :3], -box[jj, wp, 3:]
+            center, half = 0.5 * (hi_q + lo_q), 0.5 * (hi_q - lo_q)
+            mid = np.einsum("md,md->m", G, center) + h
+            spread = np.einsum("md,md->m", np.abs(G), half)
+            fails = mid - spread > limit + SAFETY
+            failing[jj[fails], wp[fails]] = True
+            keep = mid + spread > limit - SAFETY
+            jj, rr, G, h, wp = jj[keep], rr[keep], G[keep], h[keep], wp[keep]
+            # relaxation (lambda >= lower, sum = 1, capacities dropped): largest <=
+            # c.lower + slack max(c), smallest >= c.lower + slack min(c)
+            if k == 1:
+                C = G @ Ps[0].T
+            else:
+                C = np.einsum("md,mnd->mn", G, Ps[jj])
+            # c.lower = G.(lower_i @ P): the lower bounds' point of each hull, once per hull
+            low_point = np.einsum("nj,kjd->knd", self.lower, Ps)  # (k, n, 3)
+            base = np.einsum("md,md->m", G, low_point[jj, wp]) + h
+            slack = table["row_slack"][rr]
+            fails = base + slack * C.min(axis=1) > limit + SAFETY
+            failing[jj[fails], row_wp[rr[fails]]] = True
+            keep = base + slack * C.max(axis=1) > limit - SAFETY
+            jj, rr, G, h, C = jj[keep], rr[keep], G[keep], h[keep], C[keep]
+            # the exact greedy support where the relaxation left the row open
+            exact = greedy_support(
+                C, table["row_lower"][rr], table["row_capacity"][rr], table["row_slack"][rr, None]
             )
-            G = a * F + a * cross + c * table["tz"]  # (k, rows, 3)
-            h = c * F[:, 2] - a * (F[:, 0] * v[..., 0] + F[:, 1] * v[..., 1] + F[:, 2] * v[..., 2])
-            h -= table["off"]
-            # over Lambda_i the row is lambda @ (P @ G^T) + h. Relaxation first (lambda >=
-            # lower, sum = 1, capacities dropped): largest <= c.lower + slack max(c), smallest
-            # >= c.lower + slack min(c); the exact greedy support only where it stays open
-            C = np.einsum("krd,knd->krn", G, Ps)
-            base = np.einsum("krn,rn->kr", C, table["row_lower"]) + h
-            slack = table["row_slack"]
-            row_open = base + slack * C.max(axis=2) > limit - SAFETY
-            row_fails = base + slack * C.min(axis=2) > limit + SAFETY
-            jj, rr = np.nonzero(row_open)
-            if jj.size:
-                exact = greedy_support(
-                    C[jj, rr],
-                    table["row_lower"][rr],
-                    table["row_capacity"][rr],
-                    slack[rr][:, None],
-                )
-                row_open[jj, rr] = exact + h[jj, rr] > limit - SAFETY
-            column = np.searchsorted(fused, with_rows)
-            rows_fail = np.logical_or.reduceat(row_fails, table["row_starts"], axis=1)
-            rows_open = np.logical_or.reduceat(row_open, table["row_starts"], axis=1)
-            wp_fail[:, column] |= rows_fail
-            wp_open[:, column] |= rows_open
-        status[:, fused] = np.where(wp_fail, 0, np.where(wp_open, -1, 1))
-        return {
-            "status": status,
-            "table": table,
-            "G": G,
-            "h": h,
-            "row_open": row_open,
-            "low_open": low_open,
-            "high_open": high_open,
-        }
+            keep = exact + h > limit - SAFETY
+            jj, rr = jj[keep], rr[keep]
+            opened[jj, row_wp[rr]] = True
+            result.update(open_set=jj, open_rows=rr, open_G=G[keep], open_h=h[keep])
+        status[:, fused] = np.where(failing[:, fused], 0, np.where(opened[:, fused], -1, 1))
+        return result
+
+    def _row_forms(self, Ps: np.ndarray, jj: np.ndarray, rr: np.ndarray, a: float, c: float):
+        """The affine forms ``G q + h`` of rows ``rr`` of the stacked table for point sets ``jj``.
+
+        A row's value at CoM q for the fixed v of its waypoint is
+        ``F.(a (q - v) + c e_z) + T.(a v x q + c q x e_z) - off``
+        ``= q . (a F + a T x v + c (-T_y, T_x, 0)) + c F_z - a F.v - off``.
+        Elementwise, so a row's G and h do not depend on which other rows are formed.
+        """
+        table = self._row_table()
+        static = table["static"][rr]  # (m, 10): F, T, (-T_y, T_x, 0), off
+        F, T, tz, off = static[:, 0:3], static[:, 3:6], static[:, 6:9], static[:, 9]
+        v = Ps[jj, table["row_wp"][rr]]  # (m, 3)
+        cross = np.stack(
+            [
+                T[:, 1] * v[:, 2] - T[:, 2] * v[:, 1],
+                T[:, 2] * v[:, 0] - T[:, 0] * v[:, 2],
+                T[:, 0] * v[:, 1] - T[:, 1] * v[:, 0],
+            ],
+            axis=-1,
+        )
+        G = a * F + a * cross + c * tz
+        h = c * F[:, 2] - a * (F[:, 0] * v[:, 0] + F[:, 1] * v[:, 1] + F[:, 2] * v[:, 2])
+        h -= off
+        return G, h
+
+    def _hull_boxes(self, Ps: np.ndarray) -> np.ndarray:
+        """Bounding boxes of every hull: supports of +-x, +-y, +-z over each Lambda_i, (k, n, 6).
+
+        The greedy fill of :func:`greedy_support`, with one sort per direction shared by all
+        waypoints (the direction's values are the coordinates of P, the same for every i).
+        """
+        coords = np.swapaxes(Ps, 1, 2)  # (k, 3, N)
+        c_box = np.concatenate([coords, -coords], axis=1)  # (k, 6, N)
+        order = np.argsort(-c_box, axis=-1)
+        ranked = np.take_along_axis(c_box, order, axis=-1)  # (k, 6, N)
+        caps = self._capacity[:, order]  # (n, k, 6, N)
+        before = np.cumsum(caps, axis=-1) - caps
+        fill = np.clip(self._slack[:, None, None, None] - before, 0.0, caps)
+        box = np.einsum("kdj,nj->nkd", c_box, self.lower) + np.einsum("kdj,nkdj->nkd", ranked, fill)
+        return np.swapaxes(box, 0, 1)  # (k, n, 6)
 
     def _feasible_counts_pruned(self, Ps: np.ndarray) -> np.ndarray:
         """#F_i for k stacked point sets Ps (k, n + 2, 3): pruning, then open rows per point.
@@ -245,30 +296,34 @@ class PrunedCounts:
                     q, q_minus_v, owner = self.group_points(group, Ps[j])
                     ok = self.check(q, q_minus_v, stance, "qp")
                     feasible[j] += np.bincount(owner, weights=ok, minlength=n)
-        fused = table["waypoints"]
-        with_rows = table["waypoints_with_rows"]
-        row_starts = table["row_starts"]
-        row_ends = np.append(row_starts[1:], table["row_wp"].size)
-        pair_starts = table["pair_starts"]
-        pair_ends = np.append(pair_starts[1:], table["pair_wp"].size)
-        for j, i in zip(*np.nonzero(status == -1), strict=True):
-            col = int(np.searchsorted(fused, i))
-            if col >= fused.size or fused[col] != i:
+        todo = np.nonzero(status == -1)
+        if todo[0].size == 0:
+            return feasible
+        data_of, pair_slices = table["data_of"], table["pair_slices"]
+        # the open rows of each (j, i), in row order: runs of (j, waypoint) in the open list
+        owner = pruned["open_set"] * n + table["row_wp"][pruned["open_rows"]]
+        runs = {}
+        if owner.size:
+            cuts = (np.flatnonzero(owner[1:] != owner[:-1]) + 1).tolist()
+            bounds = [0, *cuts, owner.size]
+            runs = {int(owner[s]): (s, e) for s, e in zip(bounds[:-1], bounds[1:], strict=True)}
+        no_rows = (np.zeros((0, 3)), np.zeros(0))
+        low_open, high_open = pruned["low_open"], pruned["high_open"]
+        for j, i in zip(todo[0].tolist(), todo[1].tolist(), strict=True):
+            data = data_of.get(i)
+            if data is None:
                 continue  # a stance without a polytope: counted above
-            data = table["data_of"][int(i)]
-            pairs = slice(pair_starts[col], pair_ends[col])
-            low, high = pruned["low_open"][j, pairs], pruned["high_open"][j, pairs]
+            pairs = pair_slices[i]
+            low, high = low_open[j, pairs], high_open[j, pairs]
             sides = [
-                (int(contact), bool(low[contact]), bool(high[contact]))
-                for contact in np.flatnonzero(low | high)
+                (contact, bool(low[contact]), bool(high[contact]))
+                for contact in np.flatnonzero(low | high).tolist()
             ]
-            r = int(np.searchsorted(with_rows, i))
-            if r < with_rows.size and with_rows[r] == i:
-                block = slice(row_starts[r], row_ends[r])
-                rows = np.flatnonzero(pruned["row_open"][j, block]) + row_starts[r]
-                G, h = pruned["G"][j, rows], pruned["h"][j, rows]
+            run = runs.get(j * n + i)
+            if run is None:
+                G, h = no_rows
             else:
-                G, h = np.zeros((0, 3)), np.zeros(0)
+                G, h = pruned["open_G"][run[0] : run[1]], pruned["open_h"][run[0] : run[1]]
             feasible[j, i] = self._count_points(Ps[j], i, data, G, h, sides, limit)
         return feasible
 
@@ -278,7 +333,8 @@ class PrunedCounts:
         M = OT.shape[1]
         PT = np.ascontiguousarray(P.T)
         reach = data.reach
-        pos, low_sq, high_sq = reach.positions, reach.low_sq, reach.high_sq
+        low_sq, high_sq = reach.low_sq, reach.high_sq
+        columns = [reach.positions_T[:, c : c + 1] for c in range(reach.positions_T.shape[1])]
         threshold = (limit - h)[:, None]
         step = max(1024, min(_CHUNK_POINTS, _CHUNK_ENTRIES // max(G.shape[0], 1)))
         count = 0
@@ -286,13 +342,20 @@ class PrunedCounts:
             q = PT @ OT[:, start : start + step]  # (3, m)
             ok = None
             for contact, check_low, check_high in sides:
-                d = q - pos[contact][:, None]
-                dist_sq = d[0] * d[0] + d[1] * d[1] + d[2] * d[2]
-                good = dist_sq >= low_sq[contact] if check_low else None
-                if check_high:
-                    high = dist_sq <= high_sq[contact]
-                    good = high if good is None else good & high
-                ok = good if ok is None else ok & good
+                d = q - columns[contact]
+                d *= d  # dist_sq = d0 d0 + d1 d1 + d2 d2, in that order
+                dist_sq = d[0] + d[1]
+                dist_sq += d[2]
+                if check_low:
+                    good = dist_sq >= low_sq[contact]
+                    if check_high:
+                        good &= dist_sq <= high_sq[contact]
+                else:
+                    good = dist_sq <= high_sq[contact]
+                if ok is None:
+                    ok = good
+                else:
+                    ok &= good
             if G.shape[0]:
                 if ok is not None:
                     idx = np.flatnonzero(ok)
