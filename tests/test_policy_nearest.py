@@ -163,3 +163,24 @@ def test_nearest_step_rechecks_the_groups_it_did_not_search(policy):
     below = rest + (step - 2.0**-NEAREST_HALVINGS) * (proposal - rest)
     assert np.max(bumped.margins(below)) > 0.0
     assert step >= window[1]
+
+
+def test_nearest_step_brackets_the_certified_boundary_on_held_out_walks(policy):
+    """On every certified proposal: the step is certified, one resolution step below is not."""
+    from dcm_gym.planning.certificate import certificate_for
+    from dcm_gym.planning.scene import prepare
+    from dcm_gym.training.policy import NEAREST_HALVINGS
+
+    searched = 0
+    for seed in scenarios.held_out_seeds(12):
+        scene = prepare(scenarios.generate(seed))
+        certificate = certificate_for(scene.cost_model)
+        placed = policy.propose(scene)
+        if not placed.certified or placed.step == 0.0:
+            continue
+        direction = placed.final_V - scene.rest
+        assert certificate.certify(scene.rest + placed.step * direction), seed
+        below = placed.step - 2.0**-NEAREST_HALVINGS
+        assert not certificate.certify(scene.rest + below * direction), seed
+        searched += 1
+    assert searched >= 6  # most held-out proposals are certified and moved

@@ -389,33 +389,67 @@ def _nearest_certified_step(
 def _regula_falsi(worst, f_low: float, f_high: float) -> float:
     """Shrink ``[0, 1]`` with ``worst(0) = f_low > 0 >= worst(1) = f_high`` to the tolerance.
 
-    The Illinois variant of regula falsi (see :func:`_nearest_certified_step`); returns the
-    upper end, where ``worst <= 0``.
+    Each step evaluates one point strictly inside the bracket ``[low, high]`` and keeps the
+    half whose ends have opposite signs, so ``worst(low) > 0 >= worst(high)`` always holds
+    and ``high`` is returned once ``high - low <= 2**-NEAREST_HALVINGS``. The point is:
+
+    - the root of the parabola through the bracket ends and the last point evaluated
+      (inverse quadratic interpolation, as in Brent's method) when it lies inside, else
+      the secant of the bracket ends with the Illinois halving of a kept end's value;
+    - moved half a tolerance past that estimate, away from the bracket end it is near,
+      when it lies within one tolerance of that end: evaluated there, a point on the far
+      side of the root closes the bracket in one step;
+    - the bracket's middle whenever two steps in a row did not halve it.
     """
     tolerance = 2.0**-NEAREST_HALVINGS
     low, high = 0.0, 1.0
+    last = None  # the last point evaluated, (s, value), when it is not a bracket end's value
     side = 0  # which end the last two steps kept (Illinois: halve the other end's value)
     widths = [high - low]
     while high - low > tolerance:
+        width = high - low
         if len(widths) >= 3 and widths[-1] > 0.5 * widths[-3]:
-            middle = 0.5 * (low + high)  # the secant stalls: bisect
+            middle = 0.5 * (low + high)  # the estimates stall: bisect
         else:
-            middle = high - f_high * (high - low) / (f_high - f_low)
-        nudge = min(0.25 * tolerance, 0.25 * (high - low))
+            middle = high - f_high * width / (f_high - f_low)
+            if last is not None:
+                quadratic = _inverse_quadratic(low, f_low, high, f_high, *last)
+                if low < quadratic < high:
+                    middle = quadratic
+            if middle - low < tolerance:
+                middle = min(middle + 0.5 * tolerance, low + 0.999 * tolerance)
+            elif high - middle < tolerance:
+                middle = max(middle - 0.5 * tolerance, high - 0.999 * tolerance)
+        nudge = min(0.25 * tolerance, 0.25 * width)
         middle = min(max(middle, low + nudge), high - nudge)
         f_middle = worst(middle)
         if f_middle <= 0.0:
+            last = (high, f_high)
             high, f_high = middle, f_middle
             if side == 1:
                 f_low *= 0.5
+                last = None
             side = 1
         else:
+            last = (low, f_low)
             low, f_low = middle, f_middle
             if side == -1:
                 f_high *= 0.5
+                last = None
             side = -1
         widths.append(high - low)
     return high
+
+
+def _inverse_quadratic(a: float, fa: float, b: float, fb: float, c: float, fc: float) -> float:
+    """The s where the parabola s(f) through three points (s, f) has f = 0 (NaN if two f tie)."""
+    if fa == fb or fa == fc or fb == fc:
+        return float("nan")
+    return (
+        a * fb * fc / ((fa - fb) * (fa - fc))
+        + b * fa * fc / ((fb - fa) * (fb - fc))
+        + c * fa * fb / ((fc - fa) * (fc - fb))
+    )
 
 
 def load_policy(
