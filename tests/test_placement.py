@@ -119,14 +119,22 @@ def test_margin_descent_inputs_are_checked():
 
 
 def test_toro_paper_is_hard_for_nelder_mead_and_solved_by_margin_descent():
-    """The paper's behaviour: Nelder-Mead-200 from V_ini stalls above g = 0 (Section VI)."""
+    """The paper's behaviour (Section VI): g(V_ini) about 0.5, Nelder-Mead-200 stalls near 0.4.
+
+    The bands are issue 19's (start 0.45-0.55, end 0.35-0.45), judged by the corner-force LP;
+    the stall is Nelder-Mead stopping by its tolerances, so more iterations change nothing.
+    """
     scene = scenarios.load("toro_paper")
     schedule = [0, 0, 1, 1, 2, 3, 3]  # the paper's waypoint map, written out
     rest = planning.initial_waypoints(scene)
     g_low, g_high, *_ = cost_bounds(scene, rest, schedule)
-    assert 0.5 <= g_low and g_high <= 0.65  # g(V_ini) about 0.59, by the LP
+    assert 0.45 <= g_low and g_high <= 0.55  # g(V_ini) 0.543, by the LP
     nm = place(scene, "nelder_mead", max_iterations=200)
-    assert 0.3 <= cost_bounds(scene, nm.V, schedule)[0] and nm.g <= g_high + 1e-9
-    found = margin_descent(scene, target=0.002)  # a 4 cm reach annulus leaves little room
+    nm_low, nm_high, *_ = cost_bounds(scene, nm.V, schedule)
+    assert 0.35 <= nm_low and nm_high <= 0.45  # 0.395, by the LP
+    assert nm_low - 1e-9 <= nm.g <= nm_high + 1e-9
+    longer = planning.nelder_mead(scene, max_iterations=400)
+    assert longer.iterations < 200 and longer.cost == nm.g  # stalled, not cut off
+    found = margin_descent(scene, target=0.002)  # the legs' 4.3 cm reach annulus: little room
     assert np.max(found.margins) <= -0.002 and found.cost == 0.0
     assert cost_bounds(scene, found.V, schedule)[0] == 0.0  # no hull point infeasible by LP
