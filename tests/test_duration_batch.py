@@ -9,6 +9,8 @@ directly with that checker.
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -35,7 +37,8 @@ def test_batched_evaluations_equal_one_at_a_time(name):
     batch = evaluate_problem_many(problem, candidates, 0.01)
     assert problem.evaluations == 6
     for tau, ev in zip(candidates, batch, strict=True):
-        one = evaluate_problem(problem, tau, 0.01)
+        # a new problem each: the batch's own problem would answer from its masks cache
+        one = evaluate_problem(make_problem(V, scene, TimingSettings().bounded(scene)), tau, 0.01)
         np.testing.assert_array_equal(ev.durations, tau)
         assert ev.violation == one.violation, f"seed {seed}"
         np.testing.assert_array_equal(ev.phase_violation, one.phase_violation)
@@ -95,3 +98,46 @@ def test_a_batch_takes_only_the_candidates_the_time_left_holds():
     with pytest.raises(BudgetExhaustedError):
         evaluate_problem_many(problem, candidates, 0.01)
     assert problem.evaluations == 2
+
+
+def test_the_masks_cache_answers_as_a_new_problem_at_another_margin_and_step():
+    """A problem re-asked at another switch margin or step equals a new problem asked so.
+
+    The search relaxes the margin on the same problem (its masks cache answers the points it
+    has seen) and refines the step; the durations are drawn until the two margins disagree
+    on one of them, so an answer assembled at the wrong margin (or a cache that ignores the
+    step) would differ.
+    """
+    scene = scenarios.load("wall_support")
+    V = planning.initial_waypoints(scene)
+    rng = np.random.default_rng(5)
+    candidates = rng.uniform(0.1, 1.5, size=(12, scene.n_waypoints - 1))
+
+    def fresh(margin: float, tau, dt: float):
+        settings = TimingSettings(switch_margin=margin).bounded(scene)
+        return evaluate_problem(make_problem(V, scene, settings), tau, dt)
+
+    problem = make_problem(V, scene, TimingSettings(switch_margin=0.05).bounded(scene))
+    first = evaluate_problem_many(problem, candidates, 0.01)
+    assert len(problem.masks_cache) == 12
+    problem.settings = dataclasses.replace(problem.settings, switch_margin=0.0)
+    again = evaluate_problem_many(problem, candidates, 0.01)
+    assert len(problem.masks_cache) == 12  # every one answered from the cache
+    differ = 0
+    for tau, wide, narrow in zip(candidates, first, again, strict=True):
+        for ev, margin in ((wide, 0.05), (narrow, 0.0)):
+            truth = fresh(margin, tau, 0.01)
+            assert ev.violation == truth.violation
+            np.testing.assert_array_equal(ev.phase_violation, truth.phase_violation)
+            assert ev.lift_off == truth.lift_off and ev.touch_down == truth.touch_down
+        differ += (wide.violation, wide.lift_off, wide.touch_down) != (
+            narrow.violation,
+            narrow.lift_off,
+            narrow.touch_down,
+        )
+    assert differ >= 1, "no drawn durations where the margin matters: the test shows nothing"
+    fine = evaluate_problem(problem, candidates[0], 0.0025)
+    truth = fresh(0.0, candidates[0], 0.0025)
+    assert len(problem.masks_cache) == 13
+    assert fine.violation == truth.violation and fine.check_dt == truth.check_dt
+    np.testing.assert_array_equal(fine.phase_violation, truth.phase_violation)

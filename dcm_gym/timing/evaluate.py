@@ -34,6 +34,9 @@ __all__ = [
 
 _COST_TOL = 1e-12
 
+#: Most evaluations whose feasibility masks a problem keeps (:attr:`Problem.masks_cache`).
+MASKS_CACHE_SIZE = 20000
+
 
 @dataclass
 class _PhaseResult:
@@ -110,18 +113,14 @@ def choose_switch(
     contact is broken, ``touch_index`` when none is made.
     """
     bad_a = np.concatenate(([0], np.cumsum(~masks["before"])))
-    bad_i = np.concatenate(([0], np.cumsum(~masks["swing"])))
     bad_b = np.concatenate(([0], np.cumsum(~masks["after"])))
     k = masks["before"].size
     j = np.arange(k)
-
-    def count(bad, lo, hi):  # infeasible samples in [lo, hi)
-        lo = np.clip(lo, 0, k)
-        hi = np.clip(hi, 0, k)
-        return np.where(hi > lo, bad[np.maximum(hi, lo)] - bad[lo], 0)
-
+    if not spec.broken or not spec.made:
+        # A on [0, j + margin), B on [j - margin, k): infeasible samples of both windows
+        # (clipped to the phase; B's window is never empty, A's only at j = margin = 0)
+        cost = bad_a[np.minimum(j + margin, k)] + (bad_b[k] - bad_b[np.maximum(j - margin, 0)])
     if not spec.broken:  # only made contacts: A (= swing support) until touch-down, then B
-        cost = count(bad_a, 0, j + margin) + count(bad_b, j - margin, k)
         best = cost.min()
         ok = cost <= best + _COST_TOL
         late = ok & (j >= earliest_touch)
@@ -131,7 +130,6 @@ def choose_switch(
             d = _run_lengths_best(late)
         return float(best), None, d
     if not spec.made:  # only broken contacts: A until lift-off, then B (= swing support)
-        cost = count(bad_a, 0, j + margin) + count(bad_b, j - margin, k)
         best = cost.min()
         ok = cost <= best + _COST_TOL
         ll = int(np.flatnonzero(ok)[0]) if spec.pair_later else _run_lengths_best(ok)
@@ -139,6 +137,7 @@ def choose_switch(
     # Both: A on [0, l + m), A ∩ B on [l - m, d + m), B on [d - m, k), l <= d. The count is
     # separable, P(l) + Q(d), plus the swing-time deficit (in samples) when a contact broken
     # here is re-made here; minimise over l <= d in chunks of d to bound memory.
+    bad_i = np.concatenate(([0], np.cumsum(~masks["swing"])))
     lift_part = bad_a[np.minimum(j + margin, k)] - bad_i[np.maximum(j - margin, 0)]
     touch_part = bad_i[np.minimum(j + margin, k)] + (bad_b[k] - bad_b[np.maximum(j - margin, 0)])
     need = min_swing / step if (spec.pair_within and min_swing > 0.0) else 0.0
@@ -201,8 +200,32 @@ def evaluate_problem_many(problem: Problem, candidates, dt: float) -> list[Durat
             raise BudgetExhaustedError(f"{problem.settings.time_budget:g} s")
         candidates = candidates[: int(fits)]
     problem.evaluations += len(candidates)
-    sampled = [_sample(problem, durations, dt) for durations in candidates]
+    cache = problem.masks_cache
+    keys = [(float(dt), np.asarray(durations, dtype=float).tobytes()) for durations in candidates]
+    known = {key: cache[key] for key in keys if key in cache}
+    fresh = list(dict.fromkeys(key for key in keys if key not in known))
+    if fresh:
+        first = {key: k for k, key in reversed(list(enumerate(keys)))}
+        computed = _masks_of(problem, [candidates[first[key]] for key in fresh], dt)
+        known.update(zip(fresh, computed, strict=True))
+        while cache and len(cache) + len(fresh) > MASKS_CACHE_SIZE:
+            del cache[next(iter(cache))]  # the oldest first
+        cache.update((key, known[key]) for key in fresh)
+    results = [
+        _assemble(problem, durations, *known[key])
+        for durations, key in zip(candidates, keys, strict=True)
+    ]
+    if fresh:  # the rate of the evaluations that sampled (a cache hit only assembles)
+        problem.seconds_per_evaluation = (time.perf_counter() - started) / len(fresh)
+    return results
 
+
+def _masks_of(problem: Problem, candidates, dt: float) -> list[tuple]:
+    """Sample each duration vector and check its samples: ``(trajectory, local, masks)``.
+
+    The feasibility checks of all candidates go to one batch call per stance.
+    """
+    sampled = [_sample(problem, durations, dt) for durations in candidates]
     # Group the feasibility requests by stance so each stance is one batch call.
     requests: dict[bytes, tuple[Stance, list[tuple[int, str]]]] = {}
     for spec in problem.phases:
@@ -226,13 +249,7 @@ def evaluate_problem_many(problem: Problem, candidates, dt: float) -> list[Durat
                 size = one.offsets[i + 1] - one.offsets[i]
                 masks[k][i][role] = feasible[pos : pos + size]
                 pos += size
-    results = [
-        _assemble(problem, durations, one.trajectory, one.local, masks[k])
-        for k, (durations, one) in enumerate(zip(candidates, sampled, strict=True))
-    ]
-    if candidates:
-        problem.seconds_per_evaluation = (time.perf_counter() - started) / len(candidates)
-    return results
+    return [(one.trajectory, one.local, masks[k]) for k, one in enumerate(sampled)]
 
 
 class _Samples(NamedTuple):

@@ -62,7 +62,8 @@ class Problem:
     replaces it to relax the switch margin, and ``evaluations`` counts full-trajectory checks.
     ``deadline`` (a :func:`time.perf_counter` value, or ``None``) and ``max_evaluations`` bound
     the search (:attr:`TimingSettings.time_budget`, :attr:`TimingSettings.max_evaluations`);
-    ``tried`` lists the searches run so far, for the error when the budget runs out.
+    ``tried`` lists the searches run so far, for the error when the budget runs out;
+    ``masks_cache`` keeps the feasibility masks of the evaluations so far (evaluate.py).
     """
 
     V: np.ndarray
@@ -81,6 +82,10 @@ class Problem:
     seconds_per_evaluation: float = 0.0  # of the last batch evaluated (evaluate.py)
     max_evaluations: int | None = None
     tried: list[str] = field(default_factory=list)
+    # (dt, durations) -> (trajectory, local sample times, masks) of earlier evaluations: the
+    # masks do not depend on the switch margin, so a search repeated at another margin (or
+    # a restart that comes back to a point) re-assembles them instead of re-sampling
+    masks_cache: dict = field(default_factory=dict, repr=False)
 
 
 def _stance_keys(stance: Stance) -> list[bytes]:

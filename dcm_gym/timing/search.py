@@ -26,6 +26,7 @@ from dcm_gym.timing.assembly import infeasible_error, make_plan
 from dcm_gym.timing.evaluate import DurationEvaluation, evaluate_problem, evaluate_problem_many
 from dcm_gym.timing.phases import Problem, make_problem
 from dcm_gym.timing.plan import DurationPlan
+from dcm_gym.timing.proofs import check_reachable
 from dcm_gym.timing.settings import TimingSettings, resolve_settings
 
 __all__ = ["confirm_durations", "plan_durations"]
@@ -96,6 +97,7 @@ def plan_durations(
     settings = resolve_settings("plan_durations", settings, options)
     problem = make_problem(V, scenario, settings, xi_f=xi_f, x_s=x_s, feasibility=feasibility)
     settings = problem.settings  # with the duration bounds set
+    check_reachable(problem)  # a stance no CoM reaches: no search can succeed
     t_min, t_max = settings.t_min, settings.t_max
     floor = min(max(settings.shortest_duration, t_min), t_max)
     n_phases = len(problem.phases)
