@@ -38,6 +38,8 @@ __all__ = ["SAFETY", "PrunedCounts", "greedy_support"]
 SAFETY = 1e-9
 
 _CHUNK_POINTS = 1 << 14  # points per block of the pruned per-point test
+#: Offset of the padding rows of :meth:`PrunedCounts._padded_groups`: far below every limit.
+_PAD_OFFSET = 1e30
 
 
 def greedy_support(c: np.ndarray, lower: np.ndarray, capacity: np.ndarray, slack: np.ndarray):
@@ -112,9 +114,6 @@ class PrunedCounts:
             "tz": np.stack([-T[:, 1], T[:, 0], np.zeros(T.shape[0])], axis=1),
             "off": cat["off"] if cat["off"] is not None else np.zeros(0),
             "row_wp": row_wp,
-            "row_lower": self.lower[row_wp],
-            "row_capacity": self._capacity[row_wp],
-            "row_slack": self._slack[row_wp],
             "row_starts": np.array(row_starts, dtype=np.int64),
             "waypoints_with_rows": np.array(waypoints_with_rows, dtype=np.int64),
             "waypoints": np.array(waypoints_fused, dtype=np.int64),
@@ -138,8 +137,46 @@ class PrunedCounts:
         table["static"] = np.concatenate(
             [table["F"], table["T"], table["tz"], table["off"][:, None]], axis=1
         )
+        table.update(self._padded_groups(waypoints_with_rows, row_starts))
         self._pruned = table
         return table
+
+    def _padded_groups(self, waypoints_with_rows: list, row_starts: list) -> dict:
+        """Each stance's rows ``[F T]`` (R_s, 6) and offsets, padded to one (groups, R, ...) block.
+
+        Padding rows have ``[F T] = 0`` and the offset :data:`_PAD_OFFSET`: their value is
+        ``-_PAD_OFFSET`` at every point, so they are never open and never fail.
+        """
+        groups = [d for d in self._fused if d is not None and d.force_rows.shape[0]]
+        width = max((d.force_rows.shape[0] for d in groups), default=0)
+        FT = np.zeros((len(groups), width, 6))
+        off = np.full((len(groups), width), _PAD_OFFSET)
+        for g, data in enumerate(groups):
+            R = data.force_rows.shape[0]
+            FT[g, :R, :3], FT[g, :R, 3:], off[g, :R] = (
+                data.force_rows,
+                data.torque_rows,
+                data.offsets,
+            )
+        index = {id(d): g for g, d in enumerate(groups)}
+        wp_group = np.full(self.n, -1, dtype=np.int64)
+        wp_row_start = np.zeros(self.n, dtype=np.int64)
+        wp_rows = np.zeros(self.n, dtype=np.int64)
+        data_of = {}
+        for (_s, waypoints), data in zip(self._stance_groups, self._fused, strict=True):
+            for i in waypoints:
+                data_of[int(i)] = data
+        for i, start in zip(waypoints_with_rows, row_starts, strict=True):
+            wp_group[i] = index[id(data_of[i])]
+            wp_row_start[i] = start
+            wp_rows[i] = data_of[i].force_rows.shape[0]
+        return {
+            "group_FT_T": np.ascontiguousarray(np.swapaxes(FT, 1, 2)),
+            "group_off": off,
+            "wp_group": wp_group,
+            "wp_row_start": wp_row_start,
+            "wp_rows": wp_rows,
+        }
 
     def _prune(self, Ps: np.ndarray) -> dict:
         """Settle what the supports settle, for k stacked point sets Ps (k, n + 2, 3).
@@ -159,7 +196,6 @@ class PrunedCounts:
         """
         table = self._row_table()
         k, n = Ps.shape[0], self.n
-        limit = self._limit
         robot = self.robot
         a = robot.mass / robot.b**2 / robot.weight  # f = a (q - v) + c e_z, normalized
         c = robot.mass * robot.gravity / robot.weight
@@ -194,43 +230,66 @@ class PrunedCounts:
         opened = np.zeros((k, n), dtype=bool)
         opened[:, fused] = wp_open
         if table["row_wp"].size:
-            row_wp = table["row_wp"]
-            jj, rr = np.nonzero(~failing[:, row_wp])  # the rows of waypoints still alive
-            G, h = self._row_forms(Ps, jj, rr, a, c)
-            wp = row_wp[rr]
-            # bounding box: G.q + h over the box [lo, hi] of Q_i holds Q_i's values
-            hi_q, lo_q = box[jj, wp, :3], -box[jj, wp, 3:]
-            center, half = 0.5 * (hi_q + lo_q), 0.5 * (hi_q - lo_q)
-            mid = np.einsum("md,md->m", G, center) + h
-            spread = np.einsum("md,md->m", np.abs(G), half)
-            fails = mid - spread > limit + SAFETY
-            failing[jj[fails], wp[fails]] = True
-            keep = mid + spread > limit - SAFETY
-            jj, rr, G, h, wp = jj[keep], rr[keep], G[keep], h[keep], wp[keep]
-            # relaxation (lambda >= lower, sum = 1, capacities dropped): largest <=
-            # c.lower + slack max(c), smallest >= c.lower + slack min(c)
-            if k == 1:
-                C = G @ Ps[0].T
-            else:
-                C = np.einsum("md,mnd->mn", G, Ps[jj])
-            # c.lower = G.(lower_i @ P): the lower bounds' point of each hull, once per hull
-            low_point = np.einsum("nj,kjd->knd", self.lower, Ps)  # (k, n, 3)
-            base = np.einsum("md,md->m", G, low_point[jj, wp]) + h
-            slack = table["row_slack"][rr]
-            fails = base + slack * C.min(axis=1) > limit + SAFETY
-            failing[jj[fails], row_wp[rr[fails]]] = True
-            keep = base + slack * C.max(axis=1) > limit - SAFETY
-            jj, rr, G, h, C = jj[keep], rr[keep], G[keep], h[keep], C[keep]
-            # the exact greedy support where the relaxation left the row open
-            exact = greedy_support(
-                C, table["row_lower"][rr], table["row_capacity"][rr], table["row_slack"][rr, None]
-            )
-            keep = exact + h > limit - SAFETY
-            jj, rr = jj[keep], rr[keep]
-            opened[jj, row_wp[rr]] = True
-            result.update(open_set=jj, open_rows=rr, open_G=G[keep], open_h=h[keep])
+            self._prune_rows(Ps, table, failing, opened, result, a, c)
         status[:, fused] = np.where(failing[:, fused], 0, np.where(opened[:, fused], -1, 1))
         return result
+
+    def _prune_rows(self, Ps, table, failing, opened, result, a: float, c: float) -> None:
+        """The row stage of :meth:`_prune`: mark failing and open hulls, list the open rows.
+
+        For every hull still alive (its reach does not already fail) and every row of its
+        stance, the row's values at the N points of P (the bounded simplex's corners), at the
+        lower bounds' point ``lower_i @ P`` and at the origin (the constant h) come from one
+        product ``X @ [F T]^T - off``: with ``u = q - v_i``, a row's value at CoM q is
+        ``F.(a u + c e_z) + T.(a v_i x q + c (q_y, -q_x, 0)) - off``, linear in the 6-vector
+        X(q). The relaxation (capacities dropped) bounds each row over Q_i from them; the
+        exact greedy support settles what it leaves open. The open rows' affine forms for the
+        per-point test are then formed by :meth:`_row_forms` (the same arithmetic as the
+        per-point reference, whatever screened them).
+        """
+        limit = self._limit
+        N = Ps.shape[1]
+        groups = table["wp_group"]
+        jj, ii = np.nonzero(~failing & (groups >= 0)[None, :])  # alive hulls with rows
+        if jj.size == 0:
+            return
+        v = Ps[jj, ii][:, None, :]  # (m, 1, 3)
+        low_point = np.einsum("mj,mjd->md", self.lower[ii], Ps[jj])  # lower_i @ P, (m, 3)
+        q = np.concatenate([Ps[jj], low_point[:, None], np.zeros((jj.size, 1, 3))], axis=1)
+        X = np.empty(q.shape[:2] + (6,))  # (m, N + 2, 6)
+        np.subtract(q, v, out=X[..., :3])
+        X[..., :3] *= a
+        X[..., 2] += c
+        X[..., 3] = a * (v[..., 1] * q[..., 2] - v[..., 2] * q[..., 1]) + c * q[..., 1]
+        X[..., 4] = a * (v[..., 2] * q[..., 0] - v[..., 0] * q[..., 2]) - c * q[..., 0]
+        X[..., 5] = a * (v[..., 0] * q[..., 1] - v[..., 1] * q[..., 0])
+        g = groups[ii]
+        values = np.matmul(X, table["group_FT_T"][g])  # (m, N + 2, R)
+        values -= table["group_off"][g][:, None, :]
+        h = values[:, N + 1]  # (m, R)
+        base = values[:, N]  # the row at lower_i @ P: c.lower + h
+        corners = values[:, :N]
+        slack = self._slack[ii][:, None]
+        fails = base + slack * (corners.min(axis=1) - h) > limit + SAFETY
+        failing[jj, ii] |= fails.any(axis=1)
+        pp, tt = np.nonzero(base + slack * (corners.max(axis=1) - h) > limit - SAFETY)
+        if pp.size:
+            C = corners[pp, :, tt] - h[pp, tt][:, None]  # (o, N): the row's c = P @ G^T
+            rows_i = ii[pp]
+            exact = greedy_support(
+                C, self.lower[rows_i], self._capacity[rows_i], self._slack[rows_i][:, None]
+            )
+            keep = exact + h[pp, tt] > limit - SAFETY
+            pp, tt = pp[keep], tt[keep]
+        if pp.size == 0:
+            return
+        j_open, i_open = jj[pp], ii[pp]
+        opened[j_open, i_open] = True
+        rr = table["wp_row_start"][i_open] + tt
+        order = np.lexsort((rr, j_open))  # by point set, then row
+        j_open, rr = j_open[order], rr[order]
+        G, h_open = self._row_forms(Ps, j_open, rr, a, c)
+        result.update(open_set=j_open, open_rows=rr, open_G=G, open_h=h_open)
 
     def _row_forms(self, Ps: np.ndarray, jj: np.ndarray, rr: np.ndarray, a: float, c: float):
         """The affine forms ``G q + h`` of rows ``rr`` of the stacked table for point sets ``jj``.
