@@ -4,15 +4,19 @@ Run: .venv/bin/python benchmarks/bench_rollout_success.py [--held-out 50] [--wor
      [--seed-offset K] [--families N] [--no-shipped] [--robust] [--methods nelder_mead,policy]
 Prints a markdown section for benchmarks/RESULTS.md and writes every row to --out (JSON).
 
-Scenes: the 4 shipped scenarios (unless ``--no-shipped``), ``--held-out`` generated scenes and
-``--families`` scenes of every family. Without ``--seed-offset`` the generated scenes are the
+Scenes: the shipped scenarios (``dcm_gym.scenarios.names()``, unless ``--no-shipped``),
+``--held-out`` generated scenes, ``--families`` scenes of every family, and with ``--suites``
+the scenes of those suites (``standard``, ``hard``) on which the method reaches g = 0 (its
+plans with g > 0 there are counted as skipped, not planned: the issue's criteria take the
+suites' g = 0 plans only). Without ``--seed-offset`` the generated scenes are the
 first held-out seeds (the development split of ``dcm_gym.scenarios.splits``: the controller
 and planner were debugged on them); with ``--seed-offset K`` both the generated and the family
 scenes are a fresh draw from the report split (seeds ``REPORT_SEED_START + K`` on), on which
 nothing was tuned. Every scene's split is printed with the results.
 
-Methods: the rest VRPs V_ini (36), Nelder-Mead (200 iterations) on g(V) from V_ini, and the
-shipped policy. Each final V goes through the duration planner once
+Methods: the rest VRPs V_ini (36), Nelder-Mead (200 iterations) on g(V) from V_ini, the
+shipped policy, or any other method of ``dcm_gym.planning.place`` (``--methods``, for example
+``policy+descent``). Each final V goes through the duration planner once
 (``dcm_gym.sim.plan_verdict``), then the whole-body controller in PyBullet (scenario friction,
 every link colliding), the same path as ``dcm-gym rollout`` and ``dcm-gym evaluate
 --rollouts``. With ``--robust`` every plan is also rolled out under each case of the
@@ -34,7 +38,6 @@ from collections import Counter
 from multiprocessing import get_context
 from pathlib import Path
 
-SHIPPED = ("toro_hemisphere", "wall_support", "flat_walk", "stairs_up")
 METHODS = ("rest", "nelder_mead", "policy")
 _policy = None
 
@@ -50,9 +53,14 @@ def _init_worker() -> None:
 
 
 def _scene(spec: tuple):
-    """The scenario of a scene spec: ("shipped", name), ("held_out", seed), ("family", f, s)."""
+    """The scenario of a scene spec.
+
+    ("shipped", name), ("held_out", seed), ("family", family, seed) or ("suite", name, index).
+    """
     from dcm_gym import scenarios
 
+    if spec[0] == "suite":
+        return scenarios.suite(spec[1])[int(spec[2])]
     if spec[0] == "family":
         return scenarios.family_scene(spec[1], int(spec[2]))
     if spec[0] == "shipped":
@@ -68,6 +76,8 @@ def _waypoints(scenario, method: str):
         return planning.initial_waypoints(scenario), {}
     if method == "nelder_mead":
         return planning.nelder_mead(scenario, max_iterations=200).V, {}
+    if method != "policy":
+        return planning.place(scenario, method).V, {}
     if _policy is None:
         from dcm_gym.training.policy import load_shipped_policy
 
@@ -85,17 +95,26 @@ def _plan_and_run(job: tuple) -> tuple[dict, object]:
 
     scenario = _scene(spec)
     V, extra = _waypoints(scenario, method)
+    g = float(planning.cost(V, scenario))
     started = time.perf_counter()
-    plan, verdict = plan_verdict(V, scenario)
-    if plan is not None:
-        verdict = simulate_verdict(plan, scenario, seed=0)
-    row = verdict.to_dict()
+    skipped = spec[0] == "suite" and g > 0.0
+    plan = None
+    if skipped:  # the suites count their g = 0 plans only
+        row = {"success": False, "cause": "skipped", "detail": "g > 0 on a suite scene"}
+        row.update(durations_feasible=False, fell=False, simulated_seconds=0.0)
+        row.update(wall_seconds=0.0)
+    else:
+        plan, verdict = plan_verdict(V, scenario)
+        if plan is not None:
+            verdict = simulate_verdict(plan, scenario, seed=0)
+        row = verdict.to_dict()
     row.update(
         group=spec[0],
         scenario=scenario.name,
         split=split_of(scenario),
         method=method,
-        g=float(planning.cost(V, scenario)),
+        g=g,
+        skipped=skipped,
         seconds=time.perf_counter() - started,
         **extra,
     )
@@ -123,6 +142,7 @@ def _where(row: dict) -> str:
 
 
 def _scenes(args) -> list[tuple]:
+    from dcm_gym import scenarios
     from dcm_gym.scenarios import (
         FAMILIES,
         HELD_OUT_SEED_START,
@@ -131,7 +151,7 @@ def _scenes(args) -> list[tuple]:
         report_seeds,
     )
 
-    specs = [("shipped", n) for n in SHIPPED] if args.shipped else []
+    specs = [("shipped", n) for n in scenarios.names()] if args.shipped else []
     fresh = args.seed_offset is not None
     if args.held_out > 0:
         seeds = (
@@ -145,6 +165,8 @@ def _scenes(args) -> list[tuple]:
         specs += [
             ("family", family, first + k) for family in FAMILIES for k in range(args.families)
         ]
+    for name in args.suites:
+        specs += [("suite", name, k) for k in range(len(scenarios.suite(name)))]
     return specs
 
 
@@ -163,21 +185,39 @@ def main() -> None:
     parser.add_argument("--protocol-seed", type=int, default=0)
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--methods", default=",".join(METHODS))
+    parser.add_argument(
+        "--suites",
+        default="",
+        help="comma-separated suites (standard, hard) whose g = 0 plans are rolled out too",
+    )
     parser.add_argument("--out", default="runs/bench_rollout_success.json")
     args = parser.parse_args()
     if args.seed_offset is not None and args.seed_offset < 0:
         parser.error("--seed-offset: must be >= 0")
 
+    from dcm_gym.errors import InvalidArgumentError
+    from dcm_gym.planning.placement import canonical_method, method_names
+    from dcm_gym.scenarios import SUITES
     from dcm_gym.sim import disturbances
 
     methods = [m for m in args.methods.split(",") if m]
-    unknown = set(methods) - set(METHODS)
-    if unknown:
-        parser.error(f"--methods: unknown {sorted(unknown)}; expected {METHODS}")
+    try:
+        methods = [m if m in METHODS else canonical_method(m) for m in methods]
+    except InvalidArgumentError:
+        parser.error(f"--methods: unknown in {methods}; expected some of {method_names()}")
+    if not methods:
+        parser.error("--methods: none given")
+    args.suites = [s for s in args.suites.split(",") if s]
+    if set(args.suites) - set(SUITES):
+        parser.error(f"--suites: unknown in {args.suites}; expected some of {sorted(SUITES)}")
     cases = disturbances("standard", seed=args.protocol_seed) if args.robust else ()
     specs = _scenes(args)
     if not specs:
         parser.error("no scene: --held-out 0, --families 0 and --no-shipped")
+    if any(m.startswith("policy") for m in methods):  # the shipped policy, before the fan-out
+        from dcm_gym.training.policy import load_shipped_policy
+
+        load_shipped_policy()
     jobs = [(spec, method) for spec in specs for method in methods]
     started = time.perf_counter()
     rows, plans = [None] * len(jobs), [None] * len(jobs)
@@ -216,7 +256,11 @@ def main() -> None:
 
 def _report(args, rows, methods, cases, total: float) -> None:
     splits = Counter(r["split"] for r in rows if r["method"] == methods[0])
-    groups = [g for g in ("shipped", "held_out", "family") if any(r["group"] == g for r in rows)]
+    scenes = len(rows) // len(methods)
+    skipped = Counter(r["method"] for r in rows if r.get("skipped"))
+    rows = [r for r in rows if not r.get("skipped")]
+    groups = ("shipped", "held_out", "family", "suite")
+    groups = [g for g in groups if any(r["group"] == g for r in rows)]
     print()
     print("## Rollout success of the methods' waypoints (`benchmarks/bench_rollout_success.py`)")
     print()
@@ -228,12 +272,20 @@ def _report(args, rows, methods, cases, total: float) -> None:
     print(
         f"Machine: {platform.machine()}, {os.cpu_count()} CPUs (shared), Python "
         f"{platform.python_version()}; {args.workers} worker processes; "
-        f"{len(rows) // len(methods)} scenes ({draw}; splits: "
+        f"{scenes} scenes ({draw}; splits: "
         f"{', '.join(f'{s} {n}' for s, n in sorted(splits.items()))}); PyBullet DIRECT, 1 ms "
         f"step, scenario friction, every link colliding"
         + (f"; `standard` protocol, {len(cases)} cases" if cases else "")
         + f"; {total / 60:.1f} min in all."
     )
+    if skipped:
+        print()
+        print(
+            "Suite plans with g > 0, not rolled out (the suites count their g = 0 plans): "
+            + ", ".join(f"{m} {n}" for m, n in skipped.items())
+            + "."
+        )
+    _targets(rows, cases)
     print()
     header = "| method | success (all) | " + " | ".join(groups)
     header += " | falls | failure causes | durations feasible | mean g | wall s / simulated s |"
@@ -285,6 +337,19 @@ def _report(args, rows, methods, cases, total: float) -> None:
                     f"- {row['method']} / {row['scenario']} under {name}: {case['cause']} "
                     f"({case['detail']})" + _where(case)
                 )
+
+
+def _targets(rows, cases) -> None:
+    """Issue 20's criteria over every method's plans: g = 0 nominal / robust, any g nominal."""
+    zero = [r for r in rows if r["g"] == 0.0]
+    accepted = [r for r in rows if r["durations_feasible"]]
+    print()
+    print(
+        f"Over every method's plans: g = 0 plans nominal {_rate(zero)} (target >= 98 %)"
+        + (f", robust {_rate(zero, 'robust_success')} (target >= 90 %)" if cases else "")
+        + f"; plans whose durations the planner accepts (any g) nominal {_rate(accepted)} "
+        "(target >= 95 %)."
+    )
 
 
 def _robust_report(rows, methods, cases) -> None:
