@@ -48,12 +48,23 @@ def greedy_support(c: np.ndarray, lower: np.ndarray, capacity: np.ndarray, slack
     Rows of ``c`` (m, N) with their bounds (m, N) and leftover mass (m, 1): the greedy fill of
     :func:`dcm_gym.planning.certificate.bounded_simplex_support`, which calls it (exact LP value).
     """
+    lead, width = c.shape[:-1], c.shape[-1]
+    c = np.reshape(c, (-1, width))
+    lower = np.broadcast_to(lower, lead + (width,)).reshape(-1, width)
+    capacity = np.broadcast_to(capacity, lead + (width,)).reshape(-1, width)
+    slack = np.broadcast_to(slack, lead + (1,)).reshape(-1, 1)
     order = np.argsort(-c, axis=-1)
-    ranked = np.take_along_axis(c, order, axis=-1)
-    caps = np.take_along_axis(capacity, order, axis=-1)
-    before = np.cumsum(caps, axis=-1) - caps
-    fill = np.clip(slack - before, 0.0, caps)
-    return np.einsum("mk,mk->m", c, lower) + np.einsum("mk,mk->m", ranked, fill)
+    # np.take_along_axis through flat indices: the same elements, a third faster for small m
+    flat = order + (np.arange(c.shape[0]) * width)[:, None]
+    ranked = c.ravel()[flat]
+    caps = capacity.ravel()[flat]
+    before = np.cumsum(caps, axis=-1)
+    before -= caps
+    fill = np.subtract(slack, before, out=before)
+    np.maximum(fill, 0.0, out=fill)
+    np.minimum(fill, caps, out=fill)  # np.clip(slack - before, 0, caps)
+    value = np.einsum("mk,mk->m", c, lower) + np.einsum("mk,mk->m", ranked, fill)
+    return value.reshape(lead)
 
 
 class PrunedCounts:
@@ -325,10 +336,16 @@ class PrunedCounts:
         coords = np.swapaxes(Ps, 1, 2)  # (k, 3, N)
         c_box = np.concatenate([coords, -coords], axis=1)  # (k, 6, N)
         order = np.argsort(-c_box, axis=-1)
-        ranked = np.take_along_axis(c_box, order, axis=-1)  # (k, 6, N)
+        width = c_box.shape[-1]
+        ranked = c_box.ravel()[
+            order + np.arange(0, c_box.size, width).reshape(order.shape[:-1] + (1,))
+        ]
         caps = self._capacity[:, order]  # (n, k, 6, N)
-        before = np.cumsum(caps, axis=-1) - caps
-        fill = np.clip(self._slack[:, None, None, None] - before, 0.0, caps)
+        before = np.cumsum(caps, axis=-1)
+        before -= caps
+        fill = np.subtract(self._slack[:, None, None, None], before, out=before)
+        np.maximum(fill, 0.0, out=fill)
+        np.minimum(fill, caps, out=fill)
         box = np.einsum("kdj,nj->nkd", c_box, self.lower) + np.einsum("kdj,nkdj->nkd", ranked, fill)
         return np.swapaxes(box, 0, 1)  # (k, n, 6)
 
@@ -339,14 +356,13 @@ class PrunedCounts:
             Feasible counts (k, n), floats.
         """
         k, n = Ps.shape[0], self.n
-        feasible = np.zeros((k, n))
         if k == 0:
-            return feasible
+            return np.zeros((k, n))
         limit = self._limit
         pruned = self._prune(Ps)
         status, table = pruned["status"], pruned["table"]
-        feasible[status == 1] = np.broadcast_to(self._n_points, (k, n))[status == 1]
-        if any(data is None for data in self._fused):
+        feasible = np.where(status == 1, self._n_points, 0).astype(np.float64)
+        if table["key"] and any(table["key"]):  # stances without a polytope
             for group, data in zip(self.stance_groups, self._fused, strict=True):
                 if data is not None:
                     continue
@@ -366,25 +382,70 @@ class PrunedCounts:
             cuts = (np.flatnonzero(owner[1:] != owner[:-1]) + 1).tolist()
             bounds = [0, *cuts, owner.size]
             runs = {int(owner[s]): (s, e) for s, e in zip(bounds[:-1], bounds[1:], strict=True)}
-        no_rows = (np.zeros((0, 3)), np.zeros(0))
         low_open, high_open = pruned["low_open"], pruned["high_open"]
+        reach_only: dict[tuple[int, int], list[int]] = {}  # (j, id(stance data)) -> waypoints
         for j, i in zip(todo[0].tolist(), todo[1].tolist(), strict=True):
             data = data_of.get(i)
             if data is None:
                 continue  # a stance without a polytope: counted above
+            run = runs.get(j * n + i)
+            if run is None:  # only reach sides open: counted with its stance's other hulls
+                reach_only.setdefault((j, id(data)), []).append(i)
+                continue
             pairs = pair_slices[i]
             low, high = low_open[j, pairs], high_open[j, pairs]
             sides = [
                 (contact, bool(low[contact]), bool(high[contact]))
                 for contact in np.flatnonzero(low | high).tolist()
             ]
-            run = runs.get(j * n + i)
-            if run is None:
-                G, h = no_rows
-            else:
-                G, h = pruned["open_G"][run[0] : run[1]], pruned["open_h"][run[0] : run[1]]
+            G, h = pruned["open_G"][run[0] : run[1]], pruned["open_h"][run[0] : run[1]]
             feasible[j, i] = self._count_points(Ps[j], i, data, G, h, sides, limit)
+        for (j, _), waypoints in reach_only.items():
+            low = np.logical_or.reduce([low_open[j, pair_slices[i]] for i in waypoints])
+            high = np.logical_or.reduce([high_open[j, pair_slices[i]] for i in waypoints])
+            sides = [
+                (contact, bool(low[contact]), bool(high[contact]))
+                for contact in np.flatnonzero(low | high).tolist()
+            ]
+            data = data_of[waypoints[0]]
+            feasible[j, waypoints] = self._count_reach(Ps[j], waypoints, data, sides)
         return feasible
+
+    def _count_reach(self, P, waypoints: list[int], data, sides) -> np.ndarray:
+        """#F_i of hulls of one stance whose rows all hold: the per-point reach test.
+
+        The hulls share the stance's contacts, so their points are tested together against
+        the union of their open sides: a side settled for one hull by its bounding box (with
+        the margin :data:`SAFETY`) holds at every point of that hull, so testing it there too
+        changes no decision.
+
+        Returns:
+            The feasible counts of ``waypoints``, in order (int64).
+        """
+        PT = np.ascontiguousarray(P.T)
+        blocks = [PT @ self._vertices_T[i] for i in waypoints]
+        q = blocks[0] if len(blocks) == 1 else np.concatenate(blocks, axis=1)  # (3, m)
+        reach = data.reach
+        ok = None
+        for contact, check_low, check_high in sides:
+            d = q - reach.positions_T[:, contact : contact + 1]
+            d *= d  # dist_sq = d0 d0 + d1 d1 + d2 d2, in that order
+            dist_sq = d[0] + d[1]
+            dist_sq += d[2]
+            if check_low:
+                good = dist_sq >= reach.low_sq[contact]
+                if check_high:
+                    good &= dist_sq <= reach.high_sq[contact]
+            else:
+                good = dist_sq <= reach.high_sq[contact]
+            if ok is None:
+                ok = good
+            else:
+                ok &= good
+        if len(blocks) == 1:
+            return np.array([np.count_nonzero(ok)], dtype=np.int64)
+        starts = np.cumsum([0] + [b.shape[1] for b in blocks[:-1]])
+        return np.add.reduceat(ok, starts, dtype=np.int64)
 
     def _count_points(self, P, i, data, G, h, sides, limit) -> int:
         """#F_i by the per-point test of the open rows and reach limits (in point blocks)."""
