@@ -1,7 +1,8 @@
-"""Environment throughput: the default env (resets included), toro, flat_walk and an n = 12 scene.
+"""Environment throughput: the default env, the one-step env, toro, flat_walk, an n = 12 scene.
 
-Run: ``OPENBLAS_NUM_THREADS=1 .venv/bin/python benchmarks/bench_env.py [--steps N]``. Prints a
-markdown table for ``benchmarks/RESULTS.md`` ("Environment throughput"). Everything runs in
+Run: ``OPENBLAS_NUM_THREADS=1 .venv/bin/python benchmarks/bench_env.py [--steps N]
+[--rows all|one-step]``. Prints markdown tables for ``benchmarks/RESULTS.md`` ("Environment
+throughput"). Everything runs in
 one process, one BLAS thread (as in a vector-env worker), seeded random actions, episodes
 of ``gymnasium.make``'s 20 steps with their resets counted. Rows:
 
@@ -18,6 +19,25 @@ The ratio column is each row's steps/s over the toro row's, from the same run; t
 column is ``CostModel.evaluate`` timed on exactly the waypoints the environment visited (the
 cost of g(V) alone). The rows are measured round-robin ``--repeats`` times and the median is
 reported, so that load on the shared machine hits all rows alike.
+
+One-step rows (``gymnasium.make("dcm_gym/VrpPlacementOneStep-v0")``: pool of the first 150
+training scenes, ``max_step`` 0.3 m, every step ends the episode, so every step is a step and
+a reset to a newly drawn scene, both counted; seeded random actions):
+
+- *warm*: ``--steps`` steps after every scene of the pool was prepared once in the process
+  (what training sees after its first pass over the pool, or from its first step when the
+  disk cache holds the pool and the workers loaded it);
+- *cold*: the first ``--cold-steps`` (default 300) steps of a new env with an empty in-memory
+  cache and an empty disk cache (a fresh ``DCM_GYM_CACHE_DIR``), so every first visit of a
+  scene generates and prepares it (rest VRPs (36), wrench polytopes, cost model, g at the rest
+  VRPs) and writes it to the disk cache, inside the timed loop. The process has already
+  imported dcm_gym and computed the disk cache's module digests once (a one-off of a process,
+  timed separately as ``module digests``);
+- *disk cache only*: the first ``--cold-steps`` steps of a new env with an empty in-memory
+  cache once the disk cache holds the pool (a new process of a later run).
+
+Each is measured ``--repeats`` times round-robin with the other rows (a cold repeat uses a new
+empty disk cache and fresh scenario objects) and the median is reported.
 """
 
 from __future__ import annotations
@@ -37,6 +57,9 @@ from dcm_gym.envs import sources
 
 TARGET_TORO = 2000.0
 TARGET_DEFAULT_RATIO = 0.5
+TARGET_ONE_STEP_WARM = 1000.0
+TARGET_ONE_STEP_COLD = 300.0
+ONE_STEP_ID = "dcm_gym/VrpPlacementOneStep-v0"
 
 
 def run_steps(env, steps: int, seed: int) -> tuple[float, list]:
@@ -79,11 +102,101 @@ def warm_pool(env) -> float:
     return (time.perf_counter() - start) / source.size
 
 
+def one_step_rates(steps: int, cold_steps: int, repeats: int) -> dict[str, list[float]]:
+    """Steps/s of the one-step env, warm, cold and disk cache only (see the module docstring)."""
+    rates: dict[str, list[float]] = {"warm": [], "cold": [], "disk": []}
+    warm_env = gym.make(ONE_STEP_ID)
+    warm_dir = tempfile.mkdtemp(prefix="dcm_gym-bench-env-onestep-")
+    os.environ["DCM_GYM_CACHE_DIR"] = warm_dir
+    warm_pool(warm_env)
+    warm_keys = _pool_entries(warm_env)
+    for repeat in range(repeats):
+        # cold: new disk cache, empty in-memory cache, new scenario objects
+        os.environ["DCM_GYM_CACHE_DIR"] = tempfile.mkdtemp(prefix="dcm_gym-bench-env-cold-")
+        sources.clear_cache()
+        rate, _ = run_steps(gym.make(ONE_STEP_ID), cold_steps, seed=1000 + repeat)
+        rates["cold"].append(rate)
+        # disk cache only: the disk cache of the warm pool, empty in-memory cache
+        os.environ["DCM_GYM_CACHE_DIR"] = warm_dir
+        sources.clear_cache()
+        rate, _ = run_steps(gym.make(ONE_STEP_ID), cold_steps, seed=2000 + repeat)
+        rates["disk"].append(rate)
+        # warm: the pool's prepared scenes back in memory
+        sources.clear_cache()
+        _restore(warm_keys)
+        rate, _ = run_steps(warm_env, steps, seed=repeat)
+        rates["warm"].append(rate)
+    return rates
+
+
+def _pool_entries(env) -> list:
+    source = env.unwrapped.source
+    return [sources.prepared(*source.entry(index)) for index in range(source.size)]
+
+
+def _restore(entries: list) -> None:
+    """Put prepared scenes back into the in-memory cache (the warm state, no rebuild)."""
+    from dcm_gym.planning import scene
+
+    for entry in entries:
+        scene._CACHE[entry.key] = entry
+
+
+def module_digest_seconds() -> float:
+    """Seconds of the disk cache's module digests (once per process), timed anew."""
+    from dcm_gym.planning.scene_cache import inputs
+
+    inputs._MEMO.pop("modules", None)
+    start = time.perf_counter()
+    inputs.module_digests()
+    return time.perf_counter() - start
+
+
+def print_one_step(args) -> None:
+    """The one-step table (median of round-robin repeats)."""
+    digests = module_digest_seconds()
+    rates = one_step_rates(args.steps, args.cold_steps, args.repeats)
+    print(
+        f"One-step env (`{ONE_STEP_ID}`, 150 scenes, every step a reset), "
+        f"median of {args.repeats} round-robin repeats (all runs: "
+        + "; ".join(f"{k} {', '.join(f'{r:.0f}' for r in v)}" for k, v in rates.items())
+        + ").\n"
+    )
+    print("| One-step env | steps/s | target |")
+    print("|---|---|---|")
+    warm, cold = statistics.median(rates["warm"]), statistics.median(rates["cold"])
+    disk = statistics.median(rates["disk"])
+    print(
+        f"| warm (pool prepared, {args.steps} steps) | {warm:.0f} | >= {TARGET_ONE_STEP_WARM:.0f}: "
+        f"{'met' if warm >= TARGET_ONE_STEP_WARM else 'not met'} |"
+    )
+    print(
+        f"| cold (empty memory and disk caches, first {args.cold_steps} steps) | {cold:.0f} | "
+        f">= {TARGET_ONE_STEP_COLD:.0f}: {'met' if cold >= TARGET_ONE_STEP_COLD else 'not met'} |"
+    )
+    print(
+        f"| disk cache only (empty memory cache, first {args.cold_steps} steps) | {disk:.0f} | - |"
+    )
+    print(f"\nModule digests of the disk cache key (once per process): {1e3 * digests:.0f} ms.")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--steps", type=int, default=2000)
+    parser.add_argument("--cold-steps", type=int, default=300)
     parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--rows", choices=("all", "one-step"), default="all")
     args = parser.parse_args()
+    print(
+        f"Machine: {platform.machine()}, {os.cpu_count()} CPUs (shared), Python "
+        f"{platform.python_version()}, dcm_gym {dcm_gym.__version__} "
+        f"({os.path.dirname(dcm_gym.__file__)}), "
+        f"OPENBLAS_NUM_THREADS={os.environ.get('OPENBLAS_NUM_THREADS', 'unset')}; load "
+        f"{os.getloadavg()[0]:.2f} at the start.\n"
+    )
+    print_one_step(args)
+    if args.rows == "one-step":
+        return
     os.environ["DCM_GYM_CACHE_DIR"] = tempfile.mkdtemp(prefix="dcm_gym-bench-env-")
     sources.clear_cache()
 
@@ -118,12 +231,7 @@ def main() -> None:
             costs[label].append(cost_rate(visited))
 
     toro = statistics.median(rates["toro_hemisphere (n = 7)"])
-    print(
-        f"Machine: {platform.machine()}, {os.cpu_count()} CPUs (shared), Python "
-        f"{platform.python_version()}, dcm_gym {dcm_gym.__version__}, "
-        f"OPENBLAS_NUM_THREADS={os.environ.get('OPENBLAS_NUM_THREADS', 'unset')}; "
-        f"{args.steps} steps per row, median of {args.repeats} round-robin repeats.\n"
-    )
+    print(f"\n{args.steps} steps per row, median of {args.repeats} round-robin repeats.\n")
     print("| Environment | steps/s | vs toro | g(V) alone on the same V, /s |")
     print("|---|---|---|---|")
     print(

@@ -8,11 +8,12 @@ clearance margins tried in turn, one budget for all of them, default
 all: median, p95 and max planner wall time, and how many placements got durations, were
 proven to have none within the search, or ran out of the budget. Placement time is not
 counted. Worker processes run one BLAS thread each; times are per placement, measured in
-the worker.
+the worker: wall seconds (what the budget bounds) and the worker's CPU seconds (which load
+from other jobs on a shared machine does not inflate); the load average is printed with them.
 
 Run: ``OPENBLAS_NUM_THREADS=1 .venv/bin/python benchmarks/bench_planner_suites.py
-[--workers 2] [--suites standard hard] [--out rows.json]`` (prints a markdown section for
-``benchmarks/RESULTS.md``).
+[--workers 2] [--suites standard hard] [--subset K] [--out rows.json]`` (prints a markdown
+section for ``benchmarks/RESULTS.md``).
 """
 
 from __future__ import annotations
@@ -61,7 +62,7 @@ def _run(job: tuple[str, str, str]) -> dict:
 
     scene = next(s for s in load_suite(suite) if s.name == name)
     V, g = _waypoints(scene, suite, method)
-    start = time.perf_counter()
+    start, cpu_start = time.perf_counter(), time.process_time()
     try:
         plan = plan_for_rollout(V, scene)
         outcome, detail = "durations", f"torso margin {plan.torso_margin}"
@@ -70,6 +71,7 @@ def _run(job: tuple[str, str, str]) -> dict:
     except InfeasibleError as error:
         outcome, detail = "infeasible", str(error).splitlines()[0][:200]
     seconds = time.perf_counter() - start
+    cpu_seconds = time.process_time() - cpu_start
     return {
         "suite": suite,
         "scene": name,
@@ -77,6 +79,7 @@ def _run(job: tuple[str, str, str]) -> dict:
         "g": g,
         "outcome": outcome,
         "seconds": seconds,
+        "cpu_seconds": cpu_seconds,
         "detail": detail,
     }
 
@@ -90,12 +93,22 @@ def _stats(seconds: list[float]) -> str:
     )
 
 
+def _load(values) -> str:
+    return ", ".join(f"{v:.2f}" for v in values)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--suites", nargs="+", default=["standard", "hard"])
     parser.add_argument("--methods", nargs="+", default=list(METHODS), choices=METHODS)
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--limit", type=int, default=None, help="first K scenes per suite")
+    parser.add_argument(
+        "--subset",
+        type=int,
+        default=None,
+        help="every K-th placement only (development runs; the RESULTS figure is the full run)",
+    )
     parser.add_argument("--out", default=None, help="JSON file for every row")
     args = parser.parse_args()
 
@@ -107,6 +120,9 @@ def main() -> None:
     for suite in args.suites:
         names = [s.name for s in load_suite(suite)][: args.limit]
         jobs += [(suite, name, method) for name in names for method in args.methods]
+    if args.subset:
+        jobs = jobs[:: args.subset]
+    load_before = os.getloadavg()
     started = time.perf_counter()
     rows = []
     for k, row in enumerate(map_ordered(_run, jobs, workers=args.workers), start=1):
@@ -117,6 +133,7 @@ def main() -> None:
             flush=True,
         )
     wall = time.perf_counter() - started
+    load_after = os.getloadavg()
     if args.out:
         with open(args.out, "w") as f:
             json.dump(rows, f, indent=1)
@@ -128,7 +145,8 @@ def main() -> None:
         f"\nMachine: {platform.machine()}, {os.cpu_count()} CPUs (shared), Python "
         f"{platform.python_version()}, commit {commit}, {args.workers} workers, "
         f"{len(rows)} placements in {wall:.0f} s wall; budget {DEFAULT_TIME_BUDGET:g} s per "
-        f"placement.\n"
+        f"placement; load average (1, 5, 15 min) {_load(load_before)} at the start, "
+        f"{_load(load_after)} at the end.\n"
     )
     print(
         "| method | placements | durations | no durations | budget ran out | "
@@ -143,6 +161,19 @@ def main() -> None:
         print(
             f"| {method} | {len(sel)} | {counts['durations']} | {counts['infeasible']} | "
             f"{counts['budget']} | {_stats([r['seconds'] for r in sel])} |"
+        )
+    print("\nCPU seconds of the worker process (what load from other jobs does not inflate):\n")
+    print("| method | median CPU s | p95 CPU s | max CPU s |")
+    print("|---|---|---|---|")
+    for method in [*args.methods, "all"]:
+        sel = [r for r in rows if method in ("all", r["method"])]
+        print(f"| {method} | {_stats([r['cpu_seconds'] for r in sel])} |")
+    for outcome in ("durations", "infeasible", "budget"):
+        sel = [r for r in rows if r["outcome"] == outcome]
+        print(
+            f"\n{outcome}: {len(sel)} placements, wall median | p95 | max "
+            f"{_stats([r['seconds'] for r in sel])} s, "
+            f"CPU {_stats([r['cpu_seconds'] for r in sel])} s"
         )
     slow = sorted(rows, key=lambda r: -r["seconds"])[:5]
     print(

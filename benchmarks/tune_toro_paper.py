@@ -1,7 +1,7 @@
 """How ``toro_paper``'s parameters were chosen: a seeded search for the paper's Nelder-Mead run.
 
 Run: OPENBLAS_NUM_THREADS=1 .venv/bin/python benchmarks/tune_toro_paper.py [--stages local]
-     [--top 10]    (``--stages all`` repeats the whole search: about 10 minutes on 2 cores)
+     [--top 10]    (``--stages all`` repeats the whole search: about 12 minutes on 2 cores)
 
 ``toro_paper`` is ``toro_hemisphere`` (the paper's Section VI geometry: feet c1, c2, c4, the
 left hand c3 on its support, the hemisphere; friction 0.7) with a tighter robot, chosen so that
@@ -37,6 +37,14 @@ centred on the best points of the ones before:
   0.585, 2.1, 0.458) (the best of a local stage around the ``narrow`` best) with
   c4 at the paper's x = 0.62 and order 5. Gives the shipped point, (0.867, 0.91) /
   (0.15, 0.413) / 0.586-1.97 s: 0.543 -> 0.395 in 56 iterations.
+
+- ``wide_window`` (seed 8, 250), run afterwards: lo in [0.84, 0.88], w in [0.058, 0.075],
+  t_min in [0.5, 0.66], t_max in [1.6, 2.6], h in [0.4, 0.6], c4 x = 0.62, order 5. With the
+  shipped point's other values, margin descent's waypoints get feasible durations from the
+  duration planner once the legs' window reaches 0.867-0.926 m (5.9 cm), so this stage looked
+  for a stalling Nelder-Mead among walkable windows: none qualified (Nelder-Mead there either
+  reaches 0 or does not move from the start: 0.524-0.587). The thin reach shell that makes
+  Nelder-Mead stall is what leaves the swing onto c4 no feasible durations.
 
 Nelder-Mead's end value is not smooth in these parameters (a neighbouring point ends anywhere
 from 0 to its start), so the search samples rather than descends, and the shipped values are
@@ -124,6 +132,19 @@ def _local(rng):
     }
 
 
+def _wide_window(rng):
+    lo = rng.uniform(0.84, 0.88)
+    w = rng.uniform(0.058, 0.075)
+    return {
+        "foot": [round(lo, 3), round(lo + w, 3)],
+        "t_min": round(rng.uniform(0.5, 0.66), 3),
+        "t_max": round(rng.uniform(1.6, 2.6), 2),
+        "interpolation": 5,
+        "c4x": 0.62,
+        "hand": [0.15, round(rng.uniform(0.4, 0.6), 3)],
+    }
+
+
 STAGES = {
     "wide": (
         3,
@@ -139,6 +160,7 @@ STAGES = {
     ),
     "narrow": (5, 300, _narrow),
     "local": (7, 200, _local),
+    "wide_window": (8, 250, _wide_window),
 }
 
 
