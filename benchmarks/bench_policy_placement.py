@@ -57,13 +57,13 @@ def main() -> None:
     prepared = {name: [prepare(s) for s in scenes] for name, scenes in groups.items()}
     policy = policy_module.load_shipped_policy()
     calls = [0]
-    margins = FeasibilityCertificate.waypoint_margins_many
+    margins = FeasibilityCertificate._margins  # every certificate evaluation goes through it
 
-    def counted(self, Vs):
+    def counted(self, Vs, groups):
         calls[0] += 1
-        return margins(self, Vs)
+        return margins(self, Vs, groups)
 
-    FeasibilityCertificate.waypoint_margins_many = counted
+    FeasibilityCertificate._margins = counted
     searches = {"regula falsi (shipped)": policy_module._nearest_certified_step}
     searches["bisection (reference)"] = bisection
     for scenes in prepared.values():  # warm: certificates built, torch loaded

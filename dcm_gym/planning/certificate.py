@@ -222,11 +222,13 @@ class FeasibilityCertificate:
         reach = np.full((k, self.n), -np.inf)
         wrench = np.full((k, self.n), -np.inf)
         # wrench of (37) at q = 0, e_x, e_y, e_z for each v_i: affine in q, (k, n, 4, 7),
-        # formed once for every waypoint (row by row, so a group's slice is what it would
-        # get alone)
-        basis = np.tile(np.vstack([np.zeros(3), np.eye(3)]), (k * self.n, 1))
-        v = np.repeat(Vs.reshape(-1, 3), 4, axis=0)
-        w_all = model.origin_wrenches(basis, basis - v).reshape(k, self.n, 4, 7)
+        # formed once for the groups' waypoints (row by row, so a group's slice is what it
+        # would get alone; the other waypoints' entries are left unset and never read)
+        needed = self._waypoints_of(groups)
+        basis = self._basis(k * needed.size)
+        v = np.repeat(Vs[:, needed].reshape(-1, 3), 4, axis=0)
+        w_all = np.empty((k, self.n, 4, 7))
+        w_all[:, needed] = model.origin_wrenches(basis, basis - v).reshape(k, needed.size, 4, 7)
         coefficients: list[np.ndarray] = []
         offsets: list[np.ndarray] = []
         for index in groups:
@@ -273,6 +275,22 @@ class FeasibilityCertificate:
             wrench[:, rows.waypoints] = self._worst_rows(C, h, rows) - self.limit
         return np.maximum(reach, wrench) + SAFETY
 
+    def _waypoints_of(self, groups: tuple[int, ...]) -> np.ndarray:
+        """The waypoints of these stance groups, sorted (made once per tuple)."""
+        cache = self.__dict__.setdefault("_waypoints_of_groups", {})
+        if groups not in cache:
+            cache[groups] = np.flatnonzero(np.isin(self._group_of_waypoint, groups))
+        return cache[groups]
+
+    def _basis(self, count: int) -> np.ndarray:
+        """``[0; e_x; e_y; e_z]`` stacked ``count`` times, (4 count, 3) (read only, cached)."""
+        cache = self.__dict__.setdefault("_bases", {})
+        if count not in cache:
+            basis = np.tile(np.vstack([np.zeros(3), np.eye(3)]), (count, 1))
+            basis.setflags(write=False)
+            cache[count] = basis
+        return cache[count]
+
     def _row_table(self, groups: tuple[int, ...]) -> _RowTable:
         """The wrench rows of these stance groups, in group order (made once per tuple)."""
         rows = self._rows.get(groups)
@@ -307,7 +325,7 @@ class FeasibilityCertificate:
         slack = rows.slack[:, 0]  # (rows,)
         base = np.einsum("krn,rn->kr", C, rows.lower) + h
         top = C.argmax(axis=2)  # (k, rows)
-        c_max = np.take_along_axis(C, top[..., None], axis=2)[..., 0]
+        c_max = C.max(axis=2)  # the value at top
         c_min = C.min(axis=2)
         on_top = np.minimum(slack, rows.capacity[np.arange(count), top])
         upper = base + slack * c_max
