@@ -23,6 +23,7 @@ from dcm_gym.sim import (  # noqa: E402
 )
 from dcm_gym.sim.clearance import TorsoClearance  # noqa: E402
 from dcm_gym.sim.executability import TORSO_MARGIN, TORSO_MARGINS  # noqa: E402
+from dcm_gym.sim.world import Solid  # noqa: E402
 from dcm_gym.timing import plan_durations  # noqa: E402
 
 
@@ -80,7 +81,7 @@ def test_clear_agrees_with_pybullet(world):
     verdicts = {"clear": 0, "colliding": 0, "on the boundary": 0}
 
     @settings(max_examples=60, deadline=None, derandomize=True)
-    @given(st.floats(-0.2, 0.2), st.floats(-0.25, 0.25), st.floats(-0.25, 0.25))
+    @given(st.floats(-0.2, 0.2), st.floats(-0.4, 0.4), st.floats(-0.35, 0.35))
     def check(dx, dy, dz):
         com = edge + np.array([dx, dy, dz]) - [0.0, 0.0, 0.05]
         distance = _pybullet_distance(sim, humanoid, clearance, com)
@@ -91,14 +92,14 @@ def test_clear_agrees_with_pybullet(world):
         verdicts["clear" if distance > 0.0 else "colliding"] += 1
 
     check()
-    assert verdicts["clear"] >= 5 and verdicts["colliding"] >= 5, verdicts  # 12 and 46 here
+    assert verdicts["clear"] >= 5 and verdicts["colliding"] >= 5, verdicts  # 20 and 40 here
 
 
 def test_points_known_to_collide_and_to_be_clear(world):
     scenario, clearance, sim, humanoid = world
     rail = next(s for s in world_solids(scenario) if s.name == "obstacle0")
-    inside = rail.center - clearance.boxes[0][0]  # the chest box centred in the rail
-    assert not clearance.clear(inside)[0]  # the chest centred in the rail
+    inside = rail.center - clearance.boxes[0][0]  # the torso box centred in the rail
+    assert not clearance.clear(inside)[0]  # the torso centred in the rail
     assert _pybullet_distance(sim, humanoid, clearance, inside) < 0.0
     far = np.array([-2.0, 0.0, 0.9])
     assert clearance.clear(far)[0] and _pybullet_distance(sim, humanoid, clearance, far) > 0.0
@@ -111,28 +112,48 @@ def test_margin_must_be_nonnegative(world):
 
 
 def test_the_rollout_planner_keeps_the_torso_clear():
-    """A placement whose CoM path puts the chest into the hand rail: plain durations exist, but
+    """A placement whose CoM path puts the torso into a hand rail: plain durations exist, but
     with the torso check the planner finds durations with a clear torso. No durations keep
     the first (3 cm) margin here, so the planner must fall back to the next one, not to the
-    bare no-overlap margin that leaves the chest grazing the rail in PyBullet (10 kN at touch)."""
-    # the first held-out scene (of 60; now a development scene, dcm_gym.scenarios.splits)
-    # whose Nelder-Mead plan does so with the rest VRPs of the strictly convex distribution (34')
-    scenario = scenarios.load("random-1000025")
+    bare no-overlap margin that leaves the torso grazing the rail in PyBullet."""
+    # the first held-out scene (of 50; a development scene, dcm_gym.scenarios.splits) whose
+    # Nelder-Mead plan does so with the full-size torso box, the torso placed by the stance's
+    # limbs (random-1000025 did with the slimmed chest; with the full box no durations clear it)
+    scenario = scenarios.load("random-1000009")
     V = planning.nelder_mead(scenario, max_iterations=200).V
     plain = plan_durations(V, scenario)
     check = torso_clearance(scenario, margin=TORSO_MARGIN)
-    samples = plain.trajectory.sample(np.linspace(0.0, plain.trajectory.duration, 400)).com
-    assert not np.all(check.clear(samples))  # the plain plan's torso meets the rail
+
+    def clear(plan, count):
+        times = np.linspace(0.0, plan.trajectory.duration, count)
+        samples = plan.trajectory.sample(times).com
+        ok = [check.clear(x, plan.stance_at(t))[0] for x, t in zip(samples, times, strict=True)]
+        return np.array(ok), samples, times
+
+    assert not np.all(clear(plain, 400)[0])  # the plain plan's torso meets the rail
     plan = plan_for_rollout(V, scenario)
-    assert plan.torso_margin in TORSO_MARGINS and plan.torso_margin > 0.0
-    samples = plan.trajectory.sample(np.linspace(0.0, plan.trajectory.duration, 200)).com
-    assert np.all(check.clear(samples))
-    # the truth: PyBullet's distance of the standing torso link to the world at each CoM
+    assert plan.torso_margin in TORSO_MARGINS and 0.0 < plan.torso_margin < TORSO_MARGINS[0]
+    ok, samples, times = clear(plan, 200)
+    assert np.all(ok)
+    # the truth: PyBullet's distance of the torso link to the world, the robot posed by IK
+    # with its limbs on the stance's contacts and its CoM at each sampled CoM
+    from dcm_gym.sim.schedule import LimbSchedule, schedule_from_switch_times
+    from dcm_gym.sim.start import initial_pose
+
     sim = Simulation()
     try:
         build_world(sim, scenario)
         humanoid = Humanoid(sim, check.spec)
-        distance = min(_pybullet_distance(sim, humanoid, check, com) for com in samples)
+        distance = np.inf
+        for com, t in zip(samples[::4], times[::4], strict=True):
+            stance = plan.stance_at(t)
+            schedule = LimbSchedule(schedule_from_switch_times([stance], [], 1.0), com)
+            initial_pose(humanoid, schedule, com)
+            for name, body in sim.bodies.items():
+                if body == humanoid.body or name == "ground":
+                    continue
+                for point in sim.physics.getClosestPoints(humanoid.body, body, 0.3, linkIndexA=-1):
+                    distance = min(distance, point[8])
     finally:
         sim.close()
     assert distance > 0.012  # at least 1.5 cm, less 3 mm for PyBullet's contact margin
@@ -159,16 +180,17 @@ def _flip(predicate, lo: float, hi: float, steps: int = 30) -> float:
     return 0.5 * (lo + hi)
 
 
-def test_the_chest_meets_the_rail_at_the_height_pybullet_says(world):
-    """Lowering the CoM beside the rail: the chest (wider than the pelvis) reaches the rail's top
-    at one CoM height; the model and PyBullet must put it at the same height (within 3 mm)."""
+def test_the_torso_meets_the_rail_at_the_height_pybullet_says(world):
+    """Lowering the CoM beside the rail: the torso box (the full inertial box) reaches the
+    rail's top at one CoM height; the model and PyBullet must put it at the same height
+    (within 3 mm)."""
     scenario, clearance, sim, humanoid = world
     rail = next(s for s in world_solids(scenario) if s.name == "obstacle0")
     side = -np.sign(rail.center[1])
     edge = rail.center + [0.0, side * rail.half_extents[1], rail.half_extents[2]]
-    chest, pelvis = clearance.boxes[0][1][1], clearance.boxes[1][1][1]
-    # a lateral offset at which the chest overlaps the rail in y but the pelvis does not
-    y = edge[1] + side * 0.5 * (chest + pelvis)
+    ((_, half),) = clearance.boxes
+    # a lateral offset at which the torso overlaps the rail in y by half its half width
+    y = edge[1] + side * 0.5 * half[1]
 
     def com(dz):
         return np.array([rail.center[0], y, edge[2] + dz])
@@ -176,3 +198,71 @@ def test_the_chest_meets_the_rail_at_the_height_pybullet_says(world):
     truth = _flip(lambda dz: _pybullet_distance(sim, humanoid, clearance, com(dz)) > 0.0, -0.2, 0.3)
     model = _flip(lambda dz: bool(clearance.clear(com(dz))[0]), -0.2, 0.3)
     assert abs(truth - model) < 0.003
+
+
+def test_the_head_meets_an_overhang_at_the_height_pybullet_says():
+    """Raising the CoM under a box overhang: the head (on top of the torso box) touches it
+    first; the model and PyBullet put that touch at the same CoM height (within 3 mm)."""
+    spec = torso_clearance(scenarios.load("flat_walk")).spec
+    overhang = Solid(
+        "overhang",
+        "box",
+        np.array([0.05, 0.0, 2.0]),
+        np.array([0.3, 0.5, 0.05]),
+        0.0,
+        np.eye(3),
+        1.0,
+    )
+    clearance = TorsoClearance(spec, [overhang], margin=0.0)
+    sim = Simulation()
+    try:
+        sim.add_box("overhang", overhang.center, overhang.half_extents)
+        humanoid = Humanoid(sim, spec)
+
+        def com(dz):
+            return np.array([0.0, 0.0, 1.2 + dz])
+
+        truth = _flip(
+            lambda dz: _pybullet_distance(sim, humanoid, clearance, com(dz)) > 0.0, 0.6, -0.2
+        )
+        model = _flip(lambda dz: bool(clearance.clear(com(dz))[0]), 0.6, -0.2)
+    finally:
+        sim.close()
+    assert abs(truth - model) < 0.003
+    # the head, not the torso box, met it: the box's top is still 10 cm below the overhang
+    ((offset, half),) = clearance.boxes
+    assert 1.2 + model + offset[2] + half[2] < overhang.center[2] - overhang.half_extents[2] - 0.1
+
+
+@pytest.mark.parametrize("name", ["random-3", "toro_hemisphere"])
+def test_the_torso_offset_of_a_stance_is_pybullets(name):
+    """With its limbs on a stance's contacts, the torso sits where PyBullet's whole-body CoM
+    puts it: the robot posed by IK (``initial_pose``, the rollout's start) with its CoM at each
+    planned CoM waypoint, the torso link's position less PyBullet's mass-weighted CoM agrees
+    with the model's within 1 mm; the standing offset misses it by more than 5 mm somewhere
+    (an arm on a wall or rail carries its mass away from the torso)."""
+    from dcm_gym.sim.schedule import LimbSchedule, schedule_from_switch_times
+    from dcm_gym.sim.start import initial_pose
+
+    scenario = scenarios.load(name)
+    clearance = torso_clearance(scenario, margin=0.0)
+    plan = plan_durations(planning.initial_waypoints(scenario), scenario)
+    com_waypoints = plan.trajectory.com_waypoints
+    sim = Simulation()
+    errors, standing = [], []
+    try:
+        humanoid = Humanoid(sim, clearance.spec)
+        for com, index in zip(com_waypoints, scenario.waypoint_stances, strict=True):
+            stance = scenario.stances[index]
+            schedule = LimbSchedule(schedule_from_switch_times([stance], [], 1.0), com)
+            initial_pose(humanoid, schedule, com)
+            state = humanoid.read_state()
+            np.testing.assert_allclose(state.com, com, atol=1e-4)
+            truth = state.base_position
+            model = clearance.torso_positions(com, stance)[0]
+            errors.append(float(np.linalg.norm(model - truth)))
+            standing.append(float(np.linalg.norm(com + clearance.lift - truth)))
+    finally:
+        sim.close()
+    assert max(errors) < 0.001, errors
+    assert max(standing) > 0.005, standing

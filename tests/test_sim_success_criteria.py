@@ -207,15 +207,17 @@ def test_feet_slipping_on_low_friction_fail_on_slip_alone(monkeypatch):
     assert {e.cause for e in record.failures} == {"slip"}
 
 
-@pytest.mark.parametrize(("box_y", "pressing"), [(-0.365, False), (-0.34, True)])
+@pytest.mark.parametrize(("box_y", "pressing"), [(-0.37, False), (-0.34, True)])
 def test_an_arm_on_a_box_fails_on_unplanned_force_above_50_n(monkeypatch, box_y, pressing):
     box = {"type": "box", "center": [0.0, box_y, 0.95], "half_extents": [0.15, 0.05, 0.2]}
     record, probe, error = _rollout(monkeypatch, shift=(0.0, -0.05, 0.0), obstacles=[box])
     arm = {key: force for key, force in probe.forces.items() if "right_arm" in key[0]}
     assert arm and all(body == "obstacle0" for _, body in arm)  # only the right arm touches
     assert probe.largest_unplanned() == max(arm.values())
-    # the light touch (about 8 N) and the press (about 120 N) lie on either side of 50 N
-    assert (max(arm.values()) > 80.0) if pressing else (1.0 < max(arm.values()) < 30.0)
+    # the light touch (about 3 N: the hanging hand's plate grazes the face 1 cm past the upper
+    # arm's capsule) and the press (about 1.6 kN: the face 2.5 cm inside the upper arm) lie on
+    # either side of 50 N
+    assert (max(arm.values()) > 80.0) if pressing else (1.0 < max(arm.values()) < 30.0), arm
     assert record.max_unplanned_force == pytest.approx(max(arm.values()), rel=1e-9)
     assert record.com_error_max == pytest.approx(error.max(), abs=1e-9)
     assert record.com_error_max < COM_ERROR and record.max_slip < SLIP and not record.fell

@@ -3,10 +3,15 @@
 g(V) of eq. (38) and the duration planner judge contact wrenches and reach at CoM points; they
 do not see the body. A plan may therefore lean the CoM towards a hand support so far that the
 chest or pelvis presses on the rail or wall under the hand. :class:`TorsoClearance` checks, for
-CoM points, whether the humanoid's torso boxes (upright, at their standing offset from the
-CoM, :meth:`~dcm_gym.sim.spec.HumanoidSpec.torso_boxes`) keep ``margin`` from every solid
-of the simulated world (:func:`~dcm_gym.sim.world.world_solids`, the same bodies PyBullet gets),
-with the separating-axis test for boxes and the box-point distance for spheres.
+CoM points, whether the humanoid's torso boxes (upright,
+:meth:`~dcm_gym.sim.spec.HumanoidSpec.torso_boxes`: the torso's full inertial box, the box
+PyBullet collides) and its head sphere keep ``margin`` from every solid of the simulated world
+(:func:`~dcm_gym.sim.world.world_solids`, the same bodies PyBullet gets), with the
+separating-axis test for boxes, the box-point distance for spheres and the point-box distance
+for the head. The torso's offset from the CoM is that of the stance held
+(:meth:`TorsoClearance.torso_positions`: limbs on their contacts, the others hanging): an arm
+on a wall carries 3.5 % of the mass away from the torso and moves the torso up to 1.3 cm
+towards the other side, which the standing offset does not see.
 
 :class:`BodyAwareFeasibility` is a :class:`~dcm_gym.contacts.WrenchFeasibility` whose batch
 check (the duration planner's) adds that clearance: passed to
@@ -29,7 +34,7 @@ __all__ = ["TorsoClearance", "BodyAwareFeasibility", "torso_clearance"]
 
 
 class TorsoClearance:
-    """Does the upright torso keep a margin from the world's solids at given CoM points?
+    """Does the upright torso (box and head) keep a margin from the world's solids at CoM points?
 
     Args:
         spec: the humanoid (its torso boxes and the standing CoM-to-torso offset).
@@ -49,6 +54,9 @@ class TorsoClearance:
             (np.asarray(centre, dtype=float) + [0.0, 0.0, lift], np.asarray(half, dtype=float))
             for centre, half in spec.torso_boxes()
         ]
+        head_centre, head_radius = spec.head_sphere()
+        #: the head sphere's centre relative to the CoM (3,) and its radius, m
+        self.head = (np.asarray(head_centre, dtype=float) + [0.0, 0.0, lift], float(head_radius))
         self.solids = list(solids)
         # per (torso box, box solid): the 15 separating axes and the boxes' summed projected
         # half widths on them (fixed, as the torso box stays upright and the solids static)
@@ -60,24 +68,140 @@ class TorsoClearance:
             for _offset, half in self.boxes
         ]
 
-    def clear(self, com) -> np.ndarray:
+    def torso_positions(self, com, stance=None) -> np.ndarray:
+        """Torso CoM positions (k, 3) of the upright robot whose whole-body CoM is at ``com``, m.
+
+        Without a stance: the standing pose (:attr:`lift` above the CoM). With a stance: its
+        contact limbs reach their contacts (a straight segment from the proximal joint to the
+        distal joint above the contact, :func:`_limb_moments`) and the other limbs hang, so
+        that an arm reaching out to a wall or a rail moves the torso away from it by the share
+        of the body's mass it carries there. The torso position solves
+        ``M x = M_t p + sum_links m_i x_i(p)`` by fixed-point iteration (each step shrinks the
+        error by about the limbs' share of the mass moved, under 0.2).
+
+        Args:
+            com: whole-body CoM points (k, 3), m.
+            stance: the :class:`~dcm_gym.contacts.Stance` held, or ``None`` (standing).
+        """
+        points = np.asarray(com, dtype=float).reshape(-1, 3)
+        base = points + self.lift
+        if stance is None:
+            return base
+        spec = self.spec
+        ends = _limb_ends(spec, stance, points)
+        for _ in range(_TORSO_ITERATIONS):
+            moment = np.zeros_like(points)
+            for limb in spec.limbs:
+                moment += _limb_moments(limb, base, ends.get(limb.name))
+            base = (spec.mass * points - moment) / spec.torso_mass
+        return base
+
+    def clear(self, com, stance=None) -> np.ndarray:
         """True where the torso keeps the margin from every solid, bool (k,).
 
         Args:
             com: CoM points (k, 3) or (3,), m.
+            stance: the stance held at the points (its limbs' reach moves the torso relative
+                to the CoM, :meth:`torso_positions`), or ``None`` for the standing pose.
         """
         raw = as_float_array("com", com)
         points = as_float_array("com", raw.reshape(1, 3) if raw.shape == (3,) else raw, (None, 3))
+        torso = self.torso_positions(points, stance) - self.lift  # the standing CoM equivalent
         ok = np.ones(points.shape[0], dtype=bool)
         for (offset, half), box_axes in zip(self.boxes, self._axes, strict=True):
-            centres = points + offset
+            centres = torso + offset
             for solid, axes in zip(self.solids, box_axes, strict=True):
                 if solid.kind == "sphere":
                     outside = np.maximum(np.abs(solid.center - centres) - half, 0.0)
                     ok &= np.linalg.norm(outside, axis=1) >= solid.radius + self.margin
                 else:
                     ok &= _separated(centres, solid, axes, self.margin)
+        head, radius = self.head
+        centres = torso + head
+        for solid in self.solids:
+            ok &= _sphere_distance(centres, solid) >= radius + self.margin
         return ok
+
+
+#: Fixed-point iterations of :meth:`TorsoClearance.torso_positions` (error factor < 0.2 each).
+_TORSO_ITERATIONS = 6
+
+
+def _limb_ends(spec: HumanoidSpec, stance, points: np.ndarray) -> dict:
+    """Limb name -> distal joint positions (k, 3) of the limbs holding a stance's contacts.
+
+    Contacts go to limbs by kind as the rollout's schedule does in a first stance: of two
+    contacts of a kind, the one with the lower y to the right limb; a single one to the limb
+    on its side of the CoM (per point); the other limb of the kind hangs (absent here).
+    """
+    out: dict = {}
+    for kind in ("foot", "hand"):
+        limbs = [limb for limb in spec.limbs if limb.kind == kind]
+        right, left = limbs[0], limbs[1]
+        held = [c for c in stance if c.kind == kind]
+        if not held:
+            continue
+        distal = [
+            np.broadcast_to(
+                np.asarray(c.position, dtype=float)
+                + right.end_height * np.asarray(c.normal, dtype=float),
+                points.shape,
+            )
+            for c in held
+        ]
+        if len(held) >= 2:
+            order = np.argsort([float(c.position[1]) for c in held[:2]])
+            out[right.name], out[left.name] = distal[order[0]], distal[order[1]]
+            continue
+        on_right = (float(held[0].position[1]) < points[:, 1])[:, None]
+        nan = np.full(points.shape, np.nan)  # NaN: the limb hangs at these points
+        out[right.name] = np.where(on_right, distal[0], nan)
+        out[left.name] = np.where(on_right, nan, distal[0])
+    return out
+
+
+def _limb_moments(limb, base: np.ndarray, distal) -> np.ndarray:
+    """Mass-weighted link positions ``sum m_i x_i`` (k, 3) of one limb, kg m.
+
+    ``distal``: the distal joint's positions (k, 3) where the limb holds a contact (NaN rows,
+    or ``None``: it hangs straight down at zero extension, the standing pose); the segment
+    then runs straight from the proximal joint to it, the upper link's CoM half its length
+    from the proximal joint, the lower link's half its length above the distal joint and the
+    end box on the contact, as in the URDF of :mod:`dcm_gym.sim.spec`.
+    """
+    masses = np.asarray(limb.masses, dtype=float)
+    proximal = base + np.asarray(limb.attach, dtype=float)
+    down = np.array([0.0, 0.0, -1.0])
+    length = limb.nominal_length
+    hanging = proximal + length * down
+    if distal is None:
+        distal = hanging
+    else:
+        distal = np.where(np.isnan(distal), hanging, distal)
+    offset = distal - proximal
+    span = np.linalg.norm(offset, axis=1, keepdims=True)
+    axis = np.where(span > 1e-9, offset / np.maximum(span, 1e-9), down)
+    end = distal + (limb.end_height - limb.end_half_extents[2]) * axis
+    return (
+        (masses[0] + masses[1]) * proximal
+        + masses[2] * (proximal + 0.5 * limb.upper_length * axis)
+        + masses[3] * (distal - 0.5 * limb.lower_length * axis)
+        + masses[4] * distal
+        + masses[5] * end
+    )
+
+
+def _sphere_distance(centres: np.ndarray, solid) -> np.ndarray:
+    """Distance (m) of points (k, 3) to a solid: a sphere's surface or an oriented box (0 inside).
+
+    Negative inside a sphere solid; 0 inside a box solid (a point inside is colliding either way).
+    """
+    delta = centres - np.asarray(solid.center, dtype=float)
+    if solid.kind == "sphere":
+        return np.linalg.norm(delta, axis=1) - solid.radius
+    local = delta @ np.asarray(solid.rotation, dtype=float)  # rows: R^T (p - c)
+    outside = np.maximum(np.abs(local) - np.asarray(solid.half_extents, dtype=float), 0.0)
+    return np.linalg.norm(outside, axis=1)
 
 
 def _separating_axes(half: np.ndarray, solid) -> tuple[np.ndarray, np.ndarray]:
@@ -134,5 +258,5 @@ class BodyAwareFeasibility(WrenchFeasibility):
         ok = super().feasible_batch(X, stance, W, backend=backend)
         if np.any(ok):
             idx = np.flatnonzero(ok)
-            ok[idx] = self.clearance.clear(np.asarray(X, dtype=float)[idx])
+            ok[idx] = self.clearance.clear(np.asarray(X, dtype=float)[idx], stance)
         return ok

@@ -119,10 +119,13 @@ def plan_for_rollout(V, scenario, *, body_clearance=TORSO_MARGINS, **kwargs):
     1. the plan without the torso check (typically a few dozen evaluations when it exists):
        when it does not exist, no margin can succeed (a wrench/reach failure, one full
        search spent on it);
-    2. then for each margin in order: that plan's durations re-checked with the torso at the
-       margin (two evaluations; returned if they pass), else a search at the margin, capped
-       at :data:`OPTIONAL_MARGIN_EVALUATIONS` for all but the weakest (smallest) margin,
-       whose full search's failure is the torso's (``torso_clear_only``).
+    2. that plan's durations re-checked with the torso at each margin, largest first (two
+       evaluations each): the largest margin they keep is the fallback;
+    3. then for each margin in order of preference down to the fallback's: a search at the
+       margin, capped at :data:`OPTIONAL_MARGIN_EVALUATIONS` for all but the weakest
+       (smallest) margin, whose full search's failure is the torso's (``torso_clear_only``);
+       the fallback plan is returned when the searches above it fail or the budget runs out
+       during them (a plan that keeps the torso clear is never lost to the budget).
 
     One budget (``time_budget`` s and ``max_evaluations`` of
     :class:`~dcm_gym.timing.TimingSettings`, default 30 s) bounds all of these searches
@@ -149,15 +152,30 @@ def plan_for_rollout(V, scenario, *, body_clearance=TORSO_MARGINS, **kwargs):
     if plain is None:  # a wrench/reach failure: no torso margin can help
         plain_error.torso_clear_only = False
         raise plain_error
-    for index, margin in enumerate(margins):
-        feasibility = BodyAwareFeasibility(scenario.robot, torso_clearance(scenario, margin))
+    checks = [BodyAwareFeasibility(scenario.robot, torso_clearance(scenario, m)) for m in margins]
+    # the plain plan's durations at every margin first (two evaluations each): the largest
+    # margin they keep is a fallback that a later search's budget cannot take away
+    fallback = None
+    for margin, feasibility in sorted(zip(margins, checks, strict=True), key=lambda c: -c[0]):
         budget.options(kwargs)  # raises if nothing is left
         plan = confirm_durations(plain, V, scenario, feasibility=feasibility, **_timing(kwargs))
         budget.spent(f"the plain plan's durations at torso margin {margin:g} m", 2)
-        if plan is None:  # the plain plan does not keep the torso clear: search this margin
-            cap = None if index == weakest else OPTIONAL_MARGIN_EVALUATIONS
-            what = f"torso margin {margin:g} m"
+        if plan is not None:
+            fallback = (margin, plan)
+            break
+    for index, (margin, feasibility) in enumerate(zip(margins, checks, strict=True)):
+        if fallback is not None and margin <= fallback[0]:
+            _set_margin(fallback[1], fallback[0], budget)
+            return fallback[1]
+        cap = None if index == weakest else OPTIONAL_MARGIN_EVALUATIONS
+        what = f"torso margin {margin:g} m"
+        try:
             plan, error = _search(budget, what, V, scenario, feasibility, kwargs, cap)
+        except BudgetExhaustedError:
+            if fallback is None:
+                raise
+            plan, error = fallback[1], None
+            margin = fallback[0]
         if plan is not None:
             _set_margin(plan, margin, budget)
             return plan

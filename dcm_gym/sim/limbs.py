@@ -5,8 +5,9 @@ normal of the contact it leaves, travels through knots whose clearance to every 
 checked with PyBullet closest-point queries and pushed out where it is too small, reaches an
 approach point ``approach`` above its target and comes down along the target's normal, like
 IHMC's collision-free swing calculator. Besides the end box, the limb's segment (a straight
-line from its proximal joint to its distal joint on this robot) is probed with spheres, so a
-shin does not clip a step edge and a forearm does not drag along a wall.
+line from its proximal joint to its distal joint on this robot) is probed with capsules of the
+simulated body's radii, so a shin does not clip a step edge and a forearm does not drag along
+a wall.
 
 The required clearance tapers to a fraction near lift-off and touch-down, where the limb is
 close to a surface by design: over the first quarter of the path after lift-off, but only over
@@ -30,6 +31,16 @@ import pybullet
 from dcm_gym.sim.humanoid import matrix_to_quaternion
 
 __all__ = ["LimbPath", "LimbPlanner", "smooth5", "interpolate_rotation"]
+
+
+def _quaternion_z_to(axis: np.ndarray) -> list[float]:
+    """PyBullet quaternion ``(x, y, z, w)`` of the shortest rotation taking +z to a unit axis."""
+    x, y, z = (float(v) for v in axis)
+    if z < -1.0 + 1e-9:
+        return [1.0, 0.0, 0.0, 0.0]
+    # q = (e_z x a, 1 + e_z . a), normalized
+    q = np.array([-y, x, 0.0, 1.0 + z])
+    return (q / np.linalg.norm(q)).tolist()
 
 
 def smooth5(u):
@@ -169,6 +180,7 @@ class LimbPlanner:
         self.world = [body for name, body in sim.bodies.items() if body != humanoid.body]
         self._box_shape: dict[str, int] = {}
         self._sphere_shape: dict[float, int] = {}
+        self._capsule_shape: dict[tuple[float, float], int] = {}
 
     # ------------------------------------------------------------------ geometry queries
     def _box(self, limb: str) -> int:
@@ -203,11 +215,33 @@ class LimbPlanner:
                     best, normal = float(point[8]), np.asarray(point[7], dtype=float)
         return best, normal
 
+    def _capsule(self, radius: float, length: float) -> int:
+        """A capsule probe along z (cylinder ``length`` rounded down to 1 cm, m)."""
+        key = (round(float(radius), 4), np.floor(100.0 * float(length)) / 100.0)
+        if key not in self._capsule_shape:
+            self._capsule_shape[key] = self.physics.createCollisionShape(
+                pybullet.GEOM_CAPSULE, radius=key[0], height=key[1]
+            )
+        return self._capsule_shape[key]
+
+    def _segment_probe(self, radius: float, start, stop) -> tuple[int, np.ndarray, list]:
+        """A capsule (or, under 1 cm, a sphere) probe from start to stop."""
+        start, stop = np.asarray(start, dtype=float), np.asarray(stop, dtype=float)
+        offset = stop - start
+        length = float(np.linalg.norm(offset))
+        centre = 0.5 * (start + stop)
+        if length < 0.01:
+            return self._sphere(radius), centre, [0.0, 0.0, 0.0, 1.0]
+        return self._capsule(radius, length), centre, _quaternion_z_to(offset / length)
+
     def probes(self, limb: str, point, rotation, proximal) -> list[tuple[int, np.ndarray, list]]:
         """Collision probes of a limb whose end box is at (point, rotation).
 
-        The end box itself, then spheres of the segment's radius along the line from the
-        distal joint to the proximal joint (20 % to 70 % of the way, where the segment is).
+        The end box itself, then capsules of the segments' collision radii (the same as the
+        simulated body's, :attr:`~dcm_gym.sim.spec.LimbSpec.segment_radii`) along the line
+        from the distal joint to the proximal joint: the lower segment up to where the upper
+        one begins, the upper one from there to a quarter of its length short of the proximal
+        joint (which moves with the torso, whose clearance the duration planner keeps).
         """
         spec = self.humanoid.limbs[limb]
         rotation = np.asarray(rotation)
@@ -215,11 +249,16 @@ class LimbPlanner:
         quat = matrix_to_quaternion(rotation)
         out = [(self._box(limb), np.asarray(point) + hz * rotation[:, 2], quat)]
         distal = np.asarray(point) + spec.end_height * rotation[:, 2]
-        radius = 0.05 if spec.kind == "foot" else 0.035
-        sphere = self._sphere(0.8 * radius)
-        identity = [0.0, 0.0, 0.0, 1.0]
-        for share in (0.2, 0.45, 0.7):
-            out.append((sphere, distal + share * (np.asarray(proximal) - distal), identity))
+        offset = np.asarray(proximal, dtype=float) - distal
+        length = float(np.linalg.norm(offset))
+        if length < 1e-9:
+            return out
+        axis = offset / length
+        upper_radius, lower_radius = spec.segment_radii
+        split = distal + max(length - spec.upper_length, 0.0) * axis
+        top = distal + max(length - 0.25 * spec.upper_length, 0.0) * axis
+        out.append(self._segment_probe(lower_radius, distal, split))
+        out.append(self._segment_probe(upper_radius, split, top))
         return out
 
     def clearance_at(self, limb: str, point, rotation, proximal) -> tuple[float, np.ndarray]:

@@ -4,10 +4,13 @@ The robot is a floating torso (the base link, most of the mass) with four identi
 chains: two legs ending in box feet and two arms ending in box hands. Each chain is a spherical
 proximal joint (yaw z, roll x, pitch y), a telescopic prismatic joint along the limb (-z of the
 upper segment) and a 2-DoF distal joint (pitch y, roll x) carrying the end box. Every link
-collides with the world (boxes for the chest, pelvis and end boxes, capsules for the limb
-segments, a sphere for the head), so every contact force comes from PyBullet's contact physics,
-planned (end boxes on their contacts) or not (a shin on a step edge). The robot does not collide
-with itself. Total mass and standing CoM height match the scenario's :class:`RobotModel`.
+collides with the world, with full-size geometry: the torso's inertial box, capsules over the
+whole limb segments (the lower one is the telescope's inner tube, long enough to cover the
+segment at every extension in the joint limits), a sphere at each wrist and ankle, the end
+boxes, a sphere for the head; so every contact force comes from PyBullet's contact physics,
+planned (end boxes on their contacts) or not (a shin on a step edge), on a body no thinner than
+the robot. The robot does not collide with itself. Total mass and standing CoM height match the
+scenario's :class:`RobotModel`.
 
 :meth:`HumanoidSpec.to_urdf` writes the URDF (inertias given explicitly) that
 :class:`~dcm_gym.sim.humanoid.Humanoid` loads. Pure data and text: no pybullet here.
@@ -22,7 +25,7 @@ import numpy as np
 from dcm_gym._validation import as_float_array, positive_scalar
 from dcm_gym.errors import InvalidArgumentError
 
-__all__ = ["LimbSpec", "HumanoidSpec", "LIMB_NAMES", "JOINT_AXES"]
+__all__ = ["LimbSpec", "HumanoidSpec", "LIMB_NAMES", "JOINT_AXES", "TUBE_OVERLAP"]
 
 #: Limb names in build order.
 LIMB_NAMES = ("right_leg", "left_leg", "right_arm", "left_arm")
@@ -76,6 +79,28 @@ class LimbSpec:
     def nominal_length(self) -> float:
         """Proximal-to-distal joint distance at zero extension, m."""
         return self.upper_length + self.lower_length
+
+    @property
+    def segment_radii(self) -> tuple[float, float]:
+        """Radii (m) of the upper and lower segments (visual cylinders and collision capsules)."""
+        radius = 0.05 if self.kind == "foot" else 0.035
+        return radius, 0.8 * radius
+
+    @property
+    def inner_tube_length(self) -> float:
+        """Length (m) of the lower segment's collision capsule axis (the telescope's inner tube).
+
+        It runs from the distal joint up past the telescopic joint's origin by the largest
+        extension (plus :data:`TUBE_OVERLAP`), so that at full extension it still reaches into
+        the upper segment's capsule: the two capsules cover the proximal-to-distal segment at
+        every extension within the joint limits.
+        """
+        return self.lower_length + self.extension_range[1] + TUBE_OVERLAP
+
+    @property
+    def wrist_gap(self) -> float:
+        """Distance (m) from the distal joint to the end box's far face from the contact."""
+        return self.end_height - 2.0 * self.end_half_extents[2]
 
 
 @dataclass(frozen=True)
@@ -145,7 +170,10 @@ class HumanoidSpec:
             ]
         )
         leg_moment = 2.0 * float(np.dot(leg_masses, leg_z))
-        arm_upper, arm_lower, wrist = 0.18, 0.18, 0.06
+        # the arm is a telescope that retracts to 8 cm between shoulder and wrist: its upper
+        # segment (the outer tube) is 10 cm, so that the upper capsule stays behind the wrist
+        # at the shortest arm lengths a hand on a wall or rail takes (about 13 cm)
+        arm_upper, arm_lower, wrist = 0.10, 0.26, 0.06
         shoulder_offset = 0.20  # shoulder above the torso CoM
         arm_rel = np.array(
             [
@@ -224,17 +252,19 @@ class HumanoidSpec:
         return -self.limbs[0].attach[2]
 
     def torso_boxes(self) -> list[tuple[tuple[float, ...], tuple[float, ...]]]:
-        """``(centre, half extents)`` of the torso's chest and pelvis boxes in its frame, m.
+        """``(centre, half extents)`` of the torso's collision boxes in its frame, m.
 
-        The chest spans the upper 40 % of the torso, 0.85 of its width (the shoulders stand
-        out at the arms' attachment points); the waist and pelvis below it are narrower (0.6 of
-        the width, 0.8 of the depth), like a humanoid's.
+        One box: the torso's inertial box (:attr:`torso_half_extents`, centred on the torso
+        CoM), so that the body that collides is the body whose inertia is simulated, not a
+        slimmer one. The planner's torso clearance (:mod:`dcm_gym.sim.clearance`) checks the
+        same boxes.
         """
-        tx, ty, tz = self.torso_half_extents
-        split = 0.2 * tz  # chest from split to +tz, waist and pelvis from -tz to split
-        chest = ((0.0, 0.0, 0.5 * (split + tz)), (tx, 0.85 * ty, 0.5 * (tz - split)))
-        pelvis = ((0.0, 0.0, 0.5 * (split - tz)), (0.8 * tx, 0.6 * ty, 0.5 * (tz + split)))
-        return [chest, pelvis]
+        return [((0.0, 0.0, 0.0), tuple(float(v) for v in self.torso_half_extents))]
+
+    def head_sphere(self) -> tuple[tuple[float, float, float], float]:
+        """``(centre, radius)`` of the head sphere in the torso frame (on top of the box), m."""
+        radius = 0.09
+        return (0.0, 0.0, self.torso_half_extents[2] + radius), radius
 
     def to_urdf(self) -> str:
         """The URDF text of the robot (inertias given explicitly)."""
@@ -246,9 +276,9 @@ class HumanoidSpec:
                 self.torso_mass,
                 _box_inertia(self.torso_mass, tx, ty, tz),
                 visuals=[_box_xml(c, h, "0.35 0.45 0.7 1") for c, h in self.torso_boxes()]
-                + [_sphere_xml((0, 0, tz + 0.09), 0.09, "0.9 0.8 0.7 1")],
+                + [_sphere_xml(*self.head_sphere(), "0.9 0.8 0.7 1")],
                 collisions=[_box_xml(c, h, "", collision=True) for c, h in self.torso_boxes()]
-                + [_sphere_collision((0, 0, tz + 0.09), 0.09)],
+                + [_sphere_collision(*self.head_sphere())],
             )
         )
         for limb in self.limbs:
@@ -262,10 +292,8 @@ class HumanoidSpec:
 _JOINT_LINK_INERTIA = 0.005
 
 
-#: Gap (m) between the lower segment's collision capsule and the distal joint.
-_SEGMENT_GAP = 0.03
-#: Length (m) of a thigh below the hip joint that lies inside the pelvis (no thigh capsule).
-_HIP_HOUSING = 0.05
+#: Overlap (m) of the lower segment's capsule axis with the upper one's at full extension.
+TUBE_OVERLAP = 0.01
 
 
 def _box_inertia(m: float, hx: float, hy: float, hz: float) -> tuple[float, float, float]:
@@ -352,7 +380,7 @@ def _joint(name, kind, parent, child, origin, axis, lower, upper, effort) -> str
 def _limb_xml(limb: LimbSpec) -> list[str]:
     colour = "0.25 0.25 0.3 1" if limb.kind == "foot" else "0.3 0.35 0.45 1"
     end_colour = "0.9 0.5 0.1 1" if limb.kind == "foot" else "0.9 0.75 0.2 1"
-    radius = 0.05 if limb.kind == "foot" else 0.035
+    upper_radius, lower_radius = limb.segment_radii
     names = [f"{limb.name}_{s}" for s in _JOINT_SUFFIX]
     origins = [
         limb.attach,
@@ -371,50 +399,39 @@ def _limb_xml(limb: LimbSpec) -> list[str]:
     # floor on the end box inertia: keeps the distal joints well conditioned at a 1 kHz step
     floor = 0.01 if limb.kind == "foot" else 0.005
     box_centre = (0.0, 0.0, -(limb.end_height - hz))
-    # collision capsules of the two segments; the lower one ends _SEGMENT_GAP short of the
-    # distal joint, so that a tilted end box does not make the segment touch its own contact
-    # (telescopic: the upper tube only reaches as far as the shortest proximal-distal distance,
-    # else a retracted arm would poke its upper tube through its own wrist)
-    upper_radius, lower_radius = radius, 0.8 * radius
-    shortest = limb.nominal_length + limb.extension_range[0] - _SEGMENT_GAP
-    upper_reach = min(limb.upper_length, shortest)
-    housed = _HIP_HOUSING if limb.kind == "foot" else 0.0  # the hip joint sits in the pelvis
-    upper_capsule = upper_reach - housed - 2.0 * upper_radius
-    lower_top = -lower_radius
-    lower_bottom = -limb.lower_length + _SEGMENT_GAP + lower_radius
-    lower_capsule = max(lower_top - lower_bottom, 0.01)
+    # collision capsules over the whole segment (no self-collision, so they may overlap each
+    # other and the torso): the upper one from the proximal joint to the telescopic joint's
+    # origin; the lower one (the telescope's inner tube) from the distal joint up past that
+    # origin by the largest extension, so that no extension opens a gap; a sphere on the end
+    # link covers the distal joint to the end box (the wrist or ankle) at every distal angle
+    tube = limb.inner_tube_length
+    tube_centre = (0.0, 0.0, 0.5 * tube - limb.lower_length)
     links = [
         _link(names[0] + "_link", m[0], (_JOINT_LINK_INERTIA,) * 3),
         _link(names[1] + "_link", m[1], (_JOINT_LINK_INERTIA,) * 3),
         _link(
             names[2] + "_link",
             m[2],
-            _rod_inertia(m[2], limb.upper_length, radius),
+            _rod_inertia(m[2], limb.upper_length, upper_radius),
             com=(0, 0, -0.5 * limb.upper_length),
             visuals=[
-                _cylinder_xml((0, 0, -0.5 * limb.upper_length), limb.upper_length, radius, colour)
+                _cylinder_xml(
+                    (0, 0, -0.5 * limb.upper_length), limb.upper_length, upper_radius, colour
+                )
             ],
             collisions=[
                 _capsule_collision(
-                    (0, 0, -0.5 * (upper_reach + housed)), max(upper_capsule, 0.01), upper_radius
+                    (0, 0, -0.5 * limb.upper_length), limb.upper_length, upper_radius
                 )
             ],
         ),
         _link(
             names[3] + "_link",
             m[3],
-            _rod_inertia(m[3], limb.lower_length, 0.8 * radius),
+            _rod_inertia(m[3], limb.lower_length, lower_radius),
             com=(0, 0, -0.5 * limb.lower_length),
-            visuals=[
-                _cylinder_xml(
-                    (0, 0, -0.5 * limb.lower_length), limb.lower_length, 0.8 * radius, colour
-                )
-            ],
-            collisions=[
-                _capsule_collision(
-                    (0, 0, 0.5 * (lower_top + lower_bottom)), lower_capsule, lower_radius
-                )
-            ],
+            visuals=[_cylinder_xml(tube_centre, tube, lower_radius, colour)],
+            collisions=[_capsule_collision(tube_centre, tube, lower_radius)],
         ),
         _link(names[4] + "_link", m[4], (_JOINT_LINK_INERTIA,) * 3),
         _link(
@@ -423,7 +440,8 @@ def _limb_xml(limb: LimbSpec) -> list[str]:
             tuple(max(v, floor) for v in _box_inertia(m[5], hx, hy, hz)),
             com=box_centre,
             visuals=[_box_xml(box_centre, (hx, hy, hz), end_colour)],
-            collisions=[_box_xml(box_centre, (hx, hy, hz), end_colour, collision=True)],
+            collisions=[_box_xml(box_centre, (hx, hy, hz), end_colour, collision=True)]
+            + ([_sphere_collision((0, 0, 0), limb.wrist_gap)] if limb.wrist_gap > 0.0 else []),
         ),
     ]
     out = []

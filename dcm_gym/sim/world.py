@@ -23,7 +23,15 @@ __all__ = [
     "build_world",
     "ground_height",
     "surface_frictions",
+    "SUPPORT_RIM",
+    "MIN_SUPPORT_RIM",
 ]
+
+#: Rim (m) by which a support (column or plate) under a contact extends past the contact's
+#: rectangle on every side: a plate a hand holds is a real plate, not the hand's outline.
+SUPPORT_RIM = 0.05
+#: Smallest rim (m) of a plate on a box obstacle whose face ends closer (:func:`world_solids`).
+MIN_SUPPORT_RIM = 0.01
 
 
 def _supported(contact, obstacles, ground: float = 0.0) -> bool:
@@ -123,14 +131,47 @@ class Solid:
     friction: float
 
 
+def _support_rim(position, rotation, half, obstacles) -> np.ndarray:
+    """Rim (m) of a support plate past its contact along the contact's x and y axes, (2,).
+
+    :data:`SUPPORT_RIM`, except where the contact lies on a box obstacle (within 1 cm: a
+    tilted hand on a rail's top, a palm on a wall): there the plate is that obstacle's surface
+    tilted to the contact and ends where the obstacle's face ends (a rim of at least
+    :data:`MIN_SUPPORT_RIM`), so that it does not stand out past a rail as a wall that is not
+    there.
+    """
+    rim = np.full(2, SUPPORT_RIM)
+    for obstacle in obstacles:
+        if (
+            str(obstacle.get("type", "")).lower() != "box"
+            or _box_distance(position, obstacle) > 0.01
+        ):
+            continue
+        centre = np.asarray(obstacle["center"], dtype=float)
+        extent = np.asarray(obstacle["half_extents"], dtype=float)
+        face = np.ones(3, dtype=bool)
+        face[int(np.argmax(np.abs(rotation[:, 2])))] = False  # the face's own axes only
+        for j in range(2):
+            axis = rotation[:, j]
+            room = np.inf
+            for sign in (1.0, -1.0):
+                for i in np.flatnonzero(face & (np.abs(axis) > 1e-9)):
+                    step = sign * axis[i]
+                    bound = centre[i] + np.sign(step) * extent[i]
+                    room = min(room, (bound - position[i]) / step)
+            rim[j] = min(rim[j], max(room - half[j], MIN_SUPPORT_RIM))
+    return rim
+
+
 def world_solids(scenario) -> list[Solid]:
     """The static bodies :func:`build_world` adds besides the ground, in the order it adds them.
 
     Hemispheres become spheres centred on their base (the lower half underground); boxes stay
     boxes; a contact that is neither on the ground nor on a box's top face gets a support under
     it: a column down to the ground for a horizontal foot contact, else a 4 cm plate oriented
-    with the contact (5 cm wider than a foot, 1 cm wider than a hand). Frictions follow
-    :func:`surface_frictions`; a support has its contact's.
+    with the contact (:data:`SUPPORT_RIM` wider than the foot or hand on every side, less where
+    the contact lies on a box obstacle whose face ends closer, :func:`_support_rim`).
+    Frictions follow :func:`surface_frictions`; a support has its contact's.
     """
     ground = ground_height(scenario)
     frictions = surface_frictions(scenario)
@@ -158,13 +199,13 @@ def world_solids(scenario) -> list[Solid]:
         depth = 0.02
         if rot[2, 2] > 0.999 and contact.kind == "foot" and position[2] - ground > 0.04:
             depth = 0.5 * (position[2] - ground)  # a column from the ground up
-        rim = 0.05 if contact.kind == "foot" else 0.01  # a hand plate stays small
+        rim = _support_rim(position, rot, half, obstacles)
         solids.append(
             Solid(
                 f"support{k}",
                 "box",
                 position - depth * rot[:, 2],
-                np.array([half[0] + rim, half[1] + rim, depth]),
+                np.array([half[0] + rim[0], half[1] + rim[1], depth]),
                 0.0,
                 rot,
                 float(contact.friction),
