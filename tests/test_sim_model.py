@@ -163,3 +163,68 @@ def test_world_supports_every_contact():
             np.testing.assert_allclose(hit[3], contact.position, atol=1e-3)
     finally:
         sim.close()
+
+
+def test_a_hand_plate_has_a_5_cm_rim_trimmed_to_a_rail():
+    """A free-standing hand support is a plate 5 cm wider than the hand on every side; a hand on
+    a box rail gets a plate that ends where the rail's face ends (no wall that is not there).
+    Truth: PyBullet's closest points of the built plates to points 1 mm under the contact."""
+    import types
+
+    from dcm_gym.contacts import Contact, Stance
+    from dcm_gym.sim import build_world
+
+    wall = Contact.from_normal(
+        [0.2, 0.4, 1.0], [0.0, -1.0, 0.0], half_extents=(0.05, 0.04), name="w", kind="hand"
+    )
+    # a hand on the top of a 10 cm wide rail, tilted 0.2 rad about x: not the rail's top face
+    tilt = np.array([0.0, np.sin(0.2), np.cos(0.2)])
+    rail = {"type": "box", "center": [0.3, -0.35, 0.85], "half_extents": [0.2, 0.05, 0.05]}
+    on_rail = Contact.from_normal(
+        [0.3, -0.35, 0.9], tilt, half_extents=(0.05, 0.04), name="r", kind="hand"
+    )
+    scenario = types.SimpleNamespace(stances=[Stance([wall, on_rail])], obstacles=[rail])
+
+    def hits(sim, contact, offset) -> bool:
+        """Is the point 1 mm under the contact plane at a contact-frame offset in a plate?"""
+        point = np.asarray(contact.position) + np.asarray(contact.rotation) @ offset
+        point = point - 0.001 * np.asarray(contact.normal)
+        probe = sim.physics.createCollisionShape(sim.physics.GEOM_SPHERE, radius=1e-4)
+        plates = [body for name, body in sim.bodies.items() if name.startswith("support")]
+        return any(
+            c[8] < 0.0
+            for body in plates
+            for c in sim.physics.getClosestPoints(
+                bodyA=-1,
+                bodyB=body,
+                distance=0.01,
+                collisionShapeA=probe,
+                collisionShapePositionA=point.tolist(),
+            )
+        )
+
+    sim = Simulation()
+    try:
+        build_world(sim, scenario)
+        for k, half in enumerate(wall.half_extents):
+            for sign in (1.0, -1.0):
+                axis = np.zeros(3)
+                axis[k] = sign
+                assert hits(sim, wall, (half + 0.048) * axis), (k, sign)
+                assert not hits(sim, wall, (half + 0.052) * axis), (k, sign)
+        # across the rail the plate ends at the rail's faces (5.1 cm from the rail's centre
+        # line along the tilted hand), along it the 5 cm rim stays
+        rotation = np.asarray(on_rail.rotation)
+        across = int(np.argmax(np.abs(rotation[1, :2])))
+        along = 1 - across
+        for sign in (1.0, -1.0):
+            axis = np.zeros(3)
+            axis[across] = sign
+            assert hits(sim, on_rail, 0.048 * axis), sign
+            assert not hits(sim, on_rail, 0.056 * axis), sign
+            axis = np.zeros(3)
+            axis[along] = sign
+            assert hits(sim, on_rail, (on_rail.half_extents[along] + 0.048) * axis), sign
+            assert not hits(sim, on_rail, (on_rail.half_extents[along] + 0.052) * axis), sign
+    finally:
+        sim.close()

@@ -144,7 +144,11 @@ class LimbPlanner:
         clearance: clearance asked for between the end box (and the limb segment) and every
             world body in the middle of a swing, m.
         approach: distance above the target along its normal where the straight descent
-            starts, m.
+            starts, m (hands).
+        foot_approach: the same for feet, m: a foot that lags behind its path on the way
+            down from an obstacle cuts the corner towards it, and a longer straight descent
+            keeps its heel off the obstacle's far side (toro_hemisphere's rest plan clipped
+            the hemisphere with 6 cm).
         lift: distance along the normal of the contact left over which a swing lifts off, m.
         foot_arch: a foot rises to this height above the higher of its lift-off and approach
             points, crosses, then descends to the approach point (a rounded trapezoid), m.
@@ -161,6 +165,7 @@ class LimbPlanner:
         *,
         clearance: float = 0.05,
         approach: float = 0.06,
+        foot_approach: float = 0.09,
         lift: float = 0.04,
         foot_arch: float = 0.03,
         knots: int = 14,
@@ -172,6 +177,7 @@ class LimbPlanner:
         self.physics = sim.physics
         self.clearance = float(clearance)
         self.approach = float(approach)
+        self.foot_approach = float(foot_approach)
         self.lift = float(lift)
         self.foot_arch = float(foot_arch)
         self.knots = int(knots)
@@ -327,12 +333,13 @@ class LimbPlanner:
         normal = np.asarray(target.normal, dtype=float)
         r1 = np.asarray(target.rotation, dtype=float)
         goal = np.asarray(target.position, dtype=float) - press_depth * normal
-        approach = np.asarray(target.position, dtype=float) + self.approach * normal
+        descent = self.foot_approach if self.humanoid.limbs[limb].kind == "foot" else self.approach
+        approach = np.asarray(target.position, dtype=float) + descent * normal
         offset = start - np.asarray(target.position, dtype=float)
         height = float(offset @ normal)
         lateral = float(np.linalg.norm(offset - height * normal))
         prox0, prox1 = self._proximal(limb, state, t0, t1)
-        if 0.0 < height <= self.approach + 0.03 and lateral < 0.03:  # hovering over the target
+        if 0.0 < height <= descent + 0.03 and lateral < 0.03:  # hovering over the target
             points = np.array([start, goal])
             return self._path(limb, t0, t1, points, r0, r1, 0.0, self.clearance, 1.0)
         lift = start.copy()
@@ -377,7 +384,7 @@ class LimbPlanner:
         polyline = _dedupe(polyline)
         lengths = np.linalg.norm(np.diff(polyline, axis=0), axis=1)
         total = float(lengths.sum())
-        aligned = 1.0 - (self.approach + press_depth) / total if total > 1e-9 else 1.0
+        aligned = 1.0 - (descent + press_depth) / total if total > 1e-9 else 1.0
         return self._path(limb, t0, t1, polyline, r0, r1, margin, self.clearance, aligned)
 
     def retreat(self, limb: str, state, t0: float, t1: float, normal, distance: float) -> LimbPath:
