@@ -108,7 +108,7 @@ class ControllerGains:
     max_integral_rate: float = 0.6
     torso_stiffness: float = 800.0
     torso_damping: float = 100.0
-    max_torso_moment: float = 60.0
+    max_torso_moment: float = 20.0
     swing_stiffness: float = 3000.0
     swing_damping: float = 90.0
     swing_rot_stiffness: float = 60.0
