@@ -47,6 +47,7 @@ class TorsoClearance:
         if self.margin < 0.0:
             raise OutOfRangeError(f"margin: must be >= 0 m, got {margin}")
         self.spec = spec
+        self._limbs = [_LimbMasses(limb) for limb in spec.limbs]
         #: torso CoM above the whole-body CoM in the standing pose, (3,) m
         self.lift = np.array([0.0, 0.0, spec.hip_height + spec.torso_offset - spec.com_height])
         lift = float(self.lift[2])
@@ -73,11 +74,12 @@ class TorsoClearance:
 
         Without a stance: the standing pose (:attr:`lift` above the CoM). With a stance: its
         contact limbs reach their contacts (a straight segment from the proximal joint to the
-        distal joint above the contact, :func:`_limb_moments`) and the other limbs hang, so
+        distal joint above the contact, :class:`_LimbMasses`) and the other limbs hang, so
         that an arm reaching out to a wall or a rail moves the torso away from it by the share
         of the body's mass it carries there. The torso position solves
-        ``M x = M_t p + sum_links m_i x_i(p)`` by fixed-point iteration (each step shrinks the
-        error by about the limbs' share of the mass moved, under 0.2).
+        ``M x = M_t p + sum_links m_i x_i(p)``: exactly for the hanging limbs (their links move
+        with the torso), by fixed-point iteration for the contact limbs (each step shrinks the
+        error by their links' mass share that moves with the torso, about 0.1).
 
         Args:
             com: whole-body CoM points (k, 3), m.
@@ -88,12 +90,26 @@ class TorsoClearance:
         if stance is None:
             return base
         spec = self.spec
-        ends = _limb_ends(spec, stance, points)
+        held = _limb_ends(spec, stance, points)
+        free_mass = spec.torso_mass
+        free_moment = np.zeros(3)
+        for limb in self._limbs:
+            if limb.name not in held:  # hangs at every point: moves with the torso
+                free_mass += limb.mass
+                free_moment = free_moment + limb.hanging
+        target = spec.mass * points - free_moment
         for _ in range(_TORSO_ITERATIONS):
             moment = np.zeros_like(points)
-            for limb in spec.limbs:
-                moment += _limb_moments(limb, base, ends.get(limb.name))
-            base = (spec.mass * points - moment) / spec.torso_mass
+            for limb in self._limbs:
+                if limb.name in held:
+                    distal, holding = held[limb.name]
+                    reached = limb.reaching(base, distal)
+                    if holding is not None:  # hangs where the contact is the other limb's
+                        reached = np.where(
+                            holding[:, None], reached, limb.mass * base + limb.hanging
+                        )
+                    moment += reached
+            base = (target - moment) / free_mass
         return base
 
     def clear(self, com, stance=None) -> np.ndarray:
@@ -123,72 +139,74 @@ class TorsoClearance:
         return ok
 
 
-#: Fixed-point iterations of :meth:`TorsoClearance.torso_positions` (error factor < 0.2 each).
-_TORSO_ITERATIONS = 6
+#: Fixed-point iterations of :meth:`TorsoClearance.torso_positions` (error factor about 0.1 each).
+_TORSO_ITERATIONS = 4
 
 
 def _limb_ends(spec: HumanoidSpec, stance, points: np.ndarray) -> dict:
-    """Limb name -> distal joint positions (k, 3) of the limbs holding a stance's contacts.
+    """Limb name -> (distal joint positions (3,) or (k, 3), rows held or ``None`` for all).
 
-    Contacts go to limbs by kind as the rollout's schedule does in a first stance: of two
-    contacts of a kind, the one with the lower y to the right limb; a single one to the limb
-    on its side of the CoM (per point); the other limb of the kind hangs (absent here).
+    For the limbs holding a stance's contacts, the distal joint is ``end_height`` above the
+    contact along its normal. Contacts go to limbs by kind as the rollout's schedule does in a
+    first stance: of two contacts of a kind, the one with the lower y to the right limb; a
+    single one to the limb on its side of the CoM (per point); a limb absent here hangs.
     """
     out: dict = {}
     for kind in ("foot", "hand"):
-        limbs = [limb for limb in spec.limbs if limb.kind == kind]
-        right, left = limbs[0], limbs[1]
+        right, left = (limb for limb in spec.limbs if limb.kind == kind)
         held = [c for c in stance if c.kind == kind]
         if not held:
             continue
         distal = [
-            np.broadcast_to(
-                np.asarray(c.position, dtype=float)
-                + right.end_height * np.asarray(c.normal, dtype=float),
-                points.shape,
-            )
+            np.asarray(c.position, dtype=float)
+            + right.end_height * np.asarray(c.normal, dtype=float)
             for c in held
         ]
         if len(held) >= 2:
             order = np.argsort([float(c.position[1]) for c in held[:2]])
-            out[right.name], out[left.name] = distal[order[0]], distal[order[1]]
+            out[right.name] = (distal[order[0]], None)
+            out[left.name] = (distal[order[1]], None)
             continue
-        on_right = (float(held[0].position[1]) < points[:, 1])[:, None]
-        nan = np.full(points.shape, np.nan)  # NaN: the limb hangs at these points
-        out[right.name] = np.where(on_right, distal[0], nan)
-        out[left.name] = np.where(on_right, nan, distal[0])
+        on_right = float(held[0].position[1]) < points[:, 1]
+        out[right.name] = (distal[0], on_right)
+        out[left.name] = (distal[0], ~on_right)
     return out
 
 
-def _limb_moments(limb, base: np.ndarray, distal) -> np.ndarray:
-    """Mass-weighted link positions ``sum m_i x_i`` (k, 3) of one limb, kg m.
+class _LimbMasses:
+    """One limb's mass-weighted link positions ``sum m_i x_i`` (kg m), as in the URDF.
 
-    ``distal``: the distal joint's positions (k, 3) where the limb holds a contact (NaN rows,
-    or ``None``: it hangs straight down at zero extension, the standing pose); the segment
-    then runs straight from the proximal joint to it, the upper link's CoM half its length
-    from the proximal joint, the lower link's half its length above the distal joint and the
-    end box on the contact, as in the URDF of :mod:`dcm_gym.sim.spec`.
+    Hanging (the standing pose: straight down at zero extension) they move with the torso:
+    ``mass * p + hanging``. Reaching a distal joint position ``d`` from the proximal joint
+    ``q = p + attach`` along the unit axis ``a = (d - q) / |d - q|``: the joint links at
+    ``q``, the upper link's CoM half its length from ``q``, the lower link's half its length
+    above ``d``, the distal link at ``d`` and the end box on the contact,
+    ``(m_0 + m_1 + m_2) q + (m_3 + m_4 + m_5) d + (m_2 u / 2 - m_3 l / 2 + m_5 e) a``.
     """
-    masses = np.asarray(limb.masses, dtype=float)
-    proximal = base + np.asarray(limb.attach, dtype=float)
-    down = np.array([0.0, 0.0, -1.0])
-    length = limb.nominal_length
-    hanging = proximal + length * down
-    if distal is None:
-        distal = hanging
-    else:
-        distal = np.where(np.isnan(distal), hanging, distal)
-    offset = distal - proximal
-    span = np.linalg.norm(offset, axis=1, keepdims=True)
-    axis = np.where(span > 1e-9, offset / np.maximum(span, 1e-9), down)
-    end = distal + (limb.end_height - limb.end_half_extents[2]) * axis
-    return (
-        (masses[0] + masses[1]) * proximal
-        + masses[2] * (proximal + 0.5 * limb.upper_length * axis)
-        + masses[3] * (distal - 0.5 * limb.lower_length * axis)
-        + masses[4] * distal
-        + masses[5] * end
-    )
+
+    def __init__(self, limb) -> None:
+        m = np.asarray(limb.masses, dtype=float)
+        self.name = limb.name
+        self.mass = float(m.sum())
+        self.attach = np.asarray(limb.attach, dtype=float)
+        box = limb.end_height - limb.end_half_extents[2]  # distal joint to the box's centre
+        self.proximal_mass = float(m[0] + m[1] + m[2])
+        self.distal_mass = float(m[3] + m[4] + m[5])
+        self.axial = float(0.5 * m[2] * limb.upper_length - 0.5 * m[3] * limb.lower_length)
+        self.axial += float(m[5] * box)
+        down = np.array([0.0, 0.0, -1.0])
+        hanging_distal = self.attach + limb.nominal_length * down
+        self.hanging = (
+            self.proximal_mass * self.attach + self.distal_mass * hanging_distal + self.axial * down
+        )
+
+    def reaching(self, base: np.ndarray, distal: np.ndarray) -> np.ndarray:
+        """``sum m_i x_i`` (k, 3) with the torso at ``base`` (k, 3), the distal joint at distal."""
+        proximal = base + self.attach
+        offset = distal - proximal
+        span = np.sqrt(np.einsum("ij,ij->i", offset, offset))[:, None]
+        axis = offset / np.maximum(span, 1e-9)
+        return self.proximal_mass * proximal + self.distal_mass * distal + self.axial * axis
 
 
 def _sphere_distance(centres: np.ndarray, solid) -> np.ndarray:
