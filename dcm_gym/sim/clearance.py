@@ -3,10 +3,15 @@
 g(V) of eq. (38) and the duration planner judge contact wrenches and reach at CoM points; they
 do not see the body. A plan may therefore lean the CoM towards a hand support so far that the
 chest or pelvis presses on the rail or wall under the hand. :class:`TorsoClearance` checks, for
-CoM points, whether the humanoid's torso boxes (upright, at their standing offset from the
-CoM, :meth:`~dcm_gym.sim.spec.HumanoidSpec.torso_boxes`) keep ``margin`` from every solid
-of the simulated world (:func:`~dcm_gym.sim.world.world_solids`, the same bodies PyBullet gets),
-with the separating-axis test for boxes and the box-point distance for spheres.
+CoM points, whether the humanoid's torso boxes (upright,
+:meth:`~dcm_gym.sim.spec.HumanoidSpec.torso_boxes`: the torso's full inertial box, the box
+PyBullet collides) and its head sphere keep ``margin`` from every solid of the simulated world
+(:func:`~dcm_gym.sim.world.world_solids`, the same bodies PyBullet gets), with the
+separating-axis test for boxes, the box-point distance for spheres and the point-box distance
+for the head. The torso's offset from the CoM is that of the stance held
+(:meth:`TorsoClearance.torso_positions`: limbs on their contacts, the others hanging): an arm
+on a wall carries 3.5 % of the mass away from the torso and moves the torso up to 1.3 cm
+towards the other side, which the standing offset does not see.
 
 :class:`BodyAwareFeasibility` is a :class:`~dcm_gym.contacts.WrenchFeasibility` whose batch
 check (the duration planner's) adds that clearance: passed to
@@ -29,7 +34,7 @@ __all__ = ["TorsoClearance", "BodyAwareFeasibility", "torso_clearance"]
 
 
 class TorsoClearance:
-    """Does the upright torso keep a margin from the world's solids at given CoM points?
+    """Does the upright torso (box and head) keep a margin from the world's solids at CoM points?
 
     Args:
         spec: the humanoid (its torso boxes and the standing CoM-to-torso offset).
@@ -42,6 +47,7 @@ class TorsoClearance:
         if self.margin < 0.0:
             raise OutOfRangeError(f"margin: must be >= 0 m, got {margin}")
         self.spec = spec
+        self._limbs = [_LimbMasses(limb) for limb in spec.limbs]
         #: torso CoM above the whole-body CoM in the standing pose, (3,) m
         self.lift = np.array([0.0, 0.0, spec.hip_height + spec.torso_offset - spec.com_height])
         lift = float(self.lift[2])
@@ -49,6 +55,9 @@ class TorsoClearance:
             (np.asarray(centre, dtype=float) + [0.0, 0.0, lift], np.asarray(half, dtype=float))
             for centre, half in spec.torso_boxes()
         ]
+        head_centre, head_radius = spec.head_sphere()
+        #: the head sphere's centre relative to the CoM (3,) and its radius, m
+        self.head = (np.asarray(head_centre, dtype=float) + [0.0, 0.0, lift], float(head_radius))
         self.solids = list(solids)
         # per (torso box, box solid): the 15 separating axes and the boxes' summed projected
         # half widths on them (fixed, as the torso box stays upright and the solids static)
@@ -60,24 +69,157 @@ class TorsoClearance:
             for _offset, half in self.boxes
         ]
 
-    def clear(self, com) -> np.ndarray:
+    def torso_positions(self, com, stance=None) -> np.ndarray:
+        """Torso CoM positions (k, 3) of the upright robot whose whole-body CoM is at ``com``, m.
+
+        Without a stance: the standing pose (:attr:`lift` above the CoM). With a stance: its
+        contact limbs reach their contacts (a straight segment from the proximal joint to the
+        distal joint above the contact, :class:`_LimbMasses`) and the other limbs hang, so
+        that an arm reaching out to a wall or a rail moves the torso away from it by the share
+        of the body's mass it carries there. The torso position solves
+        ``M x = M_t p + sum_links m_i x_i(p)``: exactly for the hanging limbs (their links move
+        with the torso), by fixed-point iteration for the contact limbs (each step shrinks the
+        error by their links' mass share that moves with the torso, about 0.1).
+
+        Args:
+            com: whole-body CoM points (k, 3), m.
+            stance: the :class:`~dcm_gym.contacts.Stance` held, or ``None`` (standing).
+        """
+        points = np.asarray(com, dtype=float).reshape(-1, 3)
+        base = points + self.lift
+        if stance is None:
+            return base
+        spec = self.spec
+        held = _limb_ends(spec, stance, points)
+        free_mass = spec.torso_mass
+        free_moment = np.zeros(3)
+        for limb in self._limbs:
+            if limb.name not in held:  # hangs at every point: moves with the torso
+                free_mass += limb.mass
+                free_moment = free_moment + limb.hanging
+        target = spec.mass * points - free_moment
+        for _ in range(_TORSO_ITERATIONS):
+            moment = np.zeros_like(points)
+            for limb in self._limbs:
+                if limb.name in held:
+                    distal, holding = held[limb.name]
+                    reached = limb.reaching(base, distal)
+                    if holding is not None:  # hangs where the contact is the other limb's
+                        reached = np.where(
+                            holding[:, None], reached, limb.mass * base + limb.hanging
+                        )
+                    moment += reached
+            base = (target - moment) / free_mass
+        return base
+
+    def clear(self, com, stance=None) -> np.ndarray:
         """True where the torso keeps the margin from every solid, bool (k,).
 
         Args:
             com: CoM points (k, 3) or (3,), m.
+            stance: the stance held at the points (its limbs' reach moves the torso relative
+                to the CoM, :meth:`torso_positions`), or ``None`` for the standing pose.
         """
         raw = as_float_array("com", com)
         points = as_float_array("com", raw.reshape(1, 3) if raw.shape == (3,) else raw, (None, 3))
+        torso = self.torso_positions(points, stance) - self.lift  # the standing CoM equivalent
         ok = np.ones(points.shape[0], dtype=bool)
         for (offset, half), box_axes in zip(self.boxes, self._axes, strict=True):
-            centres = points + offset
+            centres = torso + offset
             for solid, axes in zip(self.solids, box_axes, strict=True):
                 if solid.kind == "sphere":
                     outside = np.maximum(np.abs(solid.center - centres) - half, 0.0)
                     ok &= np.linalg.norm(outside, axis=1) >= solid.radius + self.margin
                 else:
                     ok &= _separated(centres, solid, axes, self.margin)
+        head, radius = self.head
+        centres = torso + head
+        for solid in self.solids:
+            ok &= _sphere_distance(centres, solid) >= radius + self.margin
         return ok
+
+
+#: Fixed-point iterations of :meth:`TorsoClearance.torso_positions` (error factor about 0.1 each).
+_TORSO_ITERATIONS = 4
+
+
+def _limb_ends(spec: HumanoidSpec, stance, points: np.ndarray) -> dict:
+    """Limb name -> (distal joint positions (3,) or (k, 3), rows held or ``None`` for all).
+
+    For the limbs holding a stance's contacts, the distal joint is ``end_height`` above the
+    contact along its normal. Contacts go to limbs by kind as the rollout's schedule does in a
+    first stance: of two contacts of a kind, the one with the lower y to the right limb; a
+    single one to the limb on its side of the CoM (per point); a limb absent here hangs.
+    """
+    out: dict = {}
+    for kind in ("foot", "hand"):
+        right, left = (limb for limb in spec.limbs if limb.kind == kind)
+        held = [c for c in stance if c.kind == kind]
+        if not held:
+            continue
+        distal = [
+            np.asarray(c.position, dtype=float)
+            + right.end_height * np.asarray(c.normal, dtype=float)
+            for c in held
+        ]
+        if len(held) >= 2:
+            order = np.argsort([float(c.position[1]) for c in held[:2]])
+            out[right.name] = (distal[order[0]], None)
+            out[left.name] = (distal[order[1]], None)
+            continue
+        on_right = float(held[0].position[1]) < points[:, 1]
+        out[right.name] = (distal[0], on_right)
+        out[left.name] = (distal[0], ~on_right)
+    return out
+
+
+class _LimbMasses:
+    """One limb's mass-weighted link positions ``sum m_i x_i`` (kg m), as in the URDF.
+
+    Hanging (the standing pose: straight down at zero extension) they move with the torso:
+    ``mass * p + hanging``. Reaching a distal joint position ``d`` from the proximal joint
+    ``q = p + attach`` along the unit axis ``a = (d - q) / |d - q|``: the joint links at
+    ``q``, the upper link's CoM half its length from ``q``, the lower link's half its length
+    above ``d``, the distal link at ``d`` and the end box on the contact,
+    ``(m_0 + m_1 + m_2) q + (m_3 + m_4 + m_5) d + (m_2 u / 2 - m_3 l / 2 + m_5 e) a``.
+    """
+
+    def __init__(self, limb) -> None:
+        m = np.asarray(limb.masses, dtype=float)
+        self.name = limb.name
+        self.mass = float(m.sum())
+        self.attach = np.asarray(limb.attach, dtype=float)
+        box = limb.end_height - limb.end_half_extents[2]  # distal joint to the box's centre
+        self.proximal_mass = float(m[0] + m[1] + m[2])
+        self.distal_mass = float(m[3] + m[4] + m[5])
+        self.axial = float(0.5 * m[2] * limb.upper_length - 0.5 * m[3] * limb.lower_length)
+        self.axial += float(m[5] * box)
+        down = np.array([0.0, 0.0, -1.0])
+        hanging_distal = self.attach + limb.nominal_length * down
+        self.hanging = (
+            self.proximal_mass * self.attach + self.distal_mass * hanging_distal + self.axial * down
+        )
+
+    def reaching(self, base: np.ndarray, distal: np.ndarray) -> np.ndarray:
+        """``sum m_i x_i`` (k, 3) with the torso at ``base`` (k, 3), the distal joint at distal."""
+        proximal = base + self.attach
+        offset = distal - proximal
+        span = np.sqrt(np.einsum("ij,ij->i", offset, offset))[:, None]
+        axis = offset / np.maximum(span, 1e-9)
+        return self.proximal_mass * proximal + self.distal_mass * distal + self.axial * axis
+
+
+def _sphere_distance(centres: np.ndarray, solid) -> np.ndarray:
+    """Distance (m) of points (k, 3) to a solid: a sphere's surface or an oriented box (0 inside).
+
+    Negative inside a sphere solid; 0 inside a box solid (a point inside is colliding either way).
+    """
+    delta = centres - np.asarray(solid.center, dtype=float)
+    if solid.kind == "sphere":
+        return np.linalg.norm(delta, axis=1) - solid.radius
+    local = delta @ np.asarray(solid.rotation, dtype=float)  # rows: R^T (p - c)
+    outside = np.maximum(np.abs(local) - np.asarray(solid.half_extents, dtype=float), 0.0)
+    return np.linalg.norm(outside, axis=1)
 
 
 def _separating_axes(half: np.ndarray, solid) -> tuple[np.ndarray, np.ndarray]:
@@ -134,5 +276,5 @@ class BodyAwareFeasibility(WrenchFeasibility):
         ok = super().feasible_batch(X, stance, W, backend=backend)
         if np.any(ok):
             idx = np.flatnonzero(ok)
-            ok[idx] = self.clearance.clear(np.asarray(X, dtype=float)[idx])
+            ok[idx] = self.clearance.clear(np.asarray(X, dtype=float)[idx], stance)
         return ok
