@@ -12,7 +12,7 @@ from __future__ import annotations
 import time
 
 from dcm_gym.errors import BudgetExhaustedError
-from dcm_gym.timing.settings import TimingSettings, resolve_settings
+from dcm_gym.timing.settings import BUDGET_RESERVE, TimingSettings, resolve_settings
 
 __all__ = ["SharedBudget"]
 
@@ -45,7 +45,8 @@ class SharedBudget:
         left = dict(options)
         total_time, total_evals = self._settings.time_budget, self._settings.max_evaluations
         if total_time is not None:
-            remaining = total_time - (time.perf_counter() - self.started)
+            # the whole budget's reserve is kept back from the searches (BUDGET_RESERVE)
+            remaining = total_time * (1.0 - BUDGET_RESERVE) - (time.perf_counter() - self.started)
             if remaining <= 0.0:
                 raise self.error(f"{total_time:g} s")
             left["time_budget"] = remaining

@@ -27,7 +27,7 @@ from dcm_gym.timing.evaluate import DurationEvaluation, evaluate_problem, evalua
 from dcm_gym.timing.phases import Problem, make_problem
 from dcm_gym.timing.plan import DurationPlan
 from dcm_gym.timing.proofs import check_reachable
-from dcm_gym.timing.settings import TimingSettings, resolve_settings
+from dcm_gym.timing.settings import BUDGET_RESERVE, TimingSettings, resolve_settings
 
 __all__ = ["confirm_durations", "plan_durations"]
 
@@ -105,7 +105,7 @@ def plan_durations(
     first_guesses = [np.full(n_phases, float(np.clip(d, t_min, t_max))) for d in guesses]
 
     if settings.time_budget is not None:
-        problem.deadline = started + settings.time_budget
+        problem.deadline = started + settings.time_budget * (1.0 - BUDGET_RESERVE)
     problem.max_evaluations = settings.max_evaluations
     try:
         return _plan(problem, first_guesses, floor, started)

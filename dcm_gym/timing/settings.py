@@ -25,6 +25,12 @@ MAX_SAMPLE_STEP = 0.01
 #: time, durations or an :class:`~dcm_gym.errors.InfeasibleError` saying the budget ran out.
 DEFAULT_TIME_BUDGET = 30.0
 
+#: Share of a time budget the searches keep in reserve: they stop that much before the budget
+#: ends, so that the work after their last batch of evaluations (the search's bookkeeping and
+#: its error report, the rest of ``plan_for_rollout``) ends within the budget (30 s budgets
+#: ran 20-70 ms past it with no reserve, none of it inside an evaluation batch).
+BUDGET_RESERVE = 0.01
+
 #: The options :func:`~dcm_gym.timing.evaluate_durations` takes as keywords.
 EVALUATION_OPTIONS = ("dt", "min_swing_time", "switch_margin")
 
