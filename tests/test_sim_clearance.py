@@ -266,3 +266,29 @@ def test_the_torso_offset_of_a_stance_is_pybullets(name):
         sim.close()
     assert max(errors) < 0.001, errors
     assert max(standing) > 0.005, standing
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    point=st.lists(st.floats(-0.6, 0.6), min_size=3, max_size=3),
+    half=st.lists(st.floats(0.02, 0.3), min_size=3, max_size=3),
+    angles=st.lists(st.floats(-np.pi, np.pi), min_size=3, max_size=3),
+)
+def test_box_distance_is_the_distance_to_the_nearest_point_of_the_box(point, half, angles):
+    """Against brute force: the nearest of a dense grid over the rotated box's volume."""
+    from scipy.spatial.transform import Rotation
+
+    from dcm_gym.sim.world import box_distance
+
+    rotation = Rotation.from_euler("xyz", angles).as_matrix()
+    centre = np.array([0.1, -0.2, 0.3])
+    half = np.asarray(half)
+    grid = np.stack(np.meshgrid(*[np.linspace(-1.0, 1.0, 41)] * 3, indexing="ij"), -1)
+    box_points = centre + (grid.reshape(-1, 3) * half) @ rotation.T
+    brute = float(np.min(np.linalg.norm(box_points - np.asarray(point), axis=1)))
+    spacing = float(np.linalg.norm(half / 20.0))  # a grid cell's diagonal
+    distance = float(box_distance(point, centre, half, rotation))
+    assert distance <= brute + 1e-12
+    assert distance >= brute - 0.5 * spacing - 1e-12
+    inside = np.all(np.abs((np.asarray(point) - centre) @ rotation) <= half)
+    assert (distance == 0.0) == bool(inside)

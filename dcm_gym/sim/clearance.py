@@ -28,7 +28,7 @@ from dcm_gym._validation import as_float_array, finite_scalar
 from dcm_gym.contacts import WrenchFeasibility
 from dcm_gym.errors import OutOfRangeError
 from dcm_gym.sim.spec import HumanoidSpec
-from dcm_gym.sim.world import world_solids
+from dcm_gym.sim.world import box_distance, world_solids
 
 __all__ = ["TorsoClearance", "BodyAwareFeasibility", "torso_clearance"]
 
@@ -127,9 +127,8 @@ class TorsoClearance:
         for (offset, half), box_axes in zip(self.boxes, self._axes, strict=True):
             centres = torso + offset
             for solid, axes in zip(self.solids, box_axes, strict=True):
-                if solid.kind == "sphere":
-                    outside = np.maximum(np.abs(solid.center - centres) - half, 0.0)
-                    ok &= np.linalg.norm(outside, axis=1) >= solid.radius + self.margin
+                if solid.kind == "sphere":  # the sphere's centre to the torso box
+                    ok &= box_distance(solid.center, centres, half) >= solid.radius + self.margin
                 else:
                     ok &= _separated(centres, solid, axes, self.margin)
         head, radius = self.head
@@ -214,12 +213,10 @@ def _sphere_distance(centres: np.ndarray, solid) -> np.ndarray:
 
     Negative inside a sphere solid; 0 inside a box solid (a point inside is colliding either way).
     """
-    delta = centres - np.asarray(solid.center, dtype=float)
     if solid.kind == "sphere":
+        delta = centres - np.asarray(solid.center, dtype=float)
         return np.linalg.norm(delta, axis=1) - solid.radius
-    local = delta @ np.asarray(solid.rotation, dtype=float)  # rows: R^T (p - c)
-    outside = np.maximum(np.abs(local) - np.asarray(solid.half_extents, dtype=float), 0.0)
-    return np.linalg.norm(outside, axis=1)
+    return box_distance(centres, solid.center, solid.half_extents, solid.rotation)
 
 
 def _separating_axes(half: np.ndarray, solid) -> tuple[np.ndarray, np.ndarray]:

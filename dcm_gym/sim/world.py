@@ -19,6 +19,7 @@ from dcm_gym.sim.humanoid import matrix_to_quaternion
 
 __all__ = [
     "Solid",
+    "box_distance",
     "world_solids",
     "build_world",
     "ground_height",
@@ -73,12 +74,28 @@ def _scenario_contacts(scenario) -> list:
     return list(contacts.values())
 
 
+def box_distance(points, centre, half_extents, rotation=None) -> np.ndarray:
+    """Distance (m) of points to a box (0 inside), broadcast over points and box centres.
+
+    Args:
+        points: points (..., 3), m.
+        centre: the box centre (..., 3), m.
+        half_extents: its half extents (3,), m, along its own axes.
+        rotation: its rotation matrix (3, 3), columns the box axes; ``None``: axis-aligned.
+
+    Returns:
+        The distances, the broadcast shape of ``points`` and ``centre`` less the last axis.
+    """
+    delta = np.asarray(points, dtype=float) - np.asarray(centre, dtype=float)
+    if rotation is not None:
+        delta = delta @ np.asarray(rotation, dtype=float)  # rows: R^T (p - c)
+    outside = np.maximum(np.abs(delta) - np.asarray(half_extents, dtype=float), 0.0)
+    return np.linalg.norm(outside, axis=-1)
+
+
 def _box_distance(point, obstacle) -> float:
     """Distance (m) of a point to an axis-aligned box obstacle dict (0 inside)."""
-    centre = np.asarray(obstacle["center"], dtype=float)
-    half = np.asarray(obstacle["half_extents"], dtype=float)
-    outside = np.maximum(np.abs(np.asarray(point) - centre) - half, 0.0)
-    return float(np.linalg.norm(outside))
+    return float(box_distance(point, obstacle["center"], obstacle["half_extents"]))
 
 
 def surface_frictions(scenario) -> dict:
