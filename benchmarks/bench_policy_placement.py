@@ -29,8 +29,15 @@ from dcm_gym.planning.certificate import FeasibilityCertificate
 from dcm_gym.planning.scene import prepare
 
 
-def bisection(certificate, rest, proposal, proposal_margin) -> float:
-    """The reference: 12 halvings of [0, 1], one certificate check each (``s = 0`` first)."""
+def bisection(certificate, rest, proposal, proposal_margin) -> float | None:
+    """The reference: 12 halvings of [0, 1], one certificate check each (``s = 0`` first).
+
+    Same contract as the shipped search: the caller has certified the proposal's groups
+    unproven at the rest VRPs only, so the whole proposal is certified first (``None`` if
+    it fails).
+    """
+    if not certificate.certify(proposal):
+        return None
     if certificate.certify(rest):
         return 0.0
     low, high = 0.0, 1.0

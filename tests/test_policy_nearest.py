@@ -184,3 +184,38 @@ def test_nearest_step_brackets_the_certified_boundary_on_held_out_walks(policy):
         assert not certificate.certify(scene.rest + below * direction), seed
         searched += 1
     assert searched >= 6  # most held-out proposals are certified and moved
+
+
+def test_a_proposal_failing_where_v_ini_was_proven_is_rejected_after_the_search(
+    policy, monkeypatch
+):
+    """The groups proven at V_ini are certified at the proposal only after the line search.
+
+    Bumped on ``(0.5 s, 1]`` they fail at the proposal itself: the search must return no
+    step (not the unbumped one), and the placement must take the rejected path, one g(V)
+    deciding between the proposal and V_ini, with the proposal reported uncertified.
+    """
+    import dcm_gym.planning.certificate as certificate_module
+    from dcm_gym.planning.certificate import certificate_for
+    from dcm_gym.planning.scene import prepare
+    from dcm_gym.training.policy import _nearest_certified_step
+
+    scene = prepare(scenarios.load("toro_hemisphere"))
+    certificate = certificate_for(scene.cost_model)
+    raw = policy.propose(scene, nearest=False)
+    assert raw.certified
+    rest, proposal = scene.rest, raw.final_V
+    plain = _nearest_certified_step(certificate, rest, proposal, -1e-3)
+    assert plain is not None and 0.0 < plain < 1.0
+    failing = np.flatnonzero(certificate.waypoint_margins(rest) > 0.0)
+    others = np.setdiff1d(np.arange(certificate.n), certificate.stance_closure(failing))
+    assert others.size
+    bumped = _Bumped(certificate, rest, proposal, others, (0.5 * plain, 1.5))
+    assert np.max(bumped.margins(proposal)) > 0.0  # the bumped proposal is not certified
+    assert _nearest_certified_step(bumped, rest, proposal, -1e-3) is None
+    monkeypatch.setattr(certificate_module, "certificate_for", lambda model: bumped)
+    placed = policy.propose(scene)
+    assert not placed.certified and placed.evaluations == 1
+    # the real g of the proposal is 0 (it is certified unbumped), below g(V_ini): it is kept
+    assert placed.final_cost == 0.0 and placed.initial_cost > 0.0
+    np.testing.assert_array_equal(placed.V, proposal)

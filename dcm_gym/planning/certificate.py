@@ -325,7 +325,7 @@ class FeasibilityCertificate:
         slack = rows.slack[:, 0]  # (rows,)
         base = np.einsum("krn,rn->kr", C, rows.lower) + h
         top = C.argmax(axis=2)  # (k, rows)
-        c_max = C.max(axis=2)  # the value at top
+        c_max = np.take_along_axis(C, top[..., None], axis=2)[..., 0]  # the value at top
         c_min = C.min(axis=2)
         on_top = np.minimum(slack, rows.capacity[np.arange(count), top])
         upper = base + slack * c_max

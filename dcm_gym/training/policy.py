@@ -139,7 +139,11 @@ class TrainedPolicy:
         own ``_predict`` under ``no_grad``, then the clip (or unsquashing) to the action
         space that ``predict`` applies. What ``predict`` adds per call is left out: it puts
         the networks in eval mode (done once here) and checks the observation's layout (a
-        single observation of the env this policy was trained on).
+        single observation of the env this policy was trained on). For an actor-critic
+        policy with a diagonal Gaussian (PPO, the shipped kind) the deterministic action is
+        the Gaussian's mean, ``action_net`` of the actor's latent: that forward pass is run
+        directly, the same modules on the same tensor, without building the distribution
+        object ``_predict`` takes its mode from (half the time of a call).
         """
         torch, _ = require_train_extra("TrainedPolicy.act")
         if self.normalizer is not None:
@@ -150,7 +154,12 @@ class TrainedPolicy:
         space = policy.observation_space
         tensor = torch.as_tensor(np.asarray(observation).reshape((-1, *space.shape)))
         with torch.no_grad():
-            action = policy._predict(tensor.to(policy.device), deterministic=True)
+            tensor = tensor.to(policy.device)
+            if _gaussian_actor_critic(policy):
+                features = policy.extract_features(tensor, policy.pi_features_extractor)
+                action = policy.action_net(policy.mlp_extractor.forward_actor(features))
+            else:
+                action = policy._predict(tensor, deterministic=True)
         action = action.cpu().numpy().reshape(policy.action_space.shape)
         if policy.squash_output:
             action = policy.unscale_action(action)
@@ -278,13 +287,20 @@ class TrainedPolicy:
         )
         V, evaluations, step = proposal, 0, 1.0
         certificate = certificate_for(model) if check else None
-        proposal_margin = _proposal_margin(certificate, rest, proposal) if check else np.inf
-        certified = proposal_margin <= 0.0  # certify(proposal), keeping its worst margin
+        certified = False
+        if check:
+            # with ``nearest`` the groups proven at V_ini are certified at the proposal by the
+            # line search's last evaluation (one call for both), not here
+            proposal_margin = _proposal_margin(certificate, rest, proposal, others=not nearest)
+            certified = proposal_margin <= 0.0
+            if certified and nearest:
+                found = _nearest_certified_step(certificate, rest, proposal, proposal_margin)
+                certified = found is not None
+                if certified:
+                    step = found
+                    V = rest + step * (proposal - rest)
         if certified:
             proposal_cost = 0.0
-            if nearest:
-                step = _nearest_certified_step(certificate, rest, proposal, proposal_margin)
-                V = rest + step * (proposal - rest)
         elif check:  # rejected: one g(V) decides between the proposal and V_ini
             proposal_cost = model.cost(proposal)
             evaluations = 1
@@ -316,6 +332,26 @@ class TrainedPolicy:
         return env
 
 
+def _gaussian_actor_critic(policy) -> bool:
+    """True for an SB3 actor-critic policy whose deterministic action is ``action_net``'s output.
+
+    That is a diagonal Gaussian (its mode is its mean) with no squashing; checked once per
+    policy object and remembered on it.
+    """
+    known = policy.__dict__.get("_dcm_gym_gaussian")
+    if known is None:
+        from stable_baselines3.common.distributions import DiagGaussianDistribution
+        from stable_baselines3.common.policies import ActorCriticPolicy
+
+        known = (
+            isinstance(policy, ActorCriticPolicy)
+            and type(policy.action_dist) is DiagGaussianDistribution
+            and not policy.squash_output
+        )
+        policy.__dict__["_dcm_gym_gaussian"] = known
+    return known
+
+
 def _split(certificate, rest: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The rest VRPs' margins, the stance groups' waypoints unproven there, and the others.
 
@@ -335,15 +371,19 @@ def _split(certificate, rest: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.nd
     return known[key]
 
 
-def _proposal_margin(certificate, rest: np.ndarray, proposal: np.ndarray) -> float:
+def _proposal_margin(
+    certificate, rest: np.ndarray, proposal: np.ndarray, others: bool = True
+) -> float:
     """The worst certificate margin at the proposal, or a positive lower bound of it.
 
     The waypoints unproven at the rest VRPs are checked first: a positive margin there
-    rejects the proposal without the others (the value is then a lower bound, > 0).
+    rejects the proposal without the others (the value is then a lower bound, > 0). With
+    ``others=False`` only they are checked: the value is the worst margin of their groups,
+    and the caller certifies the other groups (:func:`_nearest_certified_step` does).
     """
-    _, unproven, others = _split(certificate, rest)
+    _, unproven, proven = _split(certificate, rest)
     worst = -np.inf
-    for part in (unproven, others):
+    for part in (unproven, proven) if others else (unproven,):
         if part.size:
             worst = max(worst, float(np.max(certificate.stance_margins_many(proposal[None], part))))
             if worst > 0.0:
@@ -353,26 +393,35 @@ def _proposal_margin(certificate, rest: np.ndarray, proposal: np.ndarray) -> flo
 
 def _nearest_certified_step(
     certificate, rest: np.ndarray, proposal: np.ndarray, proposal_margin: float
-) -> float:
+) -> float | None:
     """A certified s in [0, 1] with ``rest + (s - 2**-NEAREST_HALVINGS) (proposal - rest)`` not.
 
+    ``proposal_margin`` (<= 0) is the proposal's worst margin over the stance groups with a
+    waypoint not certified at the rest VRPs (:func:`_proposal_margin` with
+    ``others=False``); the other groups are certified at the proposal here. ``None`` when
+    they fail there: the proposal is not certified, and no step is returned.
+
     On the segment ``V(s) = rest + s (proposal - rest)`` the worst certificate margin
-    ``phi(s) = max_i m_i(V(s))`` is > 0 where V(s) is not certified and <= 0 where it is;
-    ``phi(1) = proposal_margin <= 0``. ``s = 0`` is tried first. Then a bracket ``[low, high]``
+    ``phi(s) = max_i m_i(V(s))`` is > 0 where V(s) is not certified and <= 0 where it is.
+    ``s = 0`` is tried first (the rest VRPs certified: every group is proven there, and the
+    proposal is certified on them all in one evaluation). Then a bracket ``[low, high]``
     with ``phi(low) > 0 >= phi(high)`` shrinks until it is ``2**-NEAREST_HALVINGS`` wide
     (:func:`_regula_falsi`).
 
-    The search evaluates only the stance groups with a waypoint not certified at the rest
-    VRPs (:meth:`FeasibilityCertificate.stance_margins_many`): a positive margin there
-    proves a step uncertified, so ``low`` stays uncertified exactly. The other groups pass
-    at both ends of the segment; ``high`` is checked on them once, and if one fails there
-    the search runs again on every waypoint. ``high`` is always a step whose waypoints the
-    certificate proved (g = 0 exactly), and it is returned.
+    The search evaluates only the unproven groups
+    (:meth:`FeasibilityCertificate.stance_margins_many`): a positive margin there proves a
+    step uncertified, so ``low`` stays uncertified exactly. The other groups pass at
+    ``s = 0``; they are evaluated once, at ``high`` and at the proposal together (one call
+    of two waypoint sets). If they fail at the proposal, ``None``; if they fail only at
+    ``high`` (a group proven at both ends that fails in between), the search runs again on
+    every waypoint. ``high`` is always a step whose waypoints the certificate proved
+    (g = 0 exactly), and it is returned.
     """
     rest_margins, unproven, others = _split(certificate, rest)
-    if unproven.size == 0:
-        return 0.0
     direction = proposal - rest
+    if unproven.size == 0:  # V_ini certified: it is the nearest step if the proposal is
+        at_proposal = float(np.max(certificate.stance_margins_many(proposal[None], others)))
+        return 0.0 if at_proposal <= 0.0 else None
 
     def worst(step: float, part: np.ndarray) -> float:
         V = (rest + step * direction)[None]
@@ -380,9 +429,16 @@ def _nearest_certified_step(
 
     f_low, f_high = float(np.max(rest_margins)), float(proposal_margin)
     high = _regula_falsi(lambda step: worst(step, unproven), f_low, f_high)
-    if high == 1.0 or others.size == 0 or worst(high, others) <= 0.0:
-        return high  # (the proposal itself was certified on every waypoint by the caller)
+    if others.size == 0:
+        return high
+    ends = np.stack([rest + high * direction, proposal])
+    at_high, at_proposal = np.max(certificate.stance_margins_many(ends, others), axis=1)
+    if at_proposal > 0.0:
+        return None
+    if at_high <= 0.0:
+        return high
     every = np.arange(certificate.n)  # a group proven at both ends fails in between
+    f_high = max(f_high, float(at_proposal))
     return _regula_falsi(lambda step: worst(step, every), f_low, f_high)
 
 
