@@ -24,6 +24,7 @@ import os
 import platform
 import subprocess
 import time
+from pathlib import Path
 
 import numpy as np
 
@@ -111,6 +112,10 @@ def main() -> None:
     )
     parser.add_argument("--out", default=None, help="JSON file for every row")
     args = parser.parse_args()
+    if args.out and (
+        Path(args.out).is_dir() or not os.access(Path(args.out).resolve().parent, os.W_OK)
+    ):
+        parser.error(f"--out: expected a JSON file path that can be written, got {args.out!r}")
 
     from dcm_gym.parallel import map_ordered
     from dcm_gym.scenarios import suite as load_suite
