@@ -117,7 +117,7 @@ def main() -> None:
         label: np.concatenate([seconds[(g, label)] for g in prepared]) * 1e3 for label in searches
     }
     for label, values in everything.items():
-        print(f"\nAll {values.size} scenes, {label}: median {np.median(values):.1f} ms.", end="")
+        print(f"\nAll {values.size} scenes, {label}: median {np.median(values):.2f} ms.", end="")
     print(" Target: median <= 5 ms.")
 
 

@@ -49,10 +49,16 @@ def greedy_support(c: np.ndarray, lower: np.ndarray, capacity: np.ndarray, slack
     :func:`dcm_gym.planning.certificate.bounded_simplex_support`, which calls it (exact LP value).
     """
     lead, width = c.shape[:-1], c.shape[-1]
-    c = np.reshape(c, (-1, width))
-    lower = np.broadcast_to(lower, lead + (width,)).reshape(-1, width)
-    capacity = np.broadcast_to(capacity, lead + (width,)).reshape(-1, width)
-    slack = np.broadcast_to(slack, lead + (1,)).reshape(-1, 1)
+    if not (  # the callers' usual layout needs no broadcasting (a third of a small call)
+        c.ndim == 2
+        and np.shape(lower) == c.shape
+        and np.shape(capacity) == c.shape
+        and np.shape(slack) == (c.shape[0], 1)
+    ):
+        c = np.reshape(c, (-1, width))
+        lower = np.broadcast_to(lower, lead + (width,)).reshape(-1, width)
+        capacity = np.broadcast_to(capacity, lead + (width,)).reshape(-1, width)
+        slack = np.broadcast_to(slack, lead + (1,)).reshape(-1, 1)
     order = np.argsort(-c, axis=-1)
     # np.take_along_axis through flat indices: the same elements, a third faster for small m
     flat = order + (np.arange(c.shape[0]) * width)[:, None]
