@@ -118,13 +118,22 @@ def test_the_declared_ranges_written_out():
     # the numbers as the module docstring and README state them, not read back from the code
     generator = set(range(1_000_000, 1_000_050)) | set(range(1_000_100, 1_000_142))
     generator |= set(range(1_001_000, 1_001_020)) | set(range(1_005_100, 1_005_111))
-    assert scenarios.DEVELOPMENT_SEEDS == generator
+    named = set(range(5_000_000, 5_000_010)) | set(range(7_000_000, 7_000_012))
+    named |= {1_740_007, 1_740_009, 1_750_005, 1_750_039}
+    named |= {1_760_001, 1_760_007, 1_760_010, 1_760_019, 1_760_027}
+    named |= {1_760_036, 1_760_044, 1_760_045, 1_760_047}
+    assert scenarios.NAMED_REPORT_SEEDS == named
+    assert scenarios.DEVELOPMENT_SEEDS == generator | named
     families = set(range(1_000_000, 1_000_004)) | set(range(1_001_000, 1_001_005))
     assert scenarios.DEVELOPMENT_FAMILY_SEEDS == families
     assert scenarios.REPORT_SEED_START == 1_700_000
     assert HELD_OUT_SEED_START == START
     assert scenarios.report_seeds(3) == [1_700_000, 1_700_001, 1_700_002]
     assert scenarios.report_seeds(1, seed=5) == [1_700_005]
+    # a named report scene is development now, and later draws skip it
+    assert scenarios.split_of("random-1760019") == "development"
+    assert scenarios.split_of("random-1760018") == "report"
+    assert scenarios.report_seeds(3, seed=40_006) == [1_740_006, 1_740_008, 1_740_010]
 
 
 @pytest.mark.parametrize("name", SUITES)

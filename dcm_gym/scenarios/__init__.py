@@ -48,6 +48,7 @@ from dcm_gym.scenarios.scenario import (
 from dcm_gym.scenarios.splits import (
     DEVELOPMENT_FAMILY_SEEDS,
     DEVELOPMENT_SEEDS,
+    NAMED_REPORT_SEEDS,
     REPORT_SEED_START,
     is_development,
     report_seeds,
@@ -59,6 +60,7 @@ from dcm_gym.scenarios.variants import VARIANT_HELD_OUT_START, variant, variants
 __all__ = [
     "DEVELOPMENT_FAMILY_SEEDS",
     "DEVELOPMENT_SEEDS",
+    "NAMED_REPORT_SEEDS",
     "FAMILIES",
     "HELD_OUT_SEED_START",
     "REPORT_SEED_START",

@@ -21,6 +21,10 @@ Generated walks (:func:`~dcm_gym.scenarios.generate`, scene ``random-<seed>``) a
     ``standard`` and ``hard`` suites (margin descent was developed on ``hard``; the best-known
     g of every suite scene was searched for).
 
+  - generator seeds of the report range that a report or an issue named (a failure looked
+    at, or a scene an issue measured): :data:`NAMED_REPORT_SEEDS`. A scene named once is
+    development from then on; later report draws skip it.
+
   Every suite scene is a development scene: suite figures are development figures.
 - **report**: seeds from :data:`REPORT_SEED_START` on, never used in development. A benchmark
   that claims a result on unseen scenes draws them with :func:`report_seeds` (generator) or
@@ -39,6 +43,7 @@ from dcm_gym.scenarios.generator import HELD_OUT_SEED_START, _check_int
 __all__ = [
     "DEVELOPMENT_FAMILY_SEEDS",
     "DEVELOPMENT_SEEDS",
+    "NAMED_REPORT_SEEDS",
     "REPORT_SEED_START",
     "SPLIT_NAMES",
     "is_development",
@@ -46,12 +51,36 @@ __all__ = [
     "split_of",
 ]
 
+NAMED_REPORT_SEEDS: frozenset[int] = frozenset(
+    [
+        # issue 20's measurements on scenes no commit had named
+        *range(5_000_000, 5_000_010),
+        *range(7_000_000, 7_000_012),
+        # the failures that benchmarks/RESULTS.md names, per fresh draw (seed offset)
+        1_740_007,  # 40000
+        1_740_009,
+        1_750_005,  # 50000
+        1_750_039,
+        1_760_001,  # 60000
+        1_760_007,
+        1_760_010,
+        1_760_019,
+        1_760_027,
+        1_760_036,
+        1_760_044,
+        1_760_045,
+        1_760_047,
+    ]
+)
+"""Report-range generator seeds that a report or an issue named: development from then on."""
+
 DEVELOPMENT_SEEDS: frozenset[int] = frozenset(
     [
         *range(HELD_OUT_SEED_START, HELD_OUT_SEED_START + 50),
         *range(HELD_OUT_SEED_START + 100, HELD_OUT_SEED_START + 142),
         *range(HELD_OUT_SEED_START + 1000, HELD_OUT_SEED_START + 1020),
         *range(HELD_OUT_SEED_START + 5100, HELD_OUT_SEED_START + 5111),
+        *NAMED_REPORT_SEEDS,
     ]
 )
 """Generator seeds of the development split (``random-<seed>`` scenes)."""
@@ -83,8 +112,12 @@ def report_seeds(count: int, seed: int = 0) -> list[int]:
     """
     count = _check_int("count", count, 1)
     seed = _check_int("seed", seed, 0)
-    start = REPORT_SEED_START + seed
-    return list(range(start, start + count))
+    seeds, candidate = [], REPORT_SEED_START + seed
+    while len(seeds) < count:  # the named ones are development now: skipped
+        if candidate not in DEVELOPMENT_SEEDS:
+            seeds.append(candidate)
+        candidate += 1
+    return seeds
 
 
 def _parse(name: str) -> tuple[str, int] | None:
