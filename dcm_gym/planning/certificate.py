@@ -211,7 +211,8 @@ class FeasibilityCertificate:
         its complement split the work of :meth:`waypoint_margins_many` without overlap.
         """
         chosen = np.asarray(waypoints, dtype=np.intp).reshape(-1)
-        return np.flatnonzero(np.isin(self._group_of_waypoint, self._group_of_waypoint[chosen]))
+        groups = tuple(sorted(set(self._group_of_waypoint[chosen].tolist())))
+        return self._waypoints_of(groups).copy()
 
     def _margins(self, Vs: np.ndarray, groups: tuple[int, ...]) -> np.ndarray:
         """Margins (k, n) of the given stance groups' waypoints (the others are ``-inf``)."""
