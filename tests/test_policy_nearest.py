@@ -136,11 +136,16 @@ class _Bumped:
         return self.inner.stance_closure(waypoints)
 
 
-def test_nearest_step_rechecks_the_groups_it_did_not_search(policy):
-    """A group proven at both ends that fails in between: the returned step must pass it too."""
+def _toro_segment(policy):
+    """toro_hemisphere's certified proposal and its unbumped nearest step.
+
+    Returns the prepared scene, its certificate, the rest VRPs, the proposal, the step found
+    on the real certificate (strictly inside (0, 1)) and the waypoints of the stance groups
+    proven at the rest VRPs (not empty).
+    """
     from dcm_gym.planning.certificate import certificate_for
     from dcm_gym.planning.scene import prepare
-    from dcm_gym.training.policy import NEAREST_HALVINGS, _nearest_certified_step
+    from dcm_gym.training.policy import _nearest_certified_step
 
     scene = prepare(scenarios.load("toro_hemisphere"))
     certificate = certificate_for(scene.cost_model)
@@ -148,14 +153,21 @@ def test_nearest_step_rechecks_the_groups_it_did_not_search(policy):
     assert raw.certified
     rest, proposal = scene.rest, raw.final_V
     plain = _nearest_certified_step(certificate, rest, proposal, -1e-3)
-    assert 0.0 < plain < 1.0
+    assert plain is not None and 0.0 < plain < 1.0
+    failing = np.flatnonzero(certificate.waypoint_margins(rest) > 0.0)
+    others = np.setdiff1d(np.arange(certificate.n), certificate.stance_closure(failing))
+    assert others.size
+    return scene, certificate, rest, proposal, plain, others
+
+
+def test_nearest_step_rechecks_the_groups_it_did_not_search(policy):
+    """A group proven at both ends that fails in between: the returned step must pass it too."""
+    from dcm_gym.training.policy import NEAREST_HALVINGS, _nearest_certified_step
+
+    _, certificate, rest, proposal, plain, others = _toro_segment(policy)
     window = (0.5 * plain, 0.5 * (1.0 + plain))  # the unbumped step lies inside the bump
     proven = np.flatnonzero(certificate.waypoint_margins(rest) <= 0.0)
-    others = np.setdiff1d(
-        np.arange(certificate.n),
-        certificate.stance_closure(np.flatnonzero(certificate.waypoint_margins(rest) > 0.0)),
-    )
-    assert others.size and set(others) <= set(proven)
+    assert set(others) <= set(proven)
     bumped = _Bumped(certificate, rest, proposal, others, window)
     step = _nearest_certified_step(bumped, rest, proposal, -1e-3)
     # by the bumped margins on every waypoint: certified at the step, not just below it
@@ -196,20 +208,9 @@ def test_a_proposal_failing_where_v_ini_was_proven_is_rejected_after_the_search(
     deciding between the proposal and V_ini, with the proposal reported uncertified.
     """
     import dcm_gym.planning.certificate as certificate_module
-    from dcm_gym.planning.certificate import certificate_for
-    from dcm_gym.planning.scene import prepare
     from dcm_gym.training.policy import _nearest_certified_step
 
-    scene = prepare(scenarios.load("toro_hemisphere"))
-    certificate = certificate_for(scene.cost_model)
-    raw = policy.propose(scene, nearest=False)
-    assert raw.certified
-    rest, proposal = scene.rest, raw.final_V
-    plain = _nearest_certified_step(certificate, rest, proposal, -1e-3)
-    assert plain is not None and 0.0 < plain < 1.0
-    failing = np.flatnonzero(certificate.waypoint_margins(rest) > 0.0)
-    others = np.setdiff1d(np.arange(certificate.n), certificate.stance_closure(failing))
-    assert others.size
+    scene, certificate, rest, proposal, plain, others = _toro_segment(policy)
     bumped = _Bumped(certificate, rest, proposal, others, (0.5 * plain, 1.5))
     assert np.max(bumped.margins(proposal)) > 0.0  # the bumped proposal is not certified
     assert _nearest_certified_step(bumped, rest, proposal, -1e-3) is None

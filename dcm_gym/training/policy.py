@@ -335,21 +335,16 @@ class TrainedPolicy:
 def _gaussian_actor_critic(policy) -> bool:
     """True for an SB3 actor-critic policy whose deterministic action is ``action_net``'s output.
 
-    That is a diagonal Gaussian (its mode is its mean) with no squashing; checked once per
-    policy object and remembered on it.
+    That is a diagonal Gaussian (its mode is its mean) with no squashing.
     """
-    known = policy.__dict__.get("_dcm_gym_gaussian")
-    if known is None:
-        from stable_baselines3.common.distributions import DiagGaussianDistribution
-        from stable_baselines3.common.policies import ActorCriticPolicy
+    from stable_baselines3.common.distributions import DiagGaussianDistribution
+    from stable_baselines3.common.policies import ActorCriticPolicy
 
-        known = (
-            isinstance(policy, ActorCriticPolicy)
-            and type(policy.action_dist) is DiagGaussianDistribution
-            and not policy.squash_output
-        )
-        policy.__dict__["_dcm_gym_gaussian"] = known
-    return known
+    return (
+        isinstance(policy, ActorCriticPolicy)
+        and type(policy.action_dist) is DiagGaussianDistribution
+        and not policy.squash_output
+    )
 
 
 def _split(certificate, rest: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
