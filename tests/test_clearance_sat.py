@@ -1,12 +1,15 @@
 """The torso-clearance box test against a linear program (issue 20, item 5: the fast path).
 
-:func:`dcm_gym.sim.clearance._separated` decides with precomputed separating axes whether an
-upright (axis-aligned) torso box and an oriented solid box are apart. The reference is
-independent: the L-infinity distance between the two boxes and the depth of their overlap,
-linear programs over a point in each box (scipy's HiGHS). Two convex boxes are apart when the
-distance is > 0 and overlap when the depth is > 0 (touching boxes, neither, are left out), and
-a separation by ``margin`` along a unit axis means a Euclidean distance >= margin, hence an
-L-infinity distance >= margin / sqrt(3).
+:func:`dcm_gym.sim.clearance._separation` gives, with precomputed separating axes, the gap of
+an upright (axis-aligned) torso box and an oriented solid box (``>= margin``: apart by at least
+margin). The reference is independent: the L-infinity distance between the two boxes and the
+depth of their overlap, linear programs over a point in each box (scipy's HiGHS). Two convex
+boxes are apart when the distance is > 0 and overlap when the depth is > 0 (touching boxes,
+neither, are left out), and a separation by ``margin`` along a unit axis means a Euclidean
+distance >= margin, hence an L-infinity distance >= margin / sqrt(3). The gap itself is bounded
+by the same programs: at most the Euclidean distance (<= sqrt(3) times the L-infinity one) for
+boxes apart, and at most ``-2 depth`` for boxes that still overlap when both shrink by
+``depth``.
 """
 
 from __future__ import annotations
@@ -17,7 +20,7 @@ from hypothesis import strategies as st
 from scipy.optimize import linprog
 from scipy.spatial.transform import Rotation
 
-from dcm_gym.sim.clearance import _separated, _separating_axes
+from dcm_gym.sim.clearance import _separating_axes, _separation
 from dcm_gym.sim.world import Solid
 
 
@@ -83,17 +86,22 @@ def test_separated_matches_the_lp_distance(h1, c1, h2, c2, q, margin):
     h1, c1, h2, c2 = (np.asarray(v, dtype=float) for v in (h1, c1, h2, c2))
     rot = Rotation.from_quat(q).as_matrix()
     solid = Solid("box", "box", c2, h2, 0.0, rot, 1.0)
-    separated = bool(_separated(c1[None], solid, _separating_axes(h1, solid), margin)[0])
+    gap = float(_separation(c1[None], solid, _separating_axes(h1, solid))[0])
+    separated = gap >= margin
     distance = linf_distance(c1, h1, c2, h2, rot)
     if margin == 0.0:  # touching boxes (distance 0, no overlap) count as separated
         depth = overlap_depth(c1, h1, c2, h2, rot)
         assume(distance > 1e-6 or depth > 1e-6)
         assert separated == (distance > 0.0), (distance, depth)
+        if depth > 0.0:
+            assert gap <= -2.0 * depth + 1e-9, (gap, depth)
     elif separated:
         assert distance >= margin / np.sqrt(3.0) - 1e-9
+    if distance > 0.0:
+        assert gap <= np.sqrt(3.0) * distance + 1e-9, (gap, distance)
 
 
-def test_separated_is_batched_per_centre():
+def test_separation_is_batched_per_centre():
     """Each row of a batch is decided alone (the axes are shared, the centres are not)."""
     rng = np.random.default_rng(7)
     rot = Rotation.from_euler("xyz", [0.3, -0.5, 0.9]).as_matrix()
@@ -101,6 +109,6 @@ def test_separated_is_batched_per_centre():
     half = np.array([0.15, 0.2, 0.25])
     axes = _separating_axes(half, solid)
     points = rng.uniform(-1.0, 1.5, size=(64, 3))
-    batch = _separated(points, solid, axes, 0.0)
+    batch = _separation(points, solid, axes) >= 0.0
     for point, decided in zip(points, batch, strict=True):
         assert decided == (linf_distance(point, half, solid.center, solid.half_extents, rot) > 0)

@@ -82,6 +82,7 @@ def margin_descent(
     temperatures: tuple[float, ...] = (0.05, 0.01, 0.003),
     smooth_points: int = 200,
     cost_model=None,
+    certificate=None,
 ) -> MarginDescent:
     """Minimize the margin objective h(V) inside ``V0 +- region`` with exact (sub)gradients.
 
@@ -101,6 +102,11 @@ def margin_descent(
         temperatures: the smoothed count's temperatures, in order, each > 0.
         smooth_points: hull points per waypoint in the smoothed count, >= 1.
         cost_model: a default-point, batch-backend CostModel; default the cached one.
+        certificate: what gives the margins: an object with ``waypoint_margins(V)`` and
+            ``margins_and_gradient(V)`` whose margins are at least the cost model's
+            certificate margins (so that margins <= 0 still prove g = 0), for example
+            :class:`~dcm_gym.sim.body_placement.TorsoAwareMargins`; default the model's
+            :class:`~dcm_gym.planning.certificate.FeasibilityCertificate`.
 
     Returns:
         The :class:`MarginDescent`: of the accepted iterates (V0 included), the one with the
@@ -133,7 +139,7 @@ def margin_descent(
     if isinstance(smooth_points, bool) or int(smooth_points) < 1:
         raise InvalidArgumentError(f"smooth_points: must be >= 1, got {smooth_points}")
     model = default_model(scenario) if cost_model is None else cost_model
-    certificate = certificate_for(model)
+    certificate = certificate_for(model) if certificate is None else certificate
     V0 = initial_waypoints(scenario) if V0 is None else as_float_array("V0", V0, (model.n, 3))
     low, high = V0 - region, V0 + region
     n = model.n

@@ -27,10 +27,10 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["margins_and_gradient"]
+__all__ = ["margins_and_gradient", "fold_coefficients"]
 
 
-def _fold(coefficients: np.ndarray, n: int) -> np.ndarray:
+def fold_coefficients(coefficients: np.ndarray, n: int) -> np.ndarray:
     """Coefficients on ``P = [V; v_n; v_1]`` (n + 2,) as coefficients on V (n,)."""
     folded = coefficients[:n].copy()
     folded[n - 1] += coefficients[n]
@@ -107,7 +107,7 @@ def margins_and_gradient(certificate, V) -> tuple[np.ndarray, np.ndarray]:
             sign = -1.0 if use_low[m_star, c_star] else 1.0
             distance = max(dist[m_star, c_star], 1e-12)
             dq = sign * d[m_star, c_star] / distance
-            gradient = np.outer(_fold(OT[:, m_star], n), dq)
+            gradient = np.outer(fold_coefficients(OT[:, m_star], n), dq)
             if table is not None:
                 v = P[i]
                 # row value at q: h + q @ G, with w(q) = [f; q x f; -1] affine in q
@@ -133,7 +133,7 @@ def margins_and_gradient(certificate, V) -> tuple[np.ndarray, np.ndarray]:
                     a_f, a_tau = table[:3, r], table[3:6, r]
                     dR_dq = k * a_f + k * np.cross(a_tau, v) + c * np.cross(e_z, a_tau)
                     dR_dv = -k * a_f + k * np.cross(q, a_tau)
-                    gradient = np.outer(_fold(lam, n), dR_dq)
+                    gradient = np.outer(fold_coefficients(lam, n), dR_dq)
                     gradient[i] += dR_dv
             if wrench_only[i] > value:
                 value, gradient = float(wrench_only[i]), np.zeros((n, 3))

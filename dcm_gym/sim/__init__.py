@@ -10,11 +10,14 @@ Public names: :class:`Simulation` (the simulator wrapper), :class:`Humanoid` and
 errors, pushes, friction factors, start offsets) and :func:`disturbances`, the named
 disturbance protocols (:data:`PROTOCOLS`), :func:`world_solids` and :class:`TorsoClearance`
 (the world and the torso's clearance from it, :class:`BodyAwareFeasibility` for the duration
-planner), and :func:`rollout_waypoints`, the verdict on a VRP placement (:class:`RolloutVerdict`).
+planner), :func:`torso_aware_waypoints` with :class:`TorsoAwareMargins` (waypoints moved until
+the torso clears the world at g = 0), and :func:`rollout_waypoints`, the verdict on a VRP
+placement (:class:`RolloutVerdict`).
 """
 
 from __future__ import annotations
 
+from dcm_gym.sim.body_placement import TorsoAwareMargins, torso_aware_waypoints
 from dcm_gym.sim.clearance import BodyAwareFeasibility, TorsoClearance, torso_clearance
 from dcm_gym.sim.client import Simulation
 from dcm_gym.sim.controller import ControllerGains, ControlOutput, WholeBodyController
@@ -37,6 +40,8 @@ from dcm_gym.sim.spec import HumanoidSpec, LimbSpec
 from dcm_gym.sim.world import Solid, build_world, ground_height, surface_frictions, world_solids
 
 __all__ = [
+    "TorsoAwareMargins",
+    "torso_aware_waypoints",
     "BodyAwareFeasibility",
     "Solid",
     "TorsoClearance",

@@ -112,6 +112,38 @@ class TorsoClearance:
             base = (target - moment) / free_mass
         return base
 
+    def signed_clearance(self, com, stance=None) -> np.ndarray:
+        """The torso's clearance from the world at CoM points, m (k,): ``clear`` is ``>= margin``.
+
+        Per point, the least over the torso boxes and the solids of the separating-axis gap
+        (the largest ``|delta . a| - reach`` over the axes: the boxes' distance or less when
+        they are apart, minus the shallowest penetration when they overlap) and over the
+        spheres (a solid sphere to a torso box, the head to a solid) of the distance less the
+        radius. Continuous and piecewise smooth in the points, for an optimizer of the
+        placement (:mod:`dcm_gym.sim.body_placement`).
+
+        Args:
+            com: CoM points (k, 3) or (3,), m.
+            stance: the stance held at the points (:meth:`torso_positions`), or ``None``.
+        """
+        raw = as_float_array("com", com)
+        points = as_float_array("com", raw.reshape(1, 3) if raw.shape == (3,) else raw, (None, 3))
+        torso = self.torso_positions(points, stance) - self.lift  # the standing CoM equivalent
+        gap = np.full(points.shape[0], np.inf)
+        for (offset, half), box_axes in zip(self.boxes, self._axes, strict=True):
+            centres = torso + offset
+            for solid, axes in zip(self.solids, box_axes, strict=True):
+                if solid.kind == "sphere":  # the sphere's centre to the torso box
+                    here = box_distance(solid.center, centres, half) - solid.radius
+                else:
+                    here = _separation(centres, solid, axes)
+                gap = np.minimum(gap, here)
+        head, radius = self.head
+        centres = torso + head
+        for solid in self.solids:
+            gap = np.minimum(gap, _sphere_distance(centres, solid) - radius)
+        return gap
+
     def clear(self, com, stance=None) -> np.ndarray:
         """True where the torso keeps the margin from every solid, bool (k,).
 
@@ -120,22 +152,7 @@ class TorsoClearance:
             stance: the stance held at the points (its limbs' reach moves the torso relative
                 to the CoM, :meth:`torso_positions`), or ``None`` for the standing pose.
         """
-        raw = as_float_array("com", com)
-        points = as_float_array("com", raw.reshape(1, 3) if raw.shape == (3,) else raw, (None, 3))
-        torso = self.torso_positions(points, stance) - self.lift  # the standing CoM equivalent
-        ok = np.ones(points.shape[0], dtype=bool)
-        for (offset, half), box_axes in zip(self.boxes, self._axes, strict=True):
-            centres = torso + offset
-            for solid, axes in zip(self.solids, box_axes, strict=True):
-                if solid.kind == "sphere":  # the sphere's centre to the torso box
-                    ok &= box_distance(solid.center, centres, half) >= solid.radius + self.margin
-                else:
-                    ok &= _separated(centres, solid, axes, self.margin)
-        head, radius = self.head
-        centres = torso + head
-        for solid in self.solids:
-            ok &= _sphere_distance(centres, solid) >= radius + self.margin
-        return ok
+        return self.signed_clearance(com, stance) >= self.margin
 
 
 #: Fixed-point iterations of :meth:`TorsoClearance.torso_positions` (error factor about 0.1 each).
@@ -238,15 +255,16 @@ def _separating_axes(half: np.ndarray, solid) -> tuple[np.ndarray, np.ndarray]:
     return A, reach
 
 
-def _separated(centres: np.ndarray, solid, axes, margin: float) -> np.ndarray:
-    """Separating-axis test of axis-aligned boxes (centres (k, 3)) and an oriented box.
+def _separation(centres: np.ndarray, solid, axes) -> np.ndarray:
+    """Separating-axis gap of axis-aligned boxes (centres (k, 3)) and an oriented box, m (k,).
 
-    True where some axis of ``axes`` (from :func:`_separating_axes`: the 3 world axes, the 3
-    box axes, their 9 cross products) separates the two boxes by at least ``margin``.
+    The largest ``|delta . a| - reach`` over ``axes`` (from :func:`_separating_axes`: the 3
+    world axes, the 3 box axes, their 9 cross products): ``>= margin`` exactly where some axis
+    separates the two boxes by at least ``margin``.
     """
     A, reach = axes
     delta = centres - np.asarray(solid.center, dtype=float)
-    return np.any(np.abs(delta @ A.T) >= reach + margin, axis=1)
+    return np.max(np.abs(delta @ A.T) - reach, axis=1)
 
 
 def torso_clearance(scenario, margin: float = 0.01) -> TorsoClearance:

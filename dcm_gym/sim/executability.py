@@ -76,6 +76,9 @@ class RolloutVerdict:
         failure_limb: its limb or link (``"left_leg"``, ``"right_arm_lower"``, ``"torso"``).
         failure_body: the world body it touched (``"ground"``, ``"obstacle0"``).
         disturbance: the name of the disturbance it ran under (empty: none or unnamed).
+        waypoints_moved: how far the planner moved the waypoints to keep the torso clear
+            (:mod:`dcm_gym.sim.body_placement`), the largest coordinate change in m (0: the
+            placement's own waypoints).
     """
 
     durations_feasible: bool
@@ -97,6 +100,7 @@ class RolloutVerdict:
     failure_limb: str = ""
     failure_body: str = ""
     disturbance: str = ""
+    waypoints_moved: float = 0.0
 
     def to_dict(self) -> dict:
         """JSON-ready dict of every field."""
@@ -107,7 +111,9 @@ class RolloutVerdict:
 VERDICT_FIELDS = tuple(RolloutVerdict.__dataclass_fields__)
 
 
-def plan_for_rollout(V, scenario, *, body_clearance=TORSO_MARGINS, **kwargs):
+def plan_for_rollout(
+    V, scenario, *, body_clearance=TORSO_MARGINS, move_waypoints: bool = True, **kwargs
+):
     """Durations for V that the humanoid can execute (the planner of the rollout paths).
 
     :func:`~dcm_gym.planning.durations.plan_durations` with, unless ``body_clearance`` is
@@ -126,10 +132,24 @@ def plan_for_rollout(V, scenario, *, body_clearance=TORSO_MARGINS, **kwargs):
        (smallest) margin, whose full search's failure is the torso's (``torso_clear_only``);
        the fallback plan is returned when the searches above it fail or the budget runs out
        during them (a plan that keeps the torso clear is never lost to the budget).
+       With ``move_waypoints`` on and no fallback (the plain plan's durations meet the world
+       even at the weakest margin), the weakest margin's full search comes last: first the
+       body-aware waypoints of :func:`~dcm_gym.sim.body_placement.torso_aware_waypoints`
+       (g = 0 and the torso clear at every CoM hull point, proven by their margins) are
+       planned as above with what is left of the budget (a few dozen evaluations where the
+       full search at V would spend its budget and fail). ``plan.waypoints_moved`` says how
+       far they moved (the largest coordinate change, m; 0 for the placement's own V).
 
     One budget (``time_budget`` s and ``max_evaluations`` of
     :class:`~dcm_gym.timing.TimingSettings`, default 30 s) bounds all of these searches
     together.
+
+    Args:
+        V: the placed waypoints (n, 3), m.
+        scenario: the scenario.
+        body_clearance: torso margin(s), m, or ``None`` for no torso check.
+        move_waypoints: allow the body-aware waypoints when the torso meets the world at V.
+        **kwargs: ``plan_durations`` options (TimingSettings fields, ``settings``).
 
     Raises:
         InfeasibleError: no durations give a feasible motion (with a clear torso); its
@@ -168,6 +188,10 @@ def plan_for_rollout(V, scenario, *, body_clearance=TORSO_MARGINS, **kwargs):
             _set_margin(fallback[1], fallback[0], budget)
             return fallback[1]
         cap = None if index == weakest else OPTIONAL_MARGIN_EVALUATIONS
+        if index == weakest and move_waypoints and fallback is None:
+            moved = _torso_aware_plan(budget, V, scenario, margins, kwargs)
+            if moved is not None:
+                return moved
         what = f"torso margin {margin:g} m"
         try:
             plan, error = _search(budget, what, V, scenario, feasibility, kwargs, cap)
@@ -183,6 +207,31 @@ def plan_for_rollout(V, scenario, *, body_clearance=TORSO_MARGINS, **kwargs):
             error.torso_clear_only = True
             raise error
     raise AssertionError("unreachable: the weakest margin returns or raises")  # pragma: no cover
+
+
+def _torso_aware_plan(budget, V, scenario, margins, kwargs):
+    """The plan of the torso-aware waypoints near V within ``budget``, or ``None``."""
+    from dcm_gym.sim.body_placement import torso_aware_waypoints
+
+    V = np.asarray(V, dtype=float)
+    found = torso_aware_waypoints(scenario, V)
+    if found is None:
+        budget.spent("torso-aware waypoints (none proven)", 0)
+        return None
+    budget.spent("torso-aware waypoints", 0)
+    try:
+        options = budget.options(kwargs)
+    except BudgetExhaustedError:
+        return None
+    try:
+        plan = plan_for_rollout(
+            found[0], scenario, body_clearance=margins, move_waypoints=False, **options
+        )
+    except InfeasibleError:
+        return None
+    _set_margin(plan, plan.torso_margin, budget)
+    object.__setattr__(plan, "waypoints_moved", float(np.max(np.abs(found[0] - V))))
+    return plan
 
 
 def _search(budget, what: str, V, scenario, feasibility, kwargs, cap: int | None = None):
@@ -313,6 +362,7 @@ def simulate_verdict(plan, scenario, *, seed: int = 0, hold: float = 0.5, **kwar
         failure_limb="" if failure is None else failure.limb,
         failure_body="" if failure is None else failure.body,
         disturbance="" if disturbance is None else disturbance.name,
+        waypoints_moved=float(getattr(plan, "waypoints_moved", 0.0)),
     )
 
 
