@@ -297,6 +297,17 @@ def _report(args, rows, methods, cases, total: float) -> None:
             + "."
         )
     _targets(rows, cases)
+    moved = [r for r in rows if r.get("waypoints_moved", 0.0) > 0.0]
+    if moved:
+        print()
+        print(
+            f"Plans on body-aware waypoints (moved until the torso clears the world at g = 0, "
+            f"`dcm_gym.sim.torso_aware_waypoints`): {len(moved)}, nominal success "
+            f"{sum(bool(r['success']) for r in moved)}/{len(moved)}, largest move "
+            f"{max(r['waypoints_moved'] for r in moved):.2f} m: "
+            + ", ".join(f"{r['scenario']} ({r['method']})" for r in moved)
+            + "."
+        )
     print()
     header = "| method | success (all) | " + " | ".join(groups)
     header += " | falls | failure causes | durations feasible | mean g | wall s / simulated s |"
