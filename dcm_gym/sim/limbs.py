@@ -12,7 +12,9 @@ a wall.
 The required clearance tapers to a fraction near lift-off and touch-down, where the limb is
 close to a surface by design: over the first quarter of the path after lift-off, but only over
 its last tenth before the approach point (itself ``approach`` off the target), because a fast
-limb coming down from an obstacle lags centimetres behind its path. The timing along the path
+limb coming down from an obstacle lags centimetres behind its path. For the same reason a foot
+stepping down far (skipping a step) starts its straight descent higher, above the edges it
+passes (``foot_step_down``). The timing along the path
 is minimum-jerk in arc length; the orientation turns from the start to the target orientation
 before the approach, so the last centimetres are a straight, already aligned descent.
 
@@ -149,6 +151,11 @@ class LimbPlanner:
             down from an obstacle cuts the corner towards it, and a longer straight descent
             keeps its heel off the obstacle's far side (toro_hemisphere's rest plan clipped
             the hemisphere with 6 cm).
+        foot_step_down: the longest straight descent of a foot stepping down, m: a foot
+            whose target lies more than ``foot_approach + STEP_DOWN_SPARE`` below it comes
+            down straight over all but the top :data:`STEP_DOWN_SPARE` of the drop, up to
+            this (on stairs_down-1001001 a foot skipping a step ran 4-5 cm behind its path
+            in the fast part of the swing and its heel landed on the skipped step's edge).
         lift: distance along the normal of the contact left over which a swing lifts off, m.
         foot_arch: a foot rises to this height above the higher of its lift-off and approach
             points, crosses, then descends to the approach point (a rounded trapezoid), m.
@@ -166,6 +173,7 @@ class LimbPlanner:
         clearance: float = 0.05,
         approach: float = 0.06,
         foot_approach: float = 0.09,
+        foot_step_down: float = 0.2,
         lift: float = 0.04,
         foot_arch: float = 0.03,
         knots: int = 14,
@@ -178,6 +186,7 @@ class LimbPlanner:
         self.clearance = float(clearance)
         self.approach = float(approach)
         self.foot_approach = float(foot_approach)
+        self.foot_step_down = float(foot_step_down)
         self.lift = float(lift)
         self.foot_arch = float(foot_arch)
         self.knots = int(knots)
@@ -333,10 +342,15 @@ class LimbPlanner:
         normal = np.asarray(target.normal, dtype=float)
         r1 = np.asarray(target.rotation, dtype=float)
         goal = np.asarray(target.position, dtype=float) - press_depth * normal
-        descent = self.foot_approach if self.humanoid.limbs[limb].kind == "foot" else self.approach
-        approach = np.asarray(target.position, dtype=float) + descent * normal
         offset = start - np.asarray(target.position, dtype=float)
         height = float(offset @ normal)
+        descent = self.approach
+        if self.humanoid.limbs[limb].kind == "foot":
+            # a foot stepping down far comes down straight over all but the top
+            # STEP_DOWN_SPARE of the drop, up to foot_step_down: the fast part of its swing,
+            # where it lags behind the path, stays above the step edges it passes
+            descent = max(self.foot_approach, min(height - STEP_DOWN_SPARE, self.foot_step_down))
+        approach = np.asarray(target.position, dtype=float) + descent * normal
         lateral = float(np.linalg.norm(offset - height * normal))
         prox0, prox1 = self._proximal(limb, state, t0, t1)
         if 0.0 < height <= descent + 0.03 and lateral < 0.03:  # hovering over the target
@@ -421,6 +435,10 @@ class LimbPlanner:
             clearance=float(margin),
             required=float(required),
         )
+
+
+#: Part of a foot's drop (m) above its straight descent (:class:`LimbPlanner` ``foot_step_down``).
+STEP_DOWN_SPARE = 0.1
 
 
 def _resample(corners: np.ndarray, count: int) -> np.ndarray:
