@@ -122,6 +122,8 @@ def test_the_declared_ranges_written_out():
     named |= {1_740_007, 1_740_009, 1_750_005, 1_750_039}
     named |= {1_760_001, 1_760_007, 1_760_010, 1_760_019, 1_760_027}
     named |= {1_760_036, 1_760_044, 1_760_045, 1_760_047}
+    named |= {1_770_001, 1_770_011, 1_770_030, 1_770_036, 1_770_039, 1_770_043}
+    named |= {1_780_029, 1_780_030, 1_780_038, 1_780_039, 1_780_046}
     assert scenarios.NAMED_REPORT_SEEDS == named
     assert scenarios.DEVELOPMENT_SEEDS == generator | named
     families = set(range(1_000_000, 1_000_004)) | set(range(1_001_000, 1_001_005))

@@ -1,9 +1,11 @@
 """A hand flat on a wall that the torso walks past: the wrist's range keeps the plate flat.
 
-On `random-1005105` (a `standard` scene, development split) the left hand holds a wall while the
-robot walks on past it. With the distal pitch limited to +-2.4 rad and the roll to +-2.2 rad, the
-wrist reached its limit, the plate tilted onto one edge and the hand slipped 2-3 cm in every
-disturbance case. The truth is the simulation: the policy + descent plan walks with no slip.
+On `random-1005105` and `wall_hand-1000002` (`standard` scenes, development split) a hand holds
+a wall while the robot walks on past it. With the distal pitch limited to +-2.4 rad the wrist
+reached its limit, the plate tilted onto one edge and the hand slipped 2-3 cm in every
+disturbance case. On `random-1780029` (development since the offset-80000 draw) a distal roll
+widened to +-2.9 rad as well made the start pick a wrist branch that ran into its limits and
+slipped. The truth is the simulation: the policy + descent plans walk with no slip.
 """
 
 import pytest
@@ -14,9 +16,16 @@ from dcm_gym import planning, scenarios  # noqa: E402
 from dcm_gym.sim import rollout_waypoints  # noqa: E402
 
 
+def _scene(name):
+    if name.startswith("random-17"):
+        return scenarios.generate(int(name.split("-")[1]))
+    return next(s for s in scenarios.suite("standard") if s.name == name)
+
+
 @pytest.mark.slow
-def test_a_hand_on_a_wall_the_torso_passes_does_not_slip():
-    scenario = next(s for s in scenarios.suite("standard") if s.name == "random-1005105")
+@pytest.mark.parametrize("name", ["random-1005105", "wall_hand-1000002", "random-1780029"])
+def test_a_hand_on_a_wall_the_torso_passes_does_not_slip(name):
+    scenario = _scene(name)
     V = planning.place(scenario, "policy+descent").V
     verdict = rollout_waypoints(scenario, V)
     assert verdict.durations_feasible

@@ -70,6 +70,17 @@ NAMED_REPORT_SEEDS: frozenset[int] = frozenset(
         1_760_044,
         1_760_045,
         1_760_047,
+        1_770_001,  # 70000
+        1_770_011,
+        1_770_030,
+        1_770_036,
+        1_770_039,
+        1_770_043,
+        1_780_029,  # 80000
+        1_780_030,
+        1_780_038,
+        1_780_039,
+        1_780_046,
     ]
 )
 """Report-range generator seeds that a report or an issue named: development from then on."""

@@ -393,10 +393,11 @@ def _limb_xml(limb: LimbSpec) -> list[str]:
     if limb.kind == "foot":
         revolute = [(-0.8, 0.8), (-0.7, 0.7), (-1.6, 1.6), None, (-1.2, 1.2), (-0.8, 0.8)]
     else:
-        # the wrist (distal pitch and roll) turns +-2.9 rad: a hand flat on a wall that the
-        # torso walks past needs more than +-2.4 / +-2.2 (random-1005105 ran the distal pitch
-        # into its limit, tilted the plate onto one edge and slipped)
-        revolute = [(-1.5, 1.5), (-2.2, 2.2), (-2.6, 2.6), None, (-2.9, 2.9), (-2.9, 2.9)]
+        # the distal pitch turns +-2.9 rad: a hand flat on a wall that the torso walks past
+        # needs more than +-2.4 (random-1005105 and wall_hand-1000002 ran it into its limit,
+        # tilted the plate onto one edge and slipped); a roll range as wide lets the start
+        # pick a wrist branch that runs into its limits later (random-1780029 slipped)
+        revolute = [(-1.5, 1.5), (-2.2, 2.2), (-2.6, 2.6), None, (-2.9, 2.9), (-2.2, 2.2)]
     m = limb.masses
     hx, hy, hz = limb.end_half_extents
     # floor on the end box inertia: keeps the distal joints well conditioned at a 1 kHz step
