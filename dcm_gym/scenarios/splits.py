@@ -76,11 +76,20 @@ NAMED_REPORT_SEEDS: frozenset[int] = frozenset(
         1_770_036,
         1_770_039,
         1_770_043,
-        1_780_029,  # 80000
+        1_780_001,  # 80000
+        1_780_008,
+        1_780_011,
+        1_780_012,
+        1_780_015,
+        1_780_022,
+        1_780_023,
+        1_780_029,
         1_780_030,
         1_780_038,
         1_780_039,
         1_780_046,
+        1_780_047,
+        1_780_048,
     ]
 )
 """Report-range generator seeds that a report or an issue named: development from then on."""
