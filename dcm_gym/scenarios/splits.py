@@ -90,6 +90,18 @@ NAMED_REPORT_SEEDS: frozenset[int] = frozenset(
         1_780_046,
         1_780_047,
         1_780_048,
+        1_790_002,  # 90000
+        1_790_011,
+        1_790_014,
+        1_790_017,
+        1_790_020,
+        1_790_025,
+        1_790_026,
+        1_790_030,
+        1_790_033,
+        1_790_038,
+        1_790_045,
+        1_790_049,
     ]
 )
 """Report-range generator seeds that a report or an issue named: development from then on."""
