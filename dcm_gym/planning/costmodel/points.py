@@ -69,26 +69,39 @@ def coefficient_vertices(lower: np.ndarray, upper: np.ndarray) -> list[np.ndarra
 def uniform_hull_samples(points: np.ndarray, count: int, rng: np.random.Generator) -> np.ndarray:
     """``count`` points drawn uniformly from Conv(points) (Delaunay split, volume-weighted).
 
-    Flat, line or point hulls (no 3-D volume) fall back to random convex combinations of the
-    points, which lie in the hull but are not uniform.
+    The hull's dimension is read from the singular values of the centred points (relative
+    threshold :data:`_FLAT_RTOL`): a 3-D hull is split into tetrahedra, a flat one (all VRPs of
+    a level walk at one height make flat CoM hulls) into triangles in its own plane, each
+    drawn with probability proportional to its volume or area, then a uniform point in it. A
+    line or point hull falls back to random convex combinations of the points, which lie in
+    the hull but are not uniform.
     """
     from scipy.spatial import Delaunay, QhullError
 
     unique = np.unique(np.round(points, 12), axis=0)
-    weights_of = None
-    if unique.shape[0] >= 4:
+    centre = unique.mean(axis=0)
+    offsets = unique - centre
+    singular, axes = np.linalg.svd(offsets, full_matrices=False)[1:]
+    rank = int(np.sum(singular > _FLAT_RTOL * singular[0])) if singular[0] > 0.0 else 0
+    if rank >= 2 and unique.shape[0] >= rank + 1:
+        local = offsets @ axes[:rank].T  # coordinates in the hull's own span
         try:
-            tri = Delaunay(unique)
-            corners = unique[tri.simplices]  # (s, 4, 3)
-            volumes = np.abs(np.linalg.det(corners[:, 1:] - corners[:, :1])) / 6.0
-            if volumes.sum() > 1e-15:
-                weights_of = (tri.simplices, volumes / volumes.sum())
+            tri = Delaunay(local)
         except QhullError:
-            weights_of = None
-    if weights_of is None:
-        bary = rng.dirichlet(np.ones(unique.shape[0]), size=count)
-        return bary @ unique
-    simplices, probabilities = weights_of
-    chosen = rng.choice(simplices.shape[0], size=count, p=probabilities)
-    bary = rng.dirichlet(np.ones(4), size=count)
-    return np.einsum("kj,kjd->kd", bary, unique[simplices[chosen]])
+            tri = None
+        if tri is not None:
+            # Qhull's point at infinity (option Qz) may appear in a degenerate split
+            simplices = tri.simplices[np.all(tri.simplices < unique.shape[0], axis=1)]
+            corners = local[simplices]  # (s, rank + 1, rank)
+            sizes = np.abs(np.linalg.det(corners[:, 1:] - corners[:, :1]))
+            if simplices.shape[0] and sizes.sum() > 0.0:
+                chosen = rng.choice(simplices.shape[0], size=count, p=sizes / sizes.sum())
+                bary = rng.dirichlet(np.ones(rank + 1), size=count)
+                return np.einsum("kj,kjd->kd", bary, unique[simplices[chosen]])
+    bary = rng.dirichlet(np.ones(unique.shape[0]), size=count)
+    return bary @ unique
+
+
+#: Singular values of a hull's centred points below this share of the largest count as zero
+#: (:func:`uniform_hull_samples`): the hull is flat (or a line) in that direction.
+_FLAT_RTOL = 1e-9
