@@ -24,9 +24,15 @@ import os
 import platform
 import subprocess
 import time
-from pathlib import Path
 
 import numpy as np
+
+from dcm_gym._atomic import write_text
+
+try:  # run as a script (benchmarks/ on sys.path) or imported as benchmarks.<module>
+    from _cli import writable_file
+except ImportError:  # pragma: no cover
+    from benchmarks._cli import writable_file
 
 METHODS = ("rest", "nelder_mead", "policy", "best_known")
 _policy = None
@@ -112,10 +118,7 @@ def main() -> None:
     )
     parser.add_argument("--out", default=None, help="JSON file for every row")
     args = parser.parse_args()
-    if args.out and (
-        Path(args.out).is_dir() or not os.access(Path(args.out).resolve().parent, os.W_OK)
-    ):
-        parser.error(f"--out: expected a JSON file path that can be written, got {args.out!r}")
+    out = writable_file(parser, args.out) if args.out else None
 
     from dcm_gym.parallel import map_ordered
     from dcm_gym.scenarios import suite as load_suite
@@ -139,9 +142,8 @@ def main() -> None:
         )
     wall = time.perf_counter() - started
     load_after = os.getloadavg()
-    if args.out:
-        with open(args.out, "w") as f:
-            json.dump(rows, f, indent=1)
+    if out is not None:
+        write_text(out, json.dumps(rows, indent=1))
 
     commit = subprocess.run(
         ["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True, check=False

@@ -36,7 +36,13 @@ import platform
 import time
 from collections import Counter
 from multiprocessing import get_context
-from pathlib import Path
+
+from dcm_gym._atomic import write_text
+
+try:  # run as a script (benchmarks/ on sys.path) or imported as benchmarks.<module>
+    from _cli import writable_file
+except ImportError:  # pragma: no cover
+    from benchmarks._cli import writable_file
 
 METHODS = ("rest", "nelder_mead", "policy")
 _policy = None
@@ -170,18 +176,6 @@ def _scenes(args) -> list[tuple]:
     return specs
 
 
-def _writable(parser, path: str) -> Path:
-    """``--out`` as a Path whose folder exists and is writable, and that is not a folder."""
-    out = Path(path)
-    try:
-        out.parent.mkdir(parents=True, exist_ok=True)
-    except OSError as error:
-        parser.error(f"--out: cannot make the folder of {path!r} ({error})")
-    if out.is_dir() or not os.access(out.parent, os.W_OK):
-        parser.error(f"--out: expected a JSON file path that can be written, got {path!r}")
-    return out
-
-
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--held-out", type=int, default=50)
@@ -206,7 +200,7 @@ def main() -> None:
     args = parser.parse_args()
     if args.seed_offset is not None and args.seed_offset < 0:
         parser.error("--seed-offset: must be >= 0")
-    out = _writable(parser, args.out)  # before any work: an hour's run must end written
+    out = writable_file(parser, args.out)  # before any work: an hour's run must end written
 
     from dcm_gym.errors import InvalidArgumentError
     from dcm_gym.planning.placement import canonical_method, method_names
@@ -261,7 +255,7 @@ def main() -> None:
             passed = [row["cases"].get(c.name, {}).get("success", False) for c in cases]
             row["robust_share"] = sum(passed) / len(cases)
             row["robust_success"] = bool(row["success"]) and all(passed)
-    out.write_text(json.dumps(rows, indent=1, default=str))
+    write_text(out, json.dumps(rows, indent=1, default=str))
     _report(args, rows, methods, cases, total)
 
 

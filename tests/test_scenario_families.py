@@ -10,8 +10,11 @@ from hypothesis import strategies as st
 from dcm_gym.errors import DcmGymError
 from dcm_gym.scenarios import families
 from dcm_gym.scenarios.families import FAMILIES, family_scene
+from dcm_gym.scenarios.generator import HELD_OUT_SEED_START
 
-SEEDS = st.integers(min_value=0, max_value=2**31)
+#: Training seeds only: the report split's scenes (seeds >= REPORT_SEED_START) stay unseen by
+#: the tests, and held-out ones are not drawn at random either
+SEEDS = st.integers(min_value=0, max_value=HELD_OUT_SEED_START - 1)
 
 
 def _contacts(scene):

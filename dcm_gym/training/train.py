@@ -7,7 +7,7 @@ A run folder receives everything needed to reuse or audit the policy::
     config.yml           algo, seed, commit, budget, hyperparameters and env settings used
     monitor/             SB3 Monitor CSVs of the training envs (training curves)
     tb/                  tensorboard logs
-    checkpoints/         CheckpointCallback snapshots (model + VecNormalize)
+    checkpoints/         snapshots (model + VecNormalize), each written atomically
     eval/                EvalCallback results (evaluations.npz) and best_model.zip
 """
 
@@ -116,12 +116,13 @@ def train(
 
     require_train_extra("dcm_gym.training.train")  # a clear error naming the train extra
     from stable_baselines3 import PPO, SAC
-    from stable_baselines3.common.callbacks import CheckpointCallback, EvalCallback
+    from stable_baselines3.common.callbacks import EvalCallback
     from stable_baselines3.common.env_util import make_vec_env
     from stable_baselines3.common.utils import set_random_seed
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecNormalize
 
     from dcm_gym.runs import check_out_folder, finish_run, make_run_dir
+    from dcm_gym.training.checkpoints import AtomicCheckpointCallback, save_model
 
     algo = str(algo).lower()
     if algo not in ALGOS:
@@ -162,7 +163,7 @@ def train(
     callbacks = []
     if settings.checkpoint_freq > 0:
         callbacks.append(
-            CheckpointCallback(
+            AtomicCheckpointCallback(
                 save_freq=max(settings.checkpoint_freq // count, 1),
                 save_path=str(run_dir / "checkpoints"),
                 name_prefix="model",
@@ -220,8 +221,7 @@ def train(
     seconds = time.perf_counter() - start
 
     model_path = run_dir / "model.zip"
-    with atomic_path(model_path) as temporary:
-        model.save(temporary)
+    save_model(model, model_path)
     vecnormalize_path = None
     if agent.normalize:
         vecnormalize_path = run_dir / "vecnormalize.pkl"
@@ -329,11 +329,14 @@ def _pretrain(model, normalizer, settings: ExperimentConfig, run_dir: Path, seed
                 [{}],
             )
             replayed += 1
+    from dcm_gym.training.checkpoints import save_model
+
     checkpoints = run_dir / "checkpoints"
     checkpoints.mkdir(parents=True, exist_ok=True)
-    model.save(checkpoints / "model_0_steps.zip")
+    save_model(model, checkpoints / "model_0_steps.zip")
     if normalizer is not None:
-        normalizer.save(str(checkpoints / "model_vecnormalize_0_steps.pkl"))
+        with atomic_path(checkpoints / "model_vecnormalize_0_steps.pkl") as temporary:
+            normalizer.save(str(temporary))
     return {
         "files": [str(f) for f in files],
         "collected": collected,

@@ -1,0 +1,45 @@
+"""Training checkpoints that appear complete or not at all.
+
+SB3's ``CheckpointCallback`` writes ``model_<steps>_steps.zip`` (and the VecNormalize
+statistics and replay buffer beside it) straight under the final name, so a run killed while
+it saves leaves a truncated zip that looks like a checkpoint. :class:`AtomicCheckpointCallback`
+saves the same files, under the same names, through :func:`dcm_gym._atomic.atomic_path` (a
+temporary file beside the final one, renamed when complete), as every other result file of the
+project is written. :func:`save_model` does the same for one model file.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from stable_baselines3.common.callbacks import CheckpointCallback
+
+from dcm_gym._atomic import atomic_path
+
+__all__ = ["AtomicCheckpointCallback", "save_model"]
+
+
+def save_model(model, path: str | Path) -> Path:
+    """``model.save`` to ``path`` (a ``.zip``) through a temporary file; returns ``path``."""
+    path = Path(path)
+    with atomic_path(path) as temporary:
+        model.save(temporary)
+    return path
+
+
+class AtomicCheckpointCallback(CheckpointCallback):
+    """SB3's ``CheckpointCallback`` (same options, names, files), each file written atomically."""
+
+    def _on_step(self) -> bool:
+        if self.n_calls % self.save_freq != 0:
+            return True
+        save_model(self.model, self._checkpoint_path(extension="zip"))
+        buffer = getattr(self.model, "replay_buffer", None)
+        if self.save_replay_buffer and buffer is not None:
+            with atomic_path(self._checkpoint_path("replay_buffer_", extension="pkl")) as tmp:
+                self.model.save_replay_buffer(tmp)
+        normalizer = self.model.get_vec_normalize_env()
+        if self.save_vecnormalize and normalizer is not None:
+            with atomic_path(self._checkpoint_path("vecnormalize_", extension="pkl")) as tmp:
+                normalizer.save(str(tmp))
+        return True
