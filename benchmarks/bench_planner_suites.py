@@ -70,6 +70,7 @@ def _run(job: tuple[str, str, str]) -> dict:
     scene = next(s for s in load_suite(suite) if s.name == name)
     V, g = _waypoints(scene, suite, method)
     start, cpu_start = time.perf_counter(), time.process_time()
+    torso_only = False
     try:
         plan = plan_for_rollout(V, scene)
         outcome, detail = "durations", f"torso margin {plan.torso_margin}"
@@ -77,6 +78,7 @@ def _run(job: tuple[str, str, str]) -> dict:
         outcome, detail = "budget", str(error).splitlines()[0][:200]
     except InfeasibleError as error:
         outcome, detail = "infeasible", str(error).splitlines()[0][:200]
+        torso_only = bool(getattr(error, "torso_clear_only", False))
     seconds = time.perf_counter() - start
     cpu_seconds = time.process_time() - cpu_start
     return {
@@ -85,6 +87,7 @@ def _run(job: tuple[str, str, str]) -> dict:
         "method": method,
         "g": g,
         "outcome": outcome,
+        "torso_clear_only": torso_only,
         "seconds": seconds,
         "cpu_seconds": cpu_seconds,
         "detail": detail,

@@ -74,10 +74,15 @@ def test_evaluation_budget_stops_the_search_and_says_so(repro):
 
 def test_time_budget_holds_for_one_search(repro):
     scene, V = repro
+    options = dict(t_max=10.0, min_swing_time=5.0)  # a long search before it finds durations
+    start = time.perf_counter()
+    plan_durations(V, scene, time_budget=None, **options)
+    whole = time.perf_counter() - start
+    budget = 0.25 * whole  # a quarter of the unbounded search, whatever the machine's speed
     start = time.perf_counter()
     with pytest.raises(BudgetExhaustedError, match="not a proof"):
-        plan_durations(V, scene, t_max=10.0, time_budget=0.3, min_swing_time=5.0)
-    assert time.perf_counter() - start < 0.3 + 1.0  # one evaluation past the deadline at most
+        plan_durations(V, scene, time_budget=budget, **options)
+    assert time.perf_counter() - start < budget + 1.0  # one evaluation past the deadline at most
 
 
 def test_reproducer_answers_within_the_budget(repro):

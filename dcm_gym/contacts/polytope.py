@@ -65,7 +65,10 @@ class PolytopeTooLargeError(SolverError):
 
 _RANK_RTOL = 1e-9
 _ORIGIN_TOL = 1e-9
-_CHUNK = 1 << 22  # entries of the (points x rows) product evaluated at once
+#: Entries of the (points x rows) product evaluated at once: 2 MB blocks stay in the cache (the
+#: product has only 6 columns, so its cost is the memory traffic of the block; 32 MB blocks ran
+#: the duration search's batches of 16,000 samples 2-4x slower)
+_CHUNK = 1 << 18
 
 
 def _span(points: np.ndarray, rtol: float = _RANK_RTOL) -> tuple[np.ndarray, np.ndarray]:
@@ -454,21 +457,91 @@ class WrenchPolytope:
         facet violation, a lower bound of the distance to the set (in the QP's metric at p_ref).
         """
         w = self.normalized_wrenches(X, W)
+        return self._row_violation(w) * self.weight
+
+    def contains(self, X, W, atol: float) -> np.ndarray:
+        """Whether each CoM wrench is feasible within ``atol`` N (facet distance); bool (k,).
+
+        ``violation(X, W) <= atol``, computed with fewer rows x samples products where the
+        samples come in runs of nearby wrenches (a sampled trajectory): see
+        :func:`_screened_contains`.
+        """
+        w = self.normalized_wrenches(X, W)
+        tol = float(atol) / self.weight
+        if self.E.shape[0] or not self.A.shape[0] or w.shape[0] < 2 * SCREEN_STRIDE:
+            return self._row_violation(w) <= tol
+        return _screened_contains(w, self.A, self.b, tol, self._row_norm_bound())
+
+    def _row_norm_bound(self) -> float:
+        """The largest row norm of ``A`` (a Lipschitz bound of every row, cached)."""
+        bound = getattr(self, "_row_norm", None)
+        if bound is None:
+            bound = float(np.sqrt(np.einsum("ij,ij->i", self.A, self.A)).max())
+            self._row_norm = bound
+        return bound
+
+    def _row_violation(self, w: np.ndarray) -> np.ndarray:
+        """Largest normalized facet or equality residual of normalized wrenches w (k, 6)."""
         out = np.full(w.shape[0], -np.inf)
         rows = max(self.A.shape[0] + self.E.shape[0], 1)
         step = max(1, _CHUNK // rows)
         for start in range(0, w.shape[0], step):
             block = w[start : start + step]
-            worst = np.full(block.shape[0], -np.inf)
+            worst = out[start : start + step]  # a view: filled in place
             if self.A.shape[0]:
-                worst = np.max(block @ self.A.T - self.b, axis=1)
+                product = block @ self.A.T
+                product -= self.b
+                product.max(axis=1, out=worst)
             if self.E.shape[0]:
-                worst = np.maximum(worst, np.max(np.abs(block @ self.E.T - self.e), axis=1))
-            out[start : start + step] = worst
+                residual = block @ self.E.T
+                residual -= self.e
+                np.maximum(worst, np.abs(residual, out=residual).max(axis=1), out=worst)
         if not self.A.shape[0] and not self.E.shape[0]:
             out[:] = 0.0
-        return out * self.weight
+        return out
 
-    def contains(self, X, W, atol: float) -> np.ndarray:
-        """Whether each CoM wrench is feasible within ``atol`` N (facet distance); bool (k,)."""
-        return self.violation(X, W) <= atol
+
+#: Every SCREEN_STRIDE-th wrench of a batch is checked against every row (an anchor); the
+#: wrenches after it are decided from its value where the bound allows (:func:`_screened_contains`).
+SCREEN_STRIDE = 8
+
+#: Slack (normalized units) kept on both sides of a screened decision, above rounding error.
+_SCREEN_SLACK = 1e-12
+
+
+def _screened_contains(w, A, b, tol: float, lipschitz: float) -> np.ndarray:
+    """``max(A w_i - b) <= tol`` for each row w_i of w (k, 6), by anchors and a Lipschitz bound.
+
+    Each row of A has norm at most ``lipschitz``, so ``r(w) = max_j (A_j w - b_j)`` moves by at
+    most ``lipschitz |w' - w|``. Anchors (every :data:`SCREEN_STRIDE`-th wrench) get ``r``
+    exactly; a wrench at distance d from its anchor is feasible when ``r_a + L d <= tol`` and
+    infeasible when ``r_a - L d > tol`` (both with :data:`_SCREEN_SLACK`); only the rest are
+    checked against every row. The same answers as the full check (up to rounding within the
+    slack of ``tol``); on a trajectory sampled every 10 ms most wrenches are decided by their
+    anchor.
+    """
+    k = w.shape[0]
+    anchors = np.arange(0, k, SCREEN_STRIDE)
+    value = _max_row(w[anchors], A, b)
+    owner = np.repeat(np.arange(anchors.size), SCREEN_STRIDE)[:k]
+    gap = w - w[anchors][owner]
+    reach = lipschitz * np.sqrt(np.einsum("ij,ij->i", gap, gap))
+    centre = value[owner]
+    inside = centre + reach <= tol - _SCREEN_SLACK
+    outside = centre - reach > tol + _SCREEN_SLACK
+    out = inside
+    open_ = np.flatnonzero(~(inside | outside))
+    if open_.size:
+        out[open_] = _max_row(w[open_], A, b) <= tol
+    return out
+
+
+def _max_row(w, A, b) -> np.ndarray:
+    """``max_j (A_j w_i - b_j)`` for each row w_i of w, in cache-sized blocks."""
+    out = np.empty(w.shape[0])
+    step = max(1, _CHUNK // max(A.shape[0], 1))
+    for start in range(0, w.shape[0], step):
+        product = w[start : start + step] @ A.T
+        product -= b
+        product.max(axis=1, out=out[start : start + step])
+    return out

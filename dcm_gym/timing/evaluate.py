@@ -11,7 +11,8 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass
+from collections.abc import Callable
+from dataclasses import dataclass, field
 from typing import NamedTuple
 
 import numpy as np
@@ -19,6 +20,8 @@ import numpy as np
 from dcm_gym._validation import as_float_array
 from dcm_gym.contacts import Stance, WrenchFeasibility, com_wrench
 from dcm_gym.dcm import Trajectory
+from dcm_gym.dcm.interpolation import as_interpolation
+from dcm_gym.dcm.phase import coefficient_arrays
 from dcm_gym.errors import BudgetExhaustedError, OutOfRangeError
 from dcm_gym.timing.phases import PhaseSpec, Problem, label, make_problem
 from dcm_gym.timing.plan import contact_label
@@ -46,7 +49,7 @@ class _PhaseResult:
     violation: float  # seconds of infeasible samples (after the best switch choice)
     lift_index: int | None
     touch_index: int | None
-    failure: str  # empty when feasible
+    failing: bool  # some sample infeasible (described by DurationEvaluation.failures)
 
 
 @dataclass(frozen=True)
@@ -61,7 +64,8 @@ class DurationEvaluation:
         swing_deficit: per paired swing, ``max(0, min_swing_time - swing time)`` in s.
         lift_off: per phase, the chosen lift-off time (s from the start) or ``None``.
         touch_down: per phase, the chosen touch-down time or ``None``.
-        failures: human-readable description of each failing phase or swing.
+        failures: human-readable description of each failing phase or swing (written when
+            first read: a search reads them only for the evaluation it reports).
         trajectory: the :class:`~dcm_gym.dcm.Trajectory` for ``durations``.
         check_dt: largest sampling step used, in s.
     """
@@ -73,9 +77,18 @@ class DurationEvaluation:
     swing_deficit: np.ndarray
     lift_off: tuple[float | None, ...]
     touch_down: tuple[float | None, ...]
-    failures: tuple[str, ...]
-    trajectory: Trajectory
-    check_dt: float
+    describe: Callable[[], tuple[str, ...]] = field(repr=False, compare=False)
+    trajectory: Trajectory = field(repr=False)
+    check_dt: float = 0.0
+
+    @property
+    def failures(self) -> tuple[str, ...]:
+        """Human-readable description of each failing phase or swing."""
+        cached = self.__dict__.get("_failures")
+        if cached is None:
+            cached = tuple(self.describe())
+            object.__setattr__(self, "_failures", cached)
+        return cached
 
 
 def phase_samples(T: float, dt: float) -> np.ndarray:
@@ -263,24 +276,60 @@ class _Samples(NamedTuple):
 
 
 def _sample(problem: Problem, durations, dt: float) -> _Samples:
-    """Sample the trajectory of ``durations``: the CoM and wrench at every sample."""
+    """Sample the trajectory of ``durations``: the CoM and wrench at every sample.
+
+    Phase i's samples are its local times ``t`` (:func:`phase_samples`), at ``u = t / T_i``:
+    the VRP of eq. (12) and the CoM of eq. (17) from the phase's waypoints, the coefficients
+    of each phase duration computed once per problem (:attr:`Problem.phase_cache`).
+    """
     traj = Trajectory(
         problem.V, problem.xi_f, problem.x_s, durations, problem.robot.b, problem.interpolation
     )
-    starts = traj.phase_start_times
-    local = [phase_samples(float(T), dt) for T in durations]
-    offsets = np.concatenate(([0], np.cumsum([t.size for t in local])))
-    times = np.concatenate([starts[i] + t for i, t in enumerate(local)])
-    times = np.minimum(times, traj.duration)
-    sample = traj.sample(times)
-    wrench = com_wrench(sample.com, sample.vrp, problem.robot)
-    return _Samples(traj, local, offsets, sample.com, wrench)
+    parts = [_phase_part(problem, float(T), dt) for T in durations]
+    local = [part[0] for part in parts]
+    counts = [t.size for t in local]
+    offsets = np.concatenate(([0], np.cumsum(counts)))
+    phase = np.repeat(np.arange(len(parts)), counts)
+    coefficients = np.concatenate([part[1] for part in parts], axis=1)
+    share = np.concatenate([part[2] for part in parts])[:, None]
+    v0, v_t = traj.V[phase], traj.V[phase + 1]
+    vrp = (1.0 - share) * v0 + share * v_t
+    com = (
+        coefficients[0][:, None] * v0
+        + coefficients[1][:, None] * v_t
+        + coefficients[2][:, None] * traj.dcm_waypoints[phase + 1]
+        + coefficients[3][:, None] * traj.com_waypoints[phase]
+    )
+    wrench = com_wrench(com, vrp, problem.robot)
+    return _Samples(traj, local, offsets, com, wrench)
+
+
+#: Most phase durations whose coefficients a problem keeps (:attr:`Problem.phase_cache`).
+PHASE_CACHE_SIZE = 4096
+
+
+def _phase_part(problem: Problem, T: float, dt: float) -> tuple:
+    """Local times, CoM coefficients (4, k) of eq. (17) and VRP shares of eq. (12) of a phase."""
+    key = (T, float(dt))
+    part = problem.phase_cache.get(key)
+    if part is None:
+        t = phase_samples(T, dt)
+        u = np.clip(t / T, 0.0, 1.0)
+        interpolation = as_interpolation(problem.interpolation)
+        _, com = coefficient_arrays(u, np.full(u.shape, T / problem.robot.b), interpolation)
+        part = (t, com, interpolation(u))
+        cache = problem.phase_cache
+        if len(cache) >= PHASE_CACHE_SIZE:
+            del cache[next(iter(cache))]  # the oldest first
+        cache[key] = part
+    return part
 
 
 def _assemble(problem: Problem, durations, traj, local, masks) -> DurationEvaluation:
     """The evaluation of one duration vector from its per-phase feasibility masks."""
     starts = traj.phase_start_times
     results: list[_PhaseResult] = []
+    failing_phases: list[tuple] = []
     for spec, t_loc in zip(problem.phases, local, strict=True):
         step = float(t_loc[1] - t_loc[0])
         m = masks[spec.index]
@@ -297,10 +346,10 @@ def _assemble(problem: Problem, durations, traj, local, masks) -> DurationEvalua
                 spec, m, step, margin, problem.settings.min_swing_time, earliest
             )
             bad = bad_f
-        failure = ""
-        if bad > 0:
-            failure = _describe_phase(problem, spec, m, t_loc, starts[spec.index], lift, touch)
-        results.append(_PhaseResult(t_loc, step, m, bad * step, lift, touch, failure))
+        failing = bad > 0
+        if failing:  # described only when read (DurationEvaluation.failures)
+            failing_phases.append((spec, m, t_loc, starts[spec.index], lift, touch))
+        results.append(_PhaseResult(t_loc, step, m, bad * step, lift, touch, failing))
 
     lift_off = tuple(
         None if r.lift_index is None else float(starts[i] + r.times[r.lift_index])
@@ -311,7 +360,7 @@ def _assemble(problem: Problem, durations, traj, local, masks) -> DurationEvalua
         for i, r in enumerate(results)
     )
     deficits = []
-    failures = [r.failure for r in results if r.failure]
+    swing_failures = []
     for s in problem.swings:
         if s.touch_phase is None:
             continue
@@ -321,7 +370,7 @@ def _assemble(problem: Problem, durations, traj, local, masks) -> DurationEvalua
         deficit = max(0.0, problem.settings.min_swing_time - swing)
         deficits.append(deficit)
         if deficit > 1e-9:
-            failures.append(
+            swing_failures.append(
                 f"swing {label(problem, s.broken_contact)} -> {label(problem, s.made_contact)}"
                 f" (phases {s.lift_phase or 0}-{s.touch_phase}) lasts {swing:.3f} s < "
                 f"min_swing_time {problem.settings.min_swing_time:g} s"
@@ -337,7 +386,9 @@ def _assemble(problem: Problem, durations, traj, local, masks) -> DurationEvalua
         swing_deficit=deficit_arr,
         lift_off=lift_off,
         touch_down=touch_down,
-        failures=tuple(failures),
+        describe=lambda: tuple(
+            [_describe_phase(problem, *phase) for phase in failing_phases] + swing_failures
+        ),
         trajectory=traj,
         check_dt=float(max(r.step for r in results)),
     )

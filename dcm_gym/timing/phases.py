@@ -86,6 +86,10 @@ class Problem:
     # masks do not depend on the switch margin, so a search repeated at another margin (or
     # a restart that comes back to a point) re-assembles them instead of re-sampling
     masks_cache: dict = field(default_factory=dict, repr=False)
+    # (T, dt) -> (local sample times, CoM coefficients (4, k), VRP shares (k,)) of one phase:
+    # a coordinate search's candidates differ in one duration, so the others' closed-form
+    # coefficients (eqs. (12), (17)) are reused (evaluate.py)
+    phase_cache: dict = field(default_factory=dict, repr=False)
 
 
 def _stance_keys(stance: Stance) -> list[bytes]:
