@@ -68,6 +68,14 @@ class TorsoClearance:
             ]
             for _offset, half in self.boxes
         ]
+        # per solid: its half widths along the world axes (of its world-aligned bounding box)
+        self._world_halves = [
+            np.full(3, float(solid.radius))
+            if solid.kind == "sphere"
+            else np.abs(np.asarray(solid.rotation, dtype=float))
+            @ np.asarray(solid.half_extents, dtype=float)
+            for solid in self.solids
+        ]
 
     def torso_positions(self, com, stance=None) -> np.ndarray:
         """Torso CoM positions (k, 3) of the upright robot whose whole-body CoM is at ``com``, m.
@@ -98,18 +106,30 @@ class TorsoClearance:
                 free_mass += limb.mass
                 free_moment = free_moment + limb.hanging
         target = spec.mass * points - free_moment
+        holders = [limb for limb in self._limbs if limb.name in held]
+        if not holders:
+            return target / free_mass
+        # the holding limbs stacked (L, ...): one array expression per iteration
+        attach = np.array([limb.attach for limb in holders])[:, None, :]
+        distal = np.array([held[limb.name][0] for limb in holders])[:, None, :]
+        proximal_mass = np.array([limb.proximal_mass for limb in holders])[:, None, None]
+        distal_moment = np.array([limb.distal_mass for limb in holders])[:, None, None] * distal
+        axial = np.array([limb.axial for limb in holders])[:, None, None]
+        # rows where a limb hangs because its side's contact is the other limb's
+        hangs = [
+            (j, ~held[limb.name][1], limb.mass, limb.hanging)
+            for j, limb in enumerate(holders)
+            if held[limb.name][1] is not None
+        ]
         for _ in range(_TORSO_ITERATIONS):
-            moment = np.zeros_like(points)
-            for limb in self._limbs:
-                if limb.name in held:
-                    distal, holding = held[limb.name]
-                    reached = limb.reaching(base, distal)
-                    if holding is not None:  # hangs where the contact is the other limb's
-                        reached = np.where(
-                            holding[:, None], reached, limb.mass * base + limb.hanging
-                        )
-                    moment += reached
-            base = (target - moment) / free_mass
+            proximal = base[None] + attach
+            offset = distal - proximal
+            span = np.sqrt(np.einsum("lij,lij->li", offset, offset))[:, :, None]
+            reached = proximal_mass * proximal + distal_moment
+            reached += axial * (offset / np.maximum(span, 1e-9))
+            for j, rows, mass, hanging in hangs:
+                reached[j, rows] = mass * base[rows] + hanging
+            base = (target - reached.sum(axis=0)) / free_mass
         return base
 
     def signed_clearance(self, com, stance=None) -> np.ndarray:
@@ -147,12 +167,51 @@ class TorsoClearance:
     def clear(self, com, stance=None) -> np.ndarray:
         """True where the torso keeps the margin from every solid, bool (k,).
 
+        ``signed_clearance(com, stance) >= margin``, skipping the (torso part, solid) pairs
+        that the world axes alone separate by the margin at every point: the box that bounds
+        all the part's centres, grown by the part's half widths, and the solid's world-aligned
+        bounding box are apart by ``margin`` along some world axis. Each pair's gap is at
+        least that separation (a world axis is one of the separating axes; a point's distance
+        to a box is at least its distance to the box's bounding box), so the answer is the same.
+
         Args:
             com: CoM points (k, 3) or (3,), m.
             stance: the stance held at the points (its limbs' reach moves the torso relative
                 to the CoM, :meth:`torso_positions`), or ``None`` for the standing pose.
         """
-        return self.signed_clearance(com, stance) >= self.margin
+        raw = as_float_array("com", com)
+        points = as_float_array("com", raw.reshape(1, 3) if raw.shape == (3,) else raw, (None, 3))
+        torso = self.torso_positions(points, stance) - self.lift
+        ok = np.ones(points.shape[0], dtype=bool)
+        for (offset, half), box_axes in zip(self.boxes, self._axes, strict=True):
+            centres = torso + offset
+            low, high = centres.min(axis=0), centres.max(axis=0)
+            for solid, axes, extent in zip(self.solids, box_axes, self._world_halves, strict=True):
+                if _world_apart(low, high, solid.center, half + extent, self.margin):
+                    continue
+                if solid.kind == "sphere":
+                    here = box_distance(solid.center, centres, half) - solid.radius
+                else:
+                    here = _separation(centres, solid, axes)
+                ok &= here >= self.margin
+        head, radius = self.head
+        centres = torso + head
+        low, high = centres.min(axis=0), centres.max(axis=0)
+        for solid, extent in zip(self.solids, self._world_halves, strict=True):
+            if _world_apart(low, high, solid.center, extent + radius, self.margin):
+                continue
+            ok &= _sphere_distance(centres, solid) - radius >= self.margin
+        return ok
+
+
+def _world_apart(low, high, centre, extent, margin: float) -> bool:
+    """Whether some world axis puts all of ``[low, high]`` beyond ``extent + margin`` of centre.
+
+    The pair's gap is then ``>= margin`` at every point of the box.
+    """
+    centre = np.asarray(centre, dtype=float)
+    outside = np.maximum(np.maximum(low - centre, centre - high), 0.0)
+    return bool(np.max(outside - extent) >= margin)
 
 
 #: Fixed-point iterations of :meth:`TorsoClearance.torso_positions` (error factor about 0.1 each).
@@ -197,7 +256,8 @@ class _LimbMasses:
     ``q = p + attach`` along the unit axis ``a = (d - q) / |d - q|``: the joint links at
     ``q``, the upper link's CoM half its length from ``q``, the lower link's half its length
     above ``d``, the distal link at ``d`` and the end box on the contact,
-    ``(m_0 + m_1 + m_2) q + (m_3 + m_4 + m_5) d + (m_2 u / 2 - m_3 l / 2 + m_5 e) a``.
+    ``(m_0 + m_1 + m_2) q + (m_3 + m_4 + m_5) d + (m_2 u / 2 - m_3 l / 2 + m_5 e) a``
+    (evaluated for all holding limbs at once in :meth:`TorsoClearance.torso_positions`).
     """
 
     def __init__(self, limb) -> None:
@@ -215,14 +275,6 @@ class _LimbMasses:
         self.hanging = (
             self.proximal_mass * self.attach + self.distal_mass * hanging_distal + self.axial * down
         )
-
-    def reaching(self, base: np.ndarray, distal: np.ndarray) -> np.ndarray:
-        """``sum m_i x_i`` (k, 3) with the torso at ``base`` (k, 3), the distal joint at distal."""
-        proximal = base + self.attach
-        offset = distal - proximal
-        span = np.sqrt(np.einsum("ij,ij->i", offset, offset))[:, None]
-        axis = offset / np.maximum(span, 1e-9)
-        return self.proximal_mass * proximal + self.distal_mass * distal + self.axial * axis
 
 
 def _sphere_distance(centres: np.ndarray, solid) -> np.ndarray:
