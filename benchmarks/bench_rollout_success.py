@@ -82,6 +82,15 @@ def _waypoints(scenario, method: str):
         return planning.initial_waypoints(scenario), {}
     if method == "nelder_mead":
         return planning.nelder_mead(scenario, max_iterations=200).V, {}
+    if method.startswith("policy+"):  # a refinement: its proposal's step s as well
+        placed = planning.place(scenario, method)
+        extra = {}
+        if "step" in placed.details:
+            extra = {
+                "policy_step": float(placed.details["step"]),
+                "policy_certified": bool(placed.details.get("proposal_certified", False)),
+            }
+        return placed.V, extra
     if method != "policy":
         return planning.place(scenario, method).V, {}
     if _policy is None:
@@ -325,19 +334,8 @@ def _report(args, rows, methods, cases, total: float) -> None:
         )
     if cases:
         _robust_report(rows, methods, cases)
-    steps = [r for r in rows if r["method"] == "policy" and r.get("policy_certified")]
-    if steps:
-        import numpy as np
-
-        s = np.array([r["policy_step"] for r in steps])
-        q = np.quantile(s, [0.25, 0.5, 0.75])
-        print()
-        print(
-            f"Policy's nearest certified step s: {len(s)} certified proposals of "
-            f"{sum(r['method'] == 'policy' for r in rows)}; min {s.min():.3f}, quartiles "
-            f"{q[0]:.3f} / {q[1]:.3f} / {q[2]:.3f}, max {s.max():.3f}; s = 0: "
-            f"{int(np.sum(s == 0))}, s = 1: {int(np.sum(s == 1))}."
-        )
+    for method in methods:
+        _step_line(rows, method)
     print()
     print("Failed rollouts (the first event of the primary cause, [phase; limb on body]):")
     print()
@@ -365,6 +363,24 @@ def _targets(rows, cases) -> None:
         + (f", robust {_rate(zero, 'robust_success')} (target >= 90 %)" if cases else "")
         + f"; plans whose durations the planner accepts (any g) nominal {_rate(accepted)} "
         "(target >= 95 %)."
+    )
+
+
+def _step_line(rows, method: str) -> None:
+    """The distribution of the policy's nearest certified step s in ``method``'s rows."""
+    mine = [r for r in rows if r["method"] == method and "policy_step" in r]
+    steps = [r["policy_step"] for r in mine if r.get("policy_certified")]
+    if not steps:
+        return
+    import numpy as np
+
+    s = np.array(steps)
+    q = np.quantile(s, [0.25, 0.5, 0.75])
+    print()
+    print(
+        f"Policy's nearest certified step s ({method}): {len(s)} certified proposals of "
+        f"{len(mine)}; min {s.min():.3f}, quartiles {q[0]:.3f} / {q[1]:.3f} / {q[2]:.3f}, "
+        f"max {s.max():.3f}; s = 0: {int(np.sum(s == 0))}, s = 1: {int(np.sum(s == 1))}."
     )
 
 

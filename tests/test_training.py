@@ -370,3 +370,21 @@ def test_demonstrations_command_collects_family_training_scenes(tmp_path):
     assert "not in a training split" in held.output
     unknown = runner.invoke(app, ["demonstrations", "--count", "0", "--families", "bogus"])
     assert unknown.exit_code == 2 and "family: unknown 'bogus'" in unknown.output
+
+
+def test_refinements_keep_their_proposals_step():
+    """policy+nm and policy+descent carry the policy's own step s and certification (the
+    share of its proposal kept), the same as the policy placement run alone."""
+    from dcm_gym.training import shipped_policy_path
+
+    if not (shipped_policy_path() / "model.zip").is_file():
+        pytest.skip("no policy shipped in this checkout")
+    for name in ("toro_hemisphere", "flat_walk"):
+        scene = planning.prepare(scenarios.load(name))
+        alone = planning.place(scene, "policy")
+        assert 0.0 <= alone.details["step"] <= 1.0
+        for method in ("policy+nm", "policy+descent"):
+            refined = planning.place(scene, method)
+            assert refined.details["step"] == alone.details["step"], (name, method)
+            assert refined.details["proposal_certified"] == alone.details["proposal_certified"]
+            assert refined.details["policy_g"] == alone.g

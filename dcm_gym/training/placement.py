@@ -53,6 +53,15 @@ def policy_placement(scene, *, policy=None, check: bool = True, nearest: bool = 
     )
 
 
+def _proposal_details(placed: Placement) -> dict:
+    """What a refinement keeps of the policy's placement: its g and its proposal's step s."""
+    details = {"policy_g": placed.g}
+    for key in ("step", "proposal_certified"):
+        if key in placed.details:
+            details[key] = placed.details[key]
+    return details
+
+
 def _start(scene, start, policy) -> Placement:
     if start is None:
         return policy_placement(scene, policy=policy)
@@ -87,7 +96,7 @@ def _policy_nm(scene, *, policy=None, refine_iterations: int = 30, start=None) -
         evaluations=placed.evaluations + evaluations,
         seconds=placed.seconds + time.perf_counter() - began,
         method="policy+nm",
-        policy_g=placed.g,
+        **_proposal_details(placed),
     )
 
 
@@ -125,7 +134,7 @@ def _policy_descent(
         evaluations=placed.evaluations + evaluations,
         seconds=placed.seconds + time.perf_counter() - began,
         method="policy+descent",
-        policy_g=placed.g,
+        **_proposal_details(placed),
     )
 
 
