@@ -127,6 +127,7 @@ def test_the_declared_ranges_written_out():
     named |= {1_780_029, 1_780_030, 1_780_038, 1_780_039, 1_780_046, 1_780_047, 1_780_048}
     named |= {1_790_002, 1_790_011, 1_790_014, 1_790_017, 1_790_020, 1_790_025}
     named |= {1_790_026, 1_790_030, 1_790_033, 1_790_038, 1_790_045, 1_790_049}
+    named |= {1_800_023, 1_800_024, 1_800_034, 1_800_043, 1_800_044, 1_800_047}
     assert scenarios.NAMED_REPORT_SEEDS == named
     assert scenarios.DEVELOPMENT_SEEDS == generator | named
     families = set(range(1_000_000, 1_000_004)) | set(range(1_001_000, 1_001_005))

@@ -78,7 +78,7 @@ def test_time_budget_holds_for_one_search(repro):
     start = time.perf_counter()
     plan_durations(V, scene, time_budget=None, **options)
     whole = time.perf_counter() - start
-    budget = 0.25 * whole  # a quarter of the unbounded search, whatever the machine's speed
+    budget = 0.1 * whole  # a tenth of the unbounded search, whatever the machine's speed
     start = time.perf_counter()
     with pytest.raises(BudgetExhaustedError, match="not a proof"):
         plan_durations(V, scene, time_budget=budget, **options)

@@ -102,6 +102,12 @@ NAMED_REPORT_SEEDS: frozenset[int] = frozenset(
         1_790_038,
         1_790_045,
         1_790_049,
+        1_800_023,  # 100000
+        1_800_024,
+        1_800_034,
+        1_800_043,
+        1_800_044,
+        1_800_047,
     ]
 )
 """Report-range generator seeds that a report or an issue named: development from then on."""
