@@ -482,22 +482,16 @@ class WrenchPolytope:
 
     def _row_violation(self, w: np.ndarray) -> np.ndarray:
         """Largest normalized facet or equality residual of normalized wrenches w (k, 6)."""
-        out = np.full(w.shape[0], -np.inf)
-        rows = max(self.A.shape[0] + self.E.shape[0], 1)
-        step = max(1, _CHUNK // rows)
-        for start in range(0, w.shape[0], step):
-            block = w[start : start + step]
-            worst = out[start : start + step]  # a view: filled in place
-            if self.A.shape[0]:
-                product = block @ self.A.T
-                product -= self.b
-                product.max(axis=1, out=worst)
-            if self.E.shape[0]:
-                residual = block @ self.E.T
-                residual -= self.e
-                np.maximum(worst, np.abs(residual, out=residual).max(axis=1), out=worst)
         if not self.A.shape[0] and not self.E.shape[0]:
-            out[:] = 0.0
+            return np.zeros(w.shape[0])
+        out = _max_row(w, self.A, self.b) if self.A.shape[0] else np.full(w.shape[0], -np.inf)
+        if self.E.shape[0]:
+            step = max(1, _CHUNK // self.E.shape[0])
+            for start in range(0, w.shape[0], step):
+                residual = w[start : start + step] @ self.E.T
+                residual -= self.e
+                worst = out[start : start + step]  # a view: updated in place
+                np.maximum(worst, np.abs(residual, out=residual).max(axis=1), out=worst)
         return out
 
 
