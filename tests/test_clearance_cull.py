@@ -77,3 +77,9 @@ def test_a_ceiling_that_only_the_head_meets():
     got = clearance.clear(com)
     assert 0 < got.sum() < got.size
     np.testing.assert_array_equal(got, clearance.signed_clearance(com) >= 0.02)
+
+
+def test_no_points_give_empty_answers():
+    clearance = TorsoClearance(SPEC, _world(np.random.default_rng(0), 3), 0.02)
+    assert clearance.clear(np.zeros((0, 3))).shape == (0,)
+    assert clearance.signed_clearance(np.zeros((0, 3))).shape == (0,)

@@ -146,22 +146,10 @@ class TorsoClearance:
             com: CoM points (k, 3) or (3,), m.
             stance: the stance held at the points (:meth:`torso_positions`), or ``None``.
         """
-        raw = as_float_array("com", com)
-        points = as_float_array("com", raw.reshape(1, 3) if raw.shape == (3,) else raw, (None, 3))
-        torso = self.torso_positions(points, stance) - self.lift  # the standing CoM equivalent
-        gap = np.full(points.shape[0], np.inf)
-        for (offset, half), box_axes in zip(self.boxes, self._axes, strict=True):
-            centres = torso + offset
-            for solid, axes in zip(self.solids, box_axes, strict=True):
-                if solid.kind == "sphere":  # the sphere's centre to the torso box
-                    here = box_distance(solid.center, centres, half) - solid.radius
-                else:
-                    here = _separation(centres, solid, axes)
-                gap = np.minimum(gap, here)
-        head, radius = self.head
-        centres = torso + head
-        for solid in self.solids:
-            gap = np.minimum(gap, _sphere_distance(centres, solid) - radius)
+        torso = self._standing_com(com, stance)
+        gap = np.full(torso.shape[0], np.inf)
+        for here in self._pair_gaps(torso):
+            gap = np.minimum(gap, here)
         return gap
 
     def clear(self, com, stance=None) -> np.ndarray:
@@ -179,29 +167,43 @@ class TorsoClearance:
             stance: the stance held at the points (its limbs' reach moves the torso relative
                 to the CoM, :meth:`torso_positions`), or ``None`` for the standing pose.
         """
+        torso = self._standing_com(com, stance)
+        ok = np.ones(torso.shape[0], dtype=bool)
+        for here in self._pair_gaps(torso, skip_apart=torso.shape[0] > 0):
+            ok &= here >= self.margin
+        return ok
+
+    def _standing_com(self, com, stance) -> np.ndarray:
+        """The standing-pose CoM (k, 3) whose torso is where it is with ``stance`` held at com."""
         raw = as_float_array("com", com)
         points = as_float_array("com", raw.reshape(1, 3) if raw.shape == (3,) else raw, (None, 3))
-        torso = self.torso_positions(points, stance) - self.lift
-        ok = np.ones(points.shape[0], dtype=bool)
+        return self.torso_positions(points, stance) - self.lift
+
+    def _pair_gaps(self, torso: np.ndarray, skip_apart: bool = False):
+        """The gap (k,) of each (torso part, solid) pair, m: the torso boxes, then the head.
+
+        With ``skip_apart`` (at least one point), pairs that a world axis separates by the
+        margin at every point are left out (:func:`_world_apart`; their gaps are ``>= margin``).
+        """
         for (offset, half), box_axes in zip(self.boxes, self._axes, strict=True):
             centres = torso + offset
-            low, high = centres.min(axis=0), centres.max(axis=0)
+            if skip_apart:
+                low, high = centres.min(axis=0), centres.max(axis=0)
             for solid, axes, extent in zip(self.solids, box_axes, self._world_halves, strict=True):
-                if _world_apart(low, high, solid.center, half + extent, self.margin):
+                if skip_apart and _world_apart(low, high, solid.center, half + extent, self.margin):
                     continue
-                if solid.kind == "sphere":
-                    here = box_distance(solid.center, centres, half) - solid.radius
+                if solid.kind == "sphere":  # the sphere's centre to the torso box
+                    yield box_distance(solid.center, centres, half) - solid.radius
                 else:
-                    here = _separation(centres, solid, axes)
-                ok &= here >= self.margin
+                    yield _separation(centres, solid, axes)
         head, radius = self.head
         centres = torso + head
-        low, high = centres.min(axis=0), centres.max(axis=0)
+        if skip_apart:
+            low, high = centres.min(axis=0), centres.max(axis=0)
         for solid, extent in zip(self.solids, self._world_halves, strict=True):
-            if _world_apart(low, high, solid.center, extent + radius, self.margin):
+            if skip_apart and _world_apart(low, high, solid.center, extent + radius, self.margin):
                 continue
-            ok &= _sphere_distance(centres, solid) - radius >= self.margin
-        return ok
+            yield _sphere_distance(centres, solid) - radius
 
 
 def _world_apart(low, high, centre, extent, margin: float) -> bool:
