@@ -5,7 +5,8 @@ statistics and replay buffer beside it) straight under the final name, so a run 
 it saves leaves a truncated zip that looks like a checkpoint. :class:`AtomicCheckpointCallback`
 saves the same files, under the same names, through :func:`dcm_gym._atomic.atomic_path` (a
 temporary file beside the final one, renamed when complete), as every other result file of the
-project is written. :func:`save_model` does the same for one model file.
+project is written. :func:`save_model` and :func:`save_normalizer` do the same for one model
+or VecNormalize file.
 """
 
 from __future__ import annotations
@@ -16,7 +17,7 @@ from stable_baselines3.common.callbacks import CheckpointCallback
 
 from dcm_gym._atomic import atomic_path
 
-__all__ = ["AtomicCheckpointCallback", "save_model"]
+__all__ = ["AtomicCheckpointCallback", "save_model", "save_normalizer"]
 
 
 def save_model(model, path: str | Path) -> Path:
@@ -24,6 +25,14 @@ def save_model(model, path: str | Path) -> Path:
     path = Path(path)
     with atomic_path(path) as temporary:
         model.save(temporary)
+    return path
+
+
+def save_normalizer(normalizer, path: str | Path) -> Path:
+    """``VecNormalize.save`` to ``path`` through a temporary file; returns ``path``."""
+    path = Path(path)
+    with atomic_path(path) as temporary:
+        normalizer.save(str(temporary))
     return path
 
 
@@ -40,6 +49,5 @@ class AtomicCheckpointCallback(CheckpointCallback):
                 self.model.save_replay_buffer(tmp)
         normalizer = self.model.get_vec_normalize_env()
         if self.save_vecnormalize and normalizer is not None:
-            with atomic_path(self._checkpoint_path("vecnormalize_", extension="pkl")) as tmp:
-                normalizer.save(str(tmp))
+            save_normalizer(normalizer, self._checkpoint_path("vecnormalize_", extension="pkl"))
         return True

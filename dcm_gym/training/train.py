@@ -22,7 +22,7 @@ from typing import Any
 
 import yaml
 
-from dcm_gym._atomic import atomic_path, write_text
+from dcm_gym._atomic import write_text
 from dcm_gym.errors import ConfigError, InvalidArgumentError
 from dcm_gym.training.config import (
     ALGOS,
@@ -122,7 +122,11 @@ def train(
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecNormalize
 
     from dcm_gym.runs import check_out_folder, finish_run, make_run_dir
-    from dcm_gym.training.checkpoints import AtomicCheckpointCallback, save_model
+    from dcm_gym.training.checkpoints import (
+        AtomicCheckpointCallback,
+        save_model,
+        save_normalizer,
+    )
 
     algo = str(algo).lower()
     if algo not in ALGOS:
@@ -225,8 +229,7 @@ def train(
     vecnormalize_path = None
     if agent.normalize:
         vecnormalize_path = run_dir / "vecnormalize.pkl"
-        with atomic_path(vecnormalize_path) as temporary:
-            env.save(str(temporary))
+        save_normalizer(env, vecnormalize_path)
     config_path = run_dir / "config.yml"
     _write_record(
         config_path,
@@ -329,14 +332,13 @@ def _pretrain(model, normalizer, settings: ExperimentConfig, run_dir: Path, seed
                 [{}],
             )
             replayed += 1
-    from dcm_gym.training.checkpoints import save_model
+    from dcm_gym.training.checkpoints import save_model, save_normalizer
 
     checkpoints = run_dir / "checkpoints"
     checkpoints.mkdir(parents=True, exist_ok=True)
     save_model(model, checkpoints / "model_0_steps.zip")
     if normalizer is not None:
-        with atomic_path(checkpoints / "model_vecnormalize_0_steps.pkl") as temporary:
-            normalizer.save(str(temporary))
+        save_normalizer(normalizer, checkpoints / "model_vecnormalize_0_steps.pkl")
     return {
         "files": [str(f) for f in files],
         "collected": collected,
