@@ -368,19 +368,17 @@ def _targets(rows, cases) -> None:
 
 def _step_line(rows, method: str) -> None:
     """The distribution of the policy's nearest certified step s in ``method``'s rows."""
-    mine = [r for r in rows if r["method"] == method and "policy_step" in r]
-    steps = [r["policy_step"] for r in mine if r.get("policy_certified")]
-    if not steps:
-        return
-    import numpy as np
+    from dcm_gym.training.evaluation.robust import _policy_step_statistics
 
-    s = np.array(steps)
-    q = np.quantile(s, [0.25, 0.5, 0.75])
+    stats = _policy_step_statistics([r for r in rows if r["method"] == method])
+    if not stats or not stats["certified"]:
+        return
     print()
     print(
-        f"Policy's nearest certified step s ({method}): {len(s)} certified proposals of "
-        f"{len(mine)}; min {s.min():.3f}, quartiles {q[0]:.3f} / {q[1]:.3f} / {q[2]:.3f}, "
-        f"max {s.max():.3f}; s = 0: {int(np.sum(s == 0))}, s = 1: {int(np.sum(s == 1))}."
+        f"Policy's nearest certified step s ({method}): {stats['certified']} certified "
+        f"proposals of {stats['n']}; min {stats['min']:.3f}, quartiles {stats['q25']:.3f} / "
+        f"{stats['median']:.3f} / {stats['q75']:.3f}, max {stats['max']:.3f}; s = 0: "
+        f"{stats['at_rest']}, s = 1: {stats['full']}."
     )
 
 
