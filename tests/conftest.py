@@ -1,7 +1,13 @@
 import os
 
-import matplotlib
-import pytest
+# one BLAS thread per test process, before numpy loads: pytest -n 2 runs two processes on the
+# 2 cores, and OpenBLAS's second thread then stalls (a 0.05 ms product took ~16 ms), which the
+# time-budget tests of the planner see as a search overrunning its deadline
+for _variable in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_variable, "1")
+
+import matplotlib  # noqa: E402
+import pytest  # noqa: E402
 
 matplotlib.use("Agg")
 os.environ.setdefault("MPLBACKEND", "Agg")
