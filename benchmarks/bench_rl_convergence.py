@@ -17,7 +17,9 @@ Run (about 35 min per PPO seed at 1M steps and 60 min per SAC seed at 200k on on
         --root runs/rl-converged --report-only --figure docs/figures/rl_converged_curves.png
 
 Defaults: PPO 1,000,000 env steps, SAC 200,000, BC + PPO 1,000,000 (the issue's least
-budgets); suites ``standard`` and ``hard``; the first 6 scenes of each suite rolled out.
+budgets); ``bc`` is the behaviour-cloned actor alone (0 env steps: the pretraining run's
+0-step checkpoint); suites ``standard`` and ``hard``; the first 6 scenes of each suite rolled
+out.
 """
 
 from __future__ import annotations
@@ -36,8 +38,8 @@ import numpy as np
 from dcm_gym._atomic import save_figure, write_text
 from dcm_gym.training.seeds import FLAT_TOLERANCE, NOISE_FACTOR, TAIL, summarize_seeds
 
-METHODS = ("ppo", "sac", "bc+ppo")
-BUDGETS = {"ppo": 1_000_000, "sac": 200_000, "bc+ppo": 1_000_000}
+METHODS = ("ppo", "sac", "bc", "bc+ppo")
+BUDGETS = {"ppo": 1_000_000, "sac": 200_000, "bc": 0, "bc+ppo": 1_000_000}
 ROOT = Path(__file__).resolve().parents[1]
 
 
@@ -58,8 +60,9 @@ def parse_budgets(parser, values: list[str]) -> dict[str, int]:
     budgets = dict(BUDGETS)
     for value in values:
         method, sep, steps = value.partition("=")
-        if not sep or method not in METHODS or not steps.isdigit() or int(steps) < 1:
-            parser.error(f"--budget: expected METHOD=STEPS (STEPS >= 1), got {value!r}")
+        bad = not sep or method not in METHODS or method == "bc" or not steps.isdigit()
+        if bad or int(steps) < 1:
+            parser.error(f"--budget: expected METHOD=STEPS (not bc, STEPS >= 1), got {value!r}")
         budgets[method] = int(steps)
     return budgets
 
@@ -78,8 +81,7 @@ def run_job(root: Path, method: str, seed: int, budget: int, args) -> tuple[str,
         str(out),
         "--method",
         method,
-        "--budget",
-        f"{method}={budget}",
+        *(["--budget", f"{method}={budget}"] if method != "bc" else []),
         "--seed",
         str(seed),
         "--workers",
@@ -157,12 +159,13 @@ def report(summary: dict) -> str:
                 else f"{curve['drift']:+.4f} ± {curve['drift_error']:.4f}"
             )
             last = "-" if curve["last"] is None else f"{curve['last']:.4f}"
+            verdict = "-" if curve["drift"] is None else ("yes" if run["flat"] else "no")
             train = run["train_curve"]
             train_last = "-" if train["last"] is None else f"{train['last']:.4f}"
             train_drift = "-" if train["drift"] is None else f"{train['drift']:+.4f}"
             lines.append(
                 f"| {info['label']} | {seed} | {run['env_steps']:,} | {curve['points']} | "
-                f"{last} | {drift} | {'yes' if run['flat'] else 'no'} | {train_last} | "
+                f"{last} | {drift} | {verdict} | {train_last} | "
                 f"{train_drift} |"
             )
     return "\n".join(lines)
@@ -234,8 +237,8 @@ def main() -> None:
     root = Path(args.root)
     jobs = [] if args.report_only else parse_jobs(parser, args.jobs)
     budgets = parse_budgets(parser, args.budget)
-    if any(method == "bc+ppo" for method, _ in jobs) and not args.demonstrations:
-        parser.error("--demonstrations: bc+ppo jobs need the demonstration .npz files")
+    if any(method in ("bc", "bc+ppo") for method, _ in jobs) and not args.demonstrations:
+        parser.error("--demonstrations: bc and bc+ppo jobs need the demonstration .npz files")
     for path in args.demonstrations:
         if not Path(path).is_file():
             parser.error(f"--demonstrations: no file {path!r}")
