@@ -178,7 +178,8 @@ def figure(path: Path, results: list[dict]) -> str:
 
     fig = Figure(figsize=(9, 4))
     FigureCanvasAgg(fig)
-    methods = list(dict.fromkeys(m for r in results for m in r["methods"]))
+    # one panel per method that trained (bc's curve is its 0-step evaluation alone)
+    methods = [m for m in METHODS if any(m in r["methods"] for r in results) and m != "bc"]
     axes = [fig.add_subplot(1, len(methods), i + 1) for i in range(len(methods))]
     for ax, method in zip(axes, methods, strict=True):
         label = method
@@ -254,6 +255,7 @@ def main() -> None:
     if not results:
         parser.error(f"--root: no <method>-seed<k>/results.json under {root}")
     summary = summarize_seeds(results)
+    summary = {m: summary[m] for m in METHODS if m in summary}  # the table in METHODS order
     text = report(summary)
     path = Path(args.figure) if args.figure else root / "curves.png"
     figure(path, results)
