@@ -36,6 +36,7 @@ from pathlib import Path
 import numpy as np
 
 from dcm_gym._atomic import save_figure, write_text
+from dcm_gym.training.baselines import plot_curve
 from dcm_gym.training.seeds import FLAT_TOLERANCE, NOISE_FACTOR, TAIL, summarize_seeds
 
 METHODS = ("ppo", "sac", "bc", "bc+ppo")
@@ -187,24 +188,17 @@ def figure(path: Path, results: list[dict]) -> str:
             info = result["methods"].get(method)
             if info is None:
                 continue
-            curve, seed, label = info["curve"], result["seed"], info["label"]
-            if curve["train_steps"]:
-                y = np.asarray(curve["train_return"])
-                window = max(1, min(2000, len(y) // 20))
-                smooth = np.convolve(y, np.ones(window) / window, mode="valid")
-                x = np.asarray(curve["train_steps"])[window - 1 :]
-                (line,) = ax.plot(x, smooth, alpha=0.5, label=f"seed {seed} train")
-                color = line.get_color()
-            else:
-                color = None
-            if curve["eval_steps"]:
-                ax.plot(
-                    curve["eval_steps"],
-                    curve["eval_return"],
-                    ".",
-                    color=color,
-                    label=f"seed {seed} validation",
-                )
+            seed, label = result["seed"], info["label"]
+            plot_curve(
+                ax,
+                info["curve"],
+                f"seed {seed} train",
+                f"seed {seed} validation",
+                max_window=2000,
+                share=20,
+                eval_style=".",
+                alpha=0.5,
+            )
             end = float(info["env_steps"])
             ax.axvspan(end * (1 - TAIL), end, color="0.92", zorder=0)
         ax.set_title(label)

@@ -42,7 +42,13 @@ import yaml
 from dcm_gym._atomic import save_figure, write_text
 from dcm_gym.errors import InvalidArgumentError
 
-__all__ = ["BASELINE_METHODS", "DEFAULT_BUDGETS", "run_baselines", "learning_curve"]
+__all__ = [
+    "BASELINE_METHODS",
+    "DEFAULT_BUDGETS",
+    "run_baselines",
+    "learning_curve",
+    "plot_curve",
+]
 
 BASELINE_METHODS = ("ppo", "sac", "bc", "bc+ppo")
 
@@ -357,24 +363,8 @@ def _curve_figure(path: Path, methods, results) -> str:
     FigureCanvasAgg(fig)
     ax = fig.add_subplot(1, 1, 1)
     for method in methods:
-        curve = results[method]["curve"]
         label = results[method]["label"]
-        if curve["train_steps"]:
-            y = np.asarray(curve["train_return"])
-            window = max(1, min(50, len(y) // 5))
-            smooth = np.convolve(y, np.ones(window) / window, mode="valid")
-            (line,) = ax.plot(curve["train_steps"][window - 1 :], smooth, label=f"{label} (train)")
-            color = line.get_color()
-        else:
-            color = None
-        if curve["eval_steps"]:
-            ax.plot(
-                curve["eval_steps"],
-                curve["eval_return"],
-                "o--",
-                color=color,
-                label=f"{label} (validation)",
-            )
+        plot_curve(ax, results[method]["curve"], f"{label} (train)", f"{label} (validation)")
     ax.set_xlabel("env steps")
     ax.set_ylabel("episode return (-g)")
     ax.set_title("RL baselines: learning curves")
@@ -384,3 +374,33 @@ def _curve_figure(path: Path, methods, results) -> str:
     fig.tight_layout()
     save_figure(fig, path, dpi=120)
     return str(path)
+
+
+def plot_curve(
+    ax,
+    curve: Mapping[str, list[float]],
+    train_label: str,
+    eval_label: str,
+    *,
+    max_window: int = 50,
+    share: int = 5,
+    eval_style: str = "o--",
+    alpha: float | None = None,
+) -> None:
+    """Draw one run's :func:`learning_curve` on a matplotlib axes.
+
+    The training returns as a running mean over ``min(max_window, len // share)`` episodes
+    (at least 1), the validation means as ``eval_style`` markers in the same colour.
+    """
+    color = None
+    if curve["train_steps"]:
+        y = np.asarray(curve["train_return"])
+        window = max(1, min(max_window, len(y) // share))
+        smooth = np.convolve(y, np.ones(window) / window, mode="valid")
+        x = curve["train_steps"][window - 1 :]
+        (line,) = ax.plot(x, smooth, alpha=alpha, label=train_label)
+        color = line.get_color()
+    if curve["eval_steps"]:
+        ax.plot(
+            curve["eval_steps"], curve["eval_return"], eval_style, color=color, label=eval_label
+        )
