@@ -55,6 +55,14 @@ def command(
         list[Path] | None,
         typer.Option(help="Demonstration .npz for bc / bc+ppo (default: shipped.yml's)."),
     ] = None,
+    set_: Annotated[
+        list[str] | None,
+        typer.Option(
+            "--set",
+            help="Experiment override (repeatable): SECTION.KEY=VALUE with SECTION env_kwargs, "
+            "eval_env_kwargs or hyperparams (e.g. env_kwargs.n_scenarios=1000), or KEY=VALUE.",
+        ),
+    ] = None,
     seed: Annotated[int, typer.Option(min=0, help="Seed of the training runs.")] = 0,
     n_envs: Annotated[int | None, typer.Option(min=1, help="Override the configs' n_envs.")] = None,
     rollouts: Annotated[bool, typer.Option(help="Roll the placements out in PyBullet.")] = False,
@@ -65,9 +73,10 @@ def command(
     progress: Annotated[bool, typer.Option(help="Show progress bars.")] = True,
 ) -> None:
     """Train the RL baselines and write their per-suite tables, results.json and curves."""
-    from dcm_gym.training.baselines import BASELINE_METHODS, run_baselines
+    from dcm_gym.training.baselines import BASELINE_METHODS, parse_overrides, run_baselines
 
     with exit_on_error():
+        overrides = parse_overrides(set_ or [])
         report = run_baselines(
             out,
             methods=tuple(method) if method else BASELINE_METHODS,
@@ -79,6 +88,7 @@ def command(
             n_envs=n_envs,
             rollouts=rollouts,
             rollout_limit=rollout_limit,
+            experiment_overrides=overrides or None,
             workers=workers,
             progress=progress,
         )

@@ -36,7 +36,8 @@ from pathlib import Path
 import numpy as np
 
 from dcm_gym._atomic import save_figure, write_text
-from dcm_gym.training.baselines import plot_curve
+from dcm_gym.errors import InvalidArgumentError
+from dcm_gym.training.baselines import parse_overrides, plot_curve
 from dcm_gym.training.seeds import FLAT_TOLERANCE, NOISE_FACTOR, TAIL, summarize_seeds
 
 METHODS = ("ppo", "sac", "bc", "bc+ppo")
@@ -68,6 +69,19 @@ def parse_budgets(parser, values: list[str]) -> dict[str, int]:
     return budgets
 
 
+def check_settings(parser, root: Path, overrides: dict) -> None:
+    """One experiment setting per root: refuse jobs whose --set differs from the root's."""
+    path = root / "settings.json"
+    recorded = json.loads(path.read_text())["overrides"] if path.is_file() else None
+    if recorded is None and any(root.glob("*-seed*/results.json")):
+        recorded = {}  # a root of runs made before settings.json: the experiment files as-is
+    if recorded is not None and recorded != overrides:
+        parser.error(
+            f"--set: {root} holds runs with the overrides {recorded}, not {overrides}; "
+            "give each setting a root of its own"
+        )
+
+
 def job_dir(root: Path, method: str, seed: int) -> Path:
     return root / f"{method}-seed{seed}"
 
@@ -95,6 +109,8 @@ def run_job(root: Path, method: str, seed: int, budget: int, args) -> tuple[str,
         command += ["--rollouts", "--rollout-limit", str(args.rollout_limit)]
     for path in args.demonstrations:
         command += ["--demonstrations", path]
+    for item in args.set:
+        command += ["--set", item]
     env = {**os.environ, "OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"}
     started = time.perf_counter()
     out.parent.mkdir(parents=True, exist_ok=True)
@@ -222,6 +238,13 @@ def main() -> None:
     parser.add_argument("--suites", nargs="+", default=["standard", "hard"])
     parser.add_argument("--rollout-limit", type=int, default=6, help="0: no rollouts")
     parser.add_argument("--demonstrations", nargs="*", default=[], help="for bc+ppo")
+    parser.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        help="experiment override of every job (agents/baselines.py --set), recorded in "
+        "<root>/settings.json: one root per setting",
+    )
     parser.add_argument("--report-only", action="store_true")
     parser.add_argument("--figure", default=None, help="PNG of the curves (default in root)")
     args = parser.parse_args()
@@ -237,9 +260,15 @@ def main() -> None:
     for path in args.demonstrations:
         if not Path(path).is_file():
             parser.error(f"--demonstrations: no file {path!r}")
+    try:
+        overrides = parse_overrides(args.set)
+    except InvalidArgumentError as error:
+        parser.error(f"--set: {error}")
     todo = [(m, s) for m, s in jobs if not (job_dir(root, m, s) / "results.json").is_file()]
     if todo:
+        check_settings(parser, root, overrides)
         root.mkdir(parents=True, exist_ok=True)
+        write_text(root / "settings.json", json.dumps({"overrides": overrides}, indent=2))
         with ThreadPoolExecutor(max_workers=args.workers) as pool:
             futures = [pool.submit(run_job, root, m, s, budgets[m], args) for m, s in todo]
             for future in futures:

@@ -18,7 +18,7 @@ import yaml
 pytest.importorskip("stable_baselines3")
 
 from dcm_gym.errors import InvalidArgumentError  # noqa: E402
-from dcm_gym.training.baselines import run_baselines  # noqa: E402
+from dcm_gym.training.baselines import parse_overrides, run_baselines  # noqa: E402
 from dcm_gym.training.imitation import collect_demonstrations  # noqa: E402
 
 SCENES = ["toro_hemisphere", "wall_support", "flat_walk"]
@@ -29,6 +29,7 @@ OVERRIDES = {
     "n_eval_episodes": 2,
     "checkpoint_freq": 0,
     "pretrain": {"epochs": 20, "certified_only": False, "mirror": True},
+    "hyperparams": {"ent_coef": 0.0123},
 }
 BUDGETS = {"ppo": 100, "sac": 40, "bc+ppo": 100}
 
@@ -77,6 +78,59 @@ def test_env_steps_are_those_sb3_trained(report):
     assert methods["bc+ppo"]["wall_seconds"] == pytest.approx(
         pretrain["pretrain"]["seconds"] + methods["bc+ppo"]["learn_seconds"]
     )
+
+
+def test_overrides_reach_the_trained_models_and_keep_the_files_other_keys(report):
+    # SB3's own record of each model: the override's entropy coefficient, and rl_only.yml's
+    # gamma 0 kept beside it (configs/ppo.yml and sac.yml say 0.9).
+    from stable_baselines3 import PPO
+
+    model = PPO.load(Path(report["methods"]["ppo"]["policy_dir"]) / "model.zip", device="cpu")
+    assert model.ent_coef == 0.0123 and model.gamma == 0.0
+    written = yaml.safe_load((Path(report["out_dir"]) / "experiments" / "ppo.yml").read_text())
+    assert written["env_kwargs"] == {
+        "scenario": "training",
+        "n_scenarios": 4,
+        "max_episode_steps": 1,
+        "max_step": 0.3,
+    }
+    assert report["overrides"]["hyperparams"] == {"ent_coef": 0.0123}
+
+
+def test_set_strings_become_nested_overrides():
+    items = [
+        "env_kwargs.n_scenarios=1000",
+        "hyperparams.learning_rate=3e-4",
+        "hyperparams.clip_range=-2",
+        "hyperparams.policy_kwargs=dict(net_arch=[64, 64])",
+        "eval_freq=5000",
+        "eval_env_kwargs.scenario = held_out",
+    ]
+    assert parse_overrides(items) == {
+        "env_kwargs": {"n_scenarios": 1000},
+        "hyperparams": {
+            "learning_rate": 3e-4,
+            "clip_range": -2,
+            "policy_kwargs": "dict(net_arch=[64, 64])",
+        },
+        "eval_freq": 5000,
+        "eval_env_kwargs": {"scenario": "held_out"},
+    }
+    assert parse_overrides([]) == {}
+    for bad in (
+        ["n_scenarios"],
+        ["=3"],
+        ["eval_freq="],
+        ["env.n_scenarios=3"],
+        ["env_kwargs.=3"],
+        ["env_kwargs.a.b=3"],
+        ["eval_freq=1", "eval_freq=2"],
+        ["env_kwargs=3"],
+        ["eval_freq=[1"],
+        ["hyperparams.learning_rate=.nan"],
+    ):
+        with pytest.raises(InvalidArgumentError, match="set"):
+            parse_overrides(bad)
 
 
 def test_bc_is_the_pretrained_checkpoint_not_the_fine_tuned_model(report):

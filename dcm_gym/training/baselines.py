@@ -31,6 +31,7 @@ to whole rollouts), not the budget asked for.
 from __future__ import annotations
 
 import json
+import re
 import shutil
 from collections.abc import Mapping, Sequence
 from pathlib import Path
@@ -59,6 +60,52 @@ _ALGO = {"ppo": "ppo", "sac": "sac", "bc": "ppo", "bc+ppo": "ppo"}
 _EXPERIMENT = {"ppo": "rl_only.yml", "sac": "rl_only.yml", "bc": "shipped.yml"}
 _EXPERIMENT["bc+ppo"] = "shipped.yml"
 _LABELS = {"ppo": "PPO (RL only)", "sac": "SAC (RL only)", "bc": "BC", "bc+ppo": "BC + PPO"}
+
+
+_MERGED_SECTIONS = ("env_kwargs", "eval_env_kwargs", "hyperparams")
+_NUMBER = re.compile(r"[-+]?(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?")
+
+
+def parse_overrides(items: Sequence[str]) -> dict[str, Any]:
+    """``KEY=VALUE`` / ``SECTION.KEY=VALUE`` strings as experiment overrides.
+
+    ``SECTION`` is one of ``env_kwargs``, ``eval_env_kwargs`` (the training and validation
+    envs) or ``hyperparams`` (rl-zoo3 overrides of ``configs/<algo>.yml``), merged key by key
+    into the experiment file; a plain ``KEY`` (e.g. ``eval_freq``) replaces the file's value.
+    Values are read as YAML (``1000`` an int, ``3e-4`` a float, ``[64, 64]`` a list); a
+    non-finite number is refused.
+
+    Raises:
+        InvalidArgumentError: an item without ``=``, an empty key or value, an unknown
+            section, or the same key set twice.
+    """
+    overrides: dict[str, Any] = {}
+    for item in items:
+        key, sep, text = item.partition("=")
+        key, text = key.strip(), text.strip()
+        section, dot, name = key.partition(".")
+        if not sep or not key or not text or (dot and (not name or "." in name)):
+            raise InvalidArgumentError(
+                f"set: expected KEY=VALUE or SECTION.KEY=VALUE, got {item!r}"
+            )
+        if dot and section not in _MERGED_SECTIONS:
+            raise InvalidArgumentError(
+                f"set: unknown section {section!r} in {item!r}; expected one of {_MERGED_SECTIONS}"
+            )
+        try:
+            value = yaml.safe_load(text)
+        except yaml.YAMLError as error:
+            raise InvalidArgumentError(f"set: {item!r}: value is not YAML ({error})") from None
+        if isinstance(value, str) and _NUMBER.fullmatch(value):
+            value = float(value)  # YAML 1.1 reads 3e-4 (no dot) as a string
+        if isinstance(value, float) and not np.isfinite(value):
+            raise InvalidArgumentError(f"set: {item!r}: the value must be finite")
+        target = overrides.setdefault(section, {}) if dot else overrides
+        field = name if dot else key
+        if not isinstance(target, dict) or field in target or (not dot and key in _MERGED_SECTIONS):
+            raise InvalidArgumentError(f"set: {key!r} is set twice or clashes with a section")
+        target[field] = value
+    return overrides
 
 
 def _configs_dir() -> Path:
@@ -101,8 +148,8 @@ def run_baselines(
         rollout_limit: roll out only the first ``rollout_limit`` scenes of each group.
         n_envs: overrides the agent configs' ``n_envs``.
         experiment_overrides: top-level keys replacing those of every experiment file
-            (e.g. ``{"eval_freq": 0}``); ``env_kwargs`` / ``eval_env_kwargs`` mappings are
-            merged key by key.
+            (e.g. ``{"eval_freq": 0}``); ``env_kwargs`` / ``eval_env_kwargs`` /
+            ``hyperparams`` mappings are merged key by key (see :func:`parse_overrides`).
         configs_dir: folder with ``ppo.yml``, ``sac.yml`` and ``experiments/``; default the
             repository's ``configs``.
         figures: write ``learning_curves.png``.
@@ -223,6 +270,7 @@ def run_baselines(
         "scenario_paths": [str(p) for p in scenario_paths],
         "rollouts": bool(rollouts),
         "rollout_limit": rollout_limit,
+        "overrides": dict(experiment_overrides or {}),
         "methods": results,
         "tables": tables,
         "figures": written,
@@ -274,7 +322,7 @@ def _write_experiment(out, method, configs, demonstrations, overrides) -> Path:
     """The method's experiment file with the demonstrations and overrides filled in."""
     settings = yaml.safe_load((configs / "experiments" / _EXPERIMENT[method]).read_text()) or {}
     for key, value in overrides.items():
-        if key in ("env_kwargs", "eval_env_kwargs") and isinstance(value, Mapping):
+        if key in _MERGED_SECTIONS and isinstance(value, Mapping):
             settings[key] = {**(settings.get(key) or {}), **value}
         else:
             settings[key] = value
