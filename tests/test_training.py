@@ -134,7 +134,7 @@ def test_train_command_reports_malformed_config(tmp_path):
 def ppo_run(tmp_path_factory):
     out = tmp_path_factory.mktemp("ppo")
     args = ["train", "--algo", "ppo", "--config", str(ROOT / "configs" / "ppo.yml")]
-    args += ["--timesteps", "256", "--seed", "3", "--out", str(out), "--n-envs", "2"]
+    args += ["--timesteps", "512", "--seed", "3", "--out", str(out), "--n-envs", "2"]
     args += ["--experiment", str(SMOKE), "--no-progress"]
     result = runner.invoke(app, args)
     assert result.exit_code == 0, result.output
@@ -149,7 +149,7 @@ def test_ppo_training_saves_model_stats_config_and_logs(ppo_run):
     assert (ppo_run / "eval" / "evaluations.npz").is_file()
     assert list((ppo_run / "tb").rglob("events.out.tfevents.*"))
     record = yaml.safe_load((ppo_run / "config.yml").read_text())
-    assert record["algo"] == "ppo" and record["seed"] == 3 and record["timesteps"] == 256
+    assert record["algo"] == "ppo" and record["seed"] == 3 and record["timesteps"] == 512
     assert record["hyperparams"][ENV_ID]["policy"] == "MlpPolicy"
     assert record["env_kwargs"]["scenario"] == "toro_hemisphere" and record["commit"]
 
@@ -246,6 +246,26 @@ def test_export_policy_best_final_and_missing_checkpoint(ppo_run, tmp_path):
     assert (final / "model.zip").read_bytes() == (ppo_run / "model.zip").read_bytes()
     with pytest.raises(ConfigError, match="no model"):
         export_policy(ppo_run, tmp_path / "missing", checkpoint=12345)
+
+
+def test_best_model_has_the_normalizer_it_was_evaluated_with(ppo_run):
+    # SB3's CheckpointCallback saved the training env's statistics at the same step as the
+    # evaluation that set the best mean reward (both fire every 100 steps): they must match.
+    # With this seed the best (400 steps) is not the last evaluation (500).
+    import pickle
+
+    data = np.load(ppo_run / "eval" / "evaluations.npz")
+    step = int(data["timesteps"][int(np.argmax(data["results"].mean(axis=1)))])
+    assert (ppo_run / "eval" / "best_model.zip").is_file()
+    with open(ppo_run / "eval" / "best_vecnormalize.pkl", "rb") as handle:
+        best = pickle.load(handle)
+    checkpoint = ppo_run / "checkpoints" / f"model_vecnormalize_{step}_steps.pkl"
+    with open(checkpoint, "rb") as handle:
+        reference = pickle.load(handle)
+    final = pickle.loads((ppo_run / "vecnormalize.pkl").read_bytes())
+    assert best.obs_rms.count == reference.obs_rms.count != final.obs_rms.count
+    np.testing.assert_array_equal(best.obs_rms.mean, reference.obs_rms.mean)
+    np.testing.assert_array_equal(best.obs_rms.var, reference.obs_rms.var)
 
 
 def test_export_policy_interrupted_leaves_no_partial_file(ppo_run, tmp_path, monkeypatch):
@@ -363,12 +383,17 @@ def test_demonstrations_command_collects_family_training_scenes(tmp_path):
         names = data["names"].tolist()
     assert names == ["ramp-3", "ramp-4", "stairs_up-3", "stairs_up-4"]
     # the suites' family seeds are held out: refused, naming the scene
+    elsewhere = ["--out", str(tmp_path / "refused.npz")]  # not the default file of a checkout
     held = runner.invoke(
-        app, ["demonstrations", "--count", "0", "--families", "all", "--family-seed", "1000000"]
+        app,
+        ["demonstrations", "--count", "0", "--families", "all", "--family-seed", "1000000"]
+        + elsewhere,
     )
     assert held.exit_code == 2 and "turning_walk-1000000" in held.output
     assert "not in a training split" in held.output
-    unknown = runner.invoke(app, ["demonstrations", "--count", "0", "--families", "bogus"])
+    unknown = runner.invoke(
+        app, ["demonstrations", "--count", "0", "--families", "bogus"] + elsewhere
+    )
     assert unknown.exit_code == 2 and "family: unknown 'bogus'" in unknown.output
 
 

@@ -8,7 +8,8 @@ A run folder receives everything needed to reuse or audit the policy::
     monitor/             SB3 Monitor CSVs of the training envs (training curves)
     tb/                  tensorboard logs
     checkpoints/         snapshots (model + VecNormalize), each written atomically
-    eval/                EvalCallback results (evaluations.npz) and best_model.zip
+    eval/                EvalCallback results (evaluations.npz), best_model.zip and the
+                         VecNormalize statistics it was evaluated with (best_vecnormalize.pkl)
 """
 
 from __future__ import annotations
@@ -32,6 +33,9 @@ from dcm_gym.training.config import (
     load_agent_config,
     load_experiment_config,
 )
+
+#: VecNormalize statistics saved beside EvalCallback's best_model.zip (in ``eval/``).
+BEST_NORMALIZER = "best_vecnormalize.pkl"
 
 __all__ = ["TrainingRun", "train", "make_env", "git_commit"]
 
@@ -124,6 +128,7 @@ def train(
     from dcm_gym.runs import check_out_folder, finish_run, make_run_dir
     from dcm_gym.training.checkpoints import (
         AtomicCheckpointCallback,
+        SaveNormalizerOnBest,
         save_model,
         save_normalizer,
     )
@@ -194,6 +199,7 @@ def train(
                 eval_freq=max(settings.eval_freq // count, 1),
                 log_path=str(run_dir / "eval"),
                 best_model_save_path=str(run_dir / "eval"),
+                callback_on_new_best=SaveNormalizerOnBest(run_dir / "eval" / BEST_NORMALIZER),
                 deterministic=True,
                 verbose=verbose,
             )
