@@ -13,7 +13,14 @@ policy and policy + margin descent, in that order, stopping at the first g = 0 (
 The lowest g is kept with its waypoints; an existing entry
 is replaced only by a strictly lower g, so the file never gets worse. A g of 0 is proven (the
 certificate, or the cost model's point-by-point count); a g above 0 is an upper bound on the
-scene's optimum ("unsolved": no proof of infeasibility in the box is attempted).
+scene's optimum. For those scenes :func:`dcm_gym.planning.infeasibility.box_lower_bound`
+looks for hull points infeasible at every V of the box ``V_ini +- 0.3 m`` (reach limits and
+single wrench rows, exact over the box): ``"status": "infeasible_in_box"`` with the bound
+(``box_bound``: g >= ``lower_bound`` for every V of the box, and a witness point) when it
+proves one, else ``"unsolved"`` (neither an optimum nor a proof).
+
+``--bounds-only`` re-derives the statuses and bounds of the shipped files without running any
+method (seconds per scene).
 """
 
 from __future__ import annotations
@@ -75,9 +82,63 @@ def scene_job(job: tuple) -> dict:
         best["g"] == 0.0
         and planning.certificate_for(scene.cost_model).certify(np.asarray(best["V"]))
     )
-    best["status"] = "solved" if best["g"] == 0.0 else "unsolved"
     best["methods"] = per_method
-    return {"name": scenario.name, **best}
+    return {"name": scenario.name, **best, **box_status(scene, best["g"])}
+
+
+#: Half extent of the box of the infeasibility bounds (the margin methods' and policy's box).
+BOX_REGION = 0.3
+
+
+def box_status(scene, g: float) -> dict:
+    """``status`` (solved / infeasible_in_box / unsolved) and, for g > 0, the box bound."""
+    if g == 0.0:
+        return {"status": "solved"}
+    from dcm_gym.planning.infeasibility import box_lower_bound
+
+    bound = box_lower_bound(scene.cost_model, scene.rest, BOX_REGION)
+    record = {
+        "region": bound.region,
+        "lower_bound": bound.lower_bound,
+        "proven_points": int(bound.proven.sum()),
+        "by_reach": int(bound.by_reach.sum()),
+        "witness": bound.witness,
+    }
+    status = "infeasible_in_box" if bound.infeasible else "unsolved"
+    return {"status": status, "box_bound": record}
+
+
+def bounds_job(job: tuple) -> dict:
+    """The status and box bound of one shipped entry (module level: worker processes)."""
+    from dcm_gym import planning
+    from dcm_gym.scenarios.suites import suite
+
+    suite_name, index, g = job
+    return box_status(planning.prepare(suite(suite_name)[index]), g)
+
+
+def refresh_bounds(name: str, workers: int) -> dict:
+    """Statuses and box bounds of a shipped file re-derived in place; returns its scenes."""
+    from dcm_gym.parallel import map_ordered
+    from dcm_gym.scenarios.suites import suite
+
+    path = DATA / f"{name}.json"
+    scenes = json.loads(path.read_text())["scenes"]
+    order = [s.name for s in suite(name)]
+    if set(order) != set(scenes):
+        raise SystemExit(f"{path}: its scenes are not the suite's; run without --bounds-only")
+    jobs = [(name, k, scenes[scene]["g"]) for k, scene in enumerate(order)]
+    for scene, status in zip(order, map_ordered(bounds_job, jobs, workers=workers), strict=True):
+        scenes[scene].pop("box_bound", None)
+        scenes[scene].update(status)
+    _write(path, name, scenes)
+    return scenes
+
+
+def _write(path: Path, name: str, scenes: dict) -> None:
+    tmp = path.with_suffix(".json.tmp")
+    tmp.write_text(json.dumps({"suite": name, "scenes": scenes}, indent=1) + "\n")
+    tmp.replace(path)
 
 
 def main() -> None:
@@ -88,6 +149,11 @@ def main() -> None:
     parser.add_argument("--suites", nargs="+", default=["easy", "standard", "hard"])
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--restarts", type=int, default=3)
+    parser.add_argument(
+        "--bounds-only",
+        action="store_true",
+        help="re-derive the shipped files' statuses and box bounds, run no method",
+    )
     args = parser.parse_args()
     if args.restarts < 0 or args.workers < 1:
         parser.error("--restarts must be >= 0 and --workers >= 1")
@@ -100,10 +166,17 @@ def main() -> None:
         f"{platform.python_version()}; {time.strftime('%Y-%m-%d')}; {args.workers} workers, "
         f"{args.restarts} restarts\n"
     )
-    print("| suite | scenes | mean best-known g | solved (g = 0) | certified | wall s |")
-    print("|---|---|---|---|---|---|")
+    print(
+        "| suite | scenes | mean best-known g | solved (g = 0) | certified | infeasible in the "
+        "box (proven) | unsolved | wall s |"
+    )
+    print("|---|---|---|---|---|---|---|---|")
+    proofs: list[str] = []
     for name in args.suites:
         started = time.perf_counter()
+        if args.bounds_only:
+            proofs += _summary(name, refresh_bounds(name, args.workers), started)
+            continue
         jobs = [(name, k, args.restarts) for k in range(len(suite(name)))]
         rows = list(map_ordered(scene_job, jobs, workers=args.workers))
         path = DATA / f"{name}.json"
@@ -119,15 +192,34 @@ def main() -> None:
                 }
                 entry = previous
             scenes[row["name"]] = entry
-        tmp = path.with_suffix(".json.tmp")
-        tmp.write_text(json.dumps({"suite": name, "scenes": scenes}, indent=1) + "\n")
-        tmp.replace(path)
-        g = np.array([e["g"] for e in scenes.values()])
-        certified = sum(bool(e["certified"]) for e in scenes.values())
-        print(
-            f"| `{name}` | {len(g)} | {g.mean():.3f} | {int((g == 0).sum())}/{len(g)} | "
-            f"{certified}/{len(g)} | {time.perf_counter() - started:.0f} |"
-        )
+        _write(path, name, scenes)
+        proofs += _summary(name, scenes, started)
+    if proofs:
+        print("\nScenes proven infeasible in the box:\n")
+        print("\n".join(proofs))
+
+
+def _summary(name: str, scenes: dict, started: float) -> list[str]:
+    """Print the suite's table row; return a line per scene proven infeasible in the box."""
+    g = np.array([e["g"] for e in scenes.values()])
+    certified = sum(bool(e["certified"]) for e in scenes.values())
+    statuses = [e["status"] for e in scenes.values()]
+    print(
+        f"| `{name}` | {len(g)} | {g.mean():.3f} | {int((g == 0).sum())}/{len(g)} | "
+        f"{certified}/{len(g)} | {statuses.count('infeasible_in_box')}/{len(g)} | "
+        f"{statuses.count('unsolved')}/{len(g)} | {time.perf_counter() - started:.0f} |"
+    )
+    proofs = []
+    for scene, entry in scenes.items():
+        if entry["status"] == "infeasible_in_box":
+            bound = entry["box_bound"]
+            proofs.append(
+                f"- `{name}` `{scene}`: best-known g {entry['g']:.3f}; "
+                f"g >= {bound['lower_bound']:.4f} at every V of V_ini +- {bound['region']} m "
+                f"({bound['proven_points']} hull points infeasible in the whole box, "
+                f"{bound['by_reach']} by reach)"
+            )
+    return proofs
 
 
 if __name__ == "__main__":

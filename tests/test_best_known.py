@@ -34,3 +34,24 @@ def test_every_suite_scene_has_a_best_known_g(suite):
 def test_best_known_refuses_unknown_suites():
     with pytest.raises(ScenarioError, match="suite"):
         scenarios.best_known("medium")
+
+
+@pytest.mark.parametrize("suite", ["standard", "hard"])
+def test_statuses_say_solved_proven_infeasible_in_the_box_or_unsolved(suite):
+    entries = scenarios.best_known_entries(suite)
+    statuses = {name: entry["status"] for name, entry in entries.items()}
+    assert set(statuses.values()) <= {"solved", "infeasible_in_box", "unsolved"}
+    for name, entry in entries.items():
+        assert (entry["status"] == "solved") == (entry["g"] == 0.0), name
+        if entry["g"] == 0.0:
+            continue
+        bound = entry["box_bound"]
+        assert bound["region"] == 0.3
+        assert (entry["status"] == "infeasible_in_box") == (bound["lower_bound"] > 0.0), name
+        assert (bound["witness"] is None) == (bound["lower_bound"] == 0.0), name
+    # the reach proof of table_hand-1001002 (tests/test_infeasibility.py checks the bound)
+    if suite == "hard":
+        proven = entries["table_hand-1001002"]
+        assert proven["status"] == "infeasible_in_box"
+        assert proven["box_bound"]["witness"]["kind"] == "reach"
+        assert 0.0 < proven["box_bound"]["lower_bound"] <= proven["g"]

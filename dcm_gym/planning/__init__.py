@@ -8,6 +8,7 @@
 - :func:`nelder_mead` (the paper's baseline) and :func:`cmaes`: ``argmin_V g(V)``, eq. (39).
 - :func:`robust_placement`: waypoints with all hulls feasible with room to spare.
 - :func:`margin_descent`: the same margin objective with its exact gradient (a bundle method).
+- :func:`box_lower_bound`: g(V) >= a bound at every V of a box (hull points infeasible there).
 - :func:`place`: one API over every placement method, returning a :class:`Placement`.
 - :class:`PreparedScenario` / :func:`prepare`: a scene with its rest VRPs and cost model.
 - :func:`plan_durations` (in :mod:`dcm_gym.planning.durations`): phase durations for a V.
@@ -31,6 +32,7 @@ from dcm_gym.planning.costmodel import (
     cost_model,
 )
 from dcm_gym.planning.descent import MarginDescent, margin_descent
+from dcm_gym.planning.infeasibility import BoxBound, box_lower_bound
 from dcm_gym.planning.initial import boundary_points, initial_waypoints
 from dcm_gym.planning.optimize import (
     OptimizationResult,
@@ -56,6 +58,7 @@ from dcm_gym.planning.scene import PreparedScenario, prepare, prepared, scenario
 sys.modules.setdefault(f"{__name__}.cost", costmodel)
 
 __all__ = [
+    "BoxBound",
     "COST_BACKENDS",
     "DEFAULT_MAX_POINTS",
     "POINT_SETS",
@@ -72,6 +75,7 @@ __all__ = [
     "RobustPlacement",
     "algorithm1_point_count",
     "boundary_points",
+    "box_lower_bound",
     "certificate_for",
     "cmaes",
     "cost",

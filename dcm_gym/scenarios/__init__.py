@@ -11,7 +11,8 @@
   stepping stones).
 - :func:`suite` (in :mod:`dcm_gym.scenarios.suites`): the shipped benchmark suites ``easy``,
   ``standard`` and ``hard``.
-- :func:`best_known`: the best-known g of every suite scene (``benchmarks/best_known.py``).
+- :func:`best_known`: the best-known g of every suite scene (``benchmarks/best_known.py``);
+  :func:`best_known_entries` the whole records (status, box bound, each method's g).
 - :data:`DEVELOPMENT_SEEDS`, :data:`DEVELOPMENT_FAMILY_SEEDS`, :data:`REPORT_SEED_START`,
   :func:`split_of` (in :mod:`dcm_gym.scenarios.splits`): the training, development and report
   splits of the seeded scenes.
@@ -28,7 +29,7 @@ from pathlib import Path
 from dcm_gym._atomic import write_text
 from dcm_gym._validation import short
 from dcm_gym.errors import ScenarioError
-from dcm_gym.scenarios.best_known import best_known, best_known_waypoints
+from dcm_gym.scenarios.best_known import best_known, best_known_entries, best_known_waypoints
 from dcm_gym.scenarios.families import FAMILIES, family_scene, family_scenes
 from dcm_gym.scenarios.generator import (
     HELD_OUT_SEED_START,
@@ -67,6 +68,7 @@ __all__ = [
     "SUITES",
     "Scenario",
     "best_known",
+    "best_known_entries",
     "best_known_waypoints",
     "contact_frame",
     "data_dir",

@@ -4,8 +4,11 @@ Written by ``benchmarks/best_known.py`` (every placement method with long budget
 restarts, the lowest g kept, never replaced by a worse one) into
 ``dcm_gym/scenarios/data/best_known/<suite>.json``. A best-known g of 0 is proven: the exact
 certificate (:mod:`dcm_gym.planning.certificate`) or the cost model's point-by-point check
-found every hull point feasible. A best-known g above 0 is an upper bound on the optimum;
-whether a better V exists is not known (the file says ``"status": "unsolved"``). Nelder-Mead
+found every hull point feasible. A best-known g above 0 is an upper bound on the optimum.
+Its ``status`` says what is known below it: ``"infeasible_in_box"`` when
+:func:`dcm_gym.planning.infeasibility.box_lower_bound` proves hull points infeasible at every V
+of the box ``V_ini +- 0.3 m`` (``box_bound``: g >= ``lower_bound`` > 0 there, so no V of the
+box reaches g = 0), else ``"unsolved"`` (neither the optimum nor a proof). Nelder-Mead
 and CMA-ES search all of R^(n x 3), the other methods the box ``V_ini +- 0.3 m``, so the
 best-known waypoints need not lie in that box.
 """
@@ -63,5 +66,5 @@ def best_known_waypoints(suite: str) -> dict[str, np.ndarray]:
 
 
 def best_known_entries(suite: str) -> dict[str, dict]:
-    """The whole record per scene: ``g``, ``V``, ``method``, ``status`` and each method's g."""
+    """The whole record per scene: g, V, method, status, box bound (g > 0), each method's g."""
     return {name: dict(entry) for name, entry in _load(suite)["scenes"].items()}
