@@ -103,6 +103,8 @@ def box_status(scene, g: float) -> dict:
         "proven_points": int(bound.proven.sum()),
         "by_reach": int(bound.by_reach.sum()),
         "witness": bound.witness,
+        "joint_reach": {str(i): margin for i, margin in bound.joint.items()},
+        "joint_reach_all": bound.joint_all,
     }
     status = "infeasible_in_box" if bound.infeasible else "unsolved"
     return {"status": status, "box_bound": record}
@@ -213,11 +215,26 @@ def _summary(name: str, scenes: dict, started: float) -> list[str]:
     for scene, entry in scenes.items():
         if entry["status"] == "infeasible_in_box":
             bound = entry["box_bound"]
+            how = []
+            if bound["proven_points"]:
+                how.append(
+                    f"{bound['proven_points']} hull points infeasible in the whole box, "
+                    f"{bound['by_reach']} by reach"
+                )
+            if bound["joint_reach"]:
+                margins = ", ".join(
+                    f"{i} ({1e3 * m:.1f} mm)" for i, m in bound["joint_reach"].items()
+                )
+                how.append(f"the points of waypoint(s) {margins} never all within reach")
+            if bound["joint_reach_all"] is not None:
+                how.append(
+                    "all waypoints' points never all within reach "
+                    f"({1e3 * bound['joint_reach_all']:.1f} mm)"
+                )
             proofs.append(
                 f"- `{name}` `{scene}`: best-known g {entry['g']:.3f}; "
-                f"g >= {bound['lower_bound']:.4f} at every V of V_ini +- {bound['region']} m "
-                f"({bound['proven_points']} hull points infeasible in the whole box, "
-                f"{bound['by_reach']} by reach)"
+                f"g >= {bound['lower_bound']:.2g} at every V of V_ini +- {bound['region']} m: "
+                + "; ".join(how)
             )
     return proofs
 

@@ -48,9 +48,14 @@ def test_statuses_say_solved_proven_infeasible_in_the_box_or_unsolved(suite):
         bound = entry["box_bound"]
         assert bound["region"] == 0.3
         assert (entry["status"] == "infeasible_in_box") == (bound["lower_bound"] > 0.0), name
-        assert (bound["witness"] is None) == (bound["lower_bound"] == 0.0), name
-    # the reach proof of table_hand-1001002 (tests/test_infeasibility.py checks the bound)
+        proofs = bound["witness"] is not None or bound["joint_reach"] or bound["joint_reach_all"]
+        assert bool(proofs) == (bound["lower_bound"] > 0.0), name
+    # the reach proofs of table_hand-1001002 (single points) and wall_hand-1001002 (waypoint
+    # 8's points together); tests/test_infeasibility.py checks both bounds
     if suite == "hard":
+        joint = entries["wall_hand-1001002"]["box_bound"]
+        assert entries["wall_hand-1001002"]["status"] == "infeasible_in_box"
+        assert joint["witness"] is None and float(joint["joint_reach"]["8"]) > 1e-3
         proven = entries["table_hand-1001002"]
         assert proven["status"] == "infeasible_in_box"
         assert proven["box_bound"]["witness"]["kind"] == "reach"

@@ -18,6 +18,7 @@ from dcm_gym.errors import InvalidArgumentError
 from dcm_gym.planning.infeasibility import (
     box_lower_bound,
     coordinate_box,
+    joint_reach_proof,
     reach_excess,
     row_minima,
     row_terms,
@@ -225,6 +226,7 @@ def test_scenes_certified_inside_the_box_get_no_bound(index):
     assert planning.certificate_for(scene.cost_model).certify(V)
     bound = box_lower_bound(scene.cost_model, scene.rest, 0.3)
     assert bound.lower_bound == 0.0 and not bound.infeasible and bound.witness is None
+    assert bound.joint == {} and bound.joint_all is None
     # a wider box still proves nothing here, a box far away from the contacts proves much
     far = box_lower_bound(scene.cost_model, scene.rest + [0.0, 0.0, 2.0], 0.1)
     assert far.infeasible and far.by_reach.sum() == far.points.sum()
@@ -237,3 +239,72 @@ def test_bad_arguments_are_refused_with_the_argument_named(proven_scene):
             box_lower_bound(scene.cost_model, scene.rest, region)
     with pytest.raises(ValueError, match="V0"):
         box_lower_bound(scene.cost_model, scene.rest[:-1], 0.3)
+
+
+def _upper_reach_excess(model, V, waypoint):
+    """Largest ``|q - p_c| - high_c`` over the waypoint's hull points and contacts, m."""
+    P = model.stacked_points(V)
+    for group in model.stance_groups:
+        if waypoint in group.waypoints:
+            q, _, owner = model.group_points(group, P)
+            q = q[owner == waypoint]
+            reach = group.reach
+            distance = np.linalg.norm(q[:, None, :] - reach.positions_T.T[None], axis=2)
+            return float(np.max(distance - reach.high[None, :]))
+    raise AssertionError(f"waypoint {waypoint} in no stance group")
+
+
+@pytest.fixture(scope="module")
+def joint_scene():
+    """``wall_hand-1001002`` (hard): waypoint 8's points are never all within reach together."""
+    (scenario,) = [s for s in scenarios.suite("hard") if s.name == "wall_hand-1001002"]
+    scene = planning.prepare(scenario)
+    return scene, joint_reach_proof(scene.cost_model, scene.rest, 0.3, [8])
+
+
+def test_the_joint_proof_holds_at_every_v_tried_in_the_box(joint_scene):
+    scene, proof = joint_scene
+    model = scene.cost_model
+    assert proof.proven and proof.margin > 1e-3
+    # no single point of waypoint 8 is out of reach in the whole box: only the joint test
+    bound = box_lower_bound(model, scene.rest, 0.3)
+    assert bound.proven[8] == 0 and 8 in bound.joint
+    assert bound.lower_bound >= 1.0 / bound.points[8]
+    rng = np.random.default_rng(3)
+    low, high = scene.rest - 0.3, scene.rest + 0.3
+    samples = [low, high, scene.rest, *rng.uniform(low, high, (40, *low.shape))]
+    samples.append(planning.place(scene, "policy+descent").V)
+    samples.append(scenarios.best_known_waypoints("hard")["wall_hand-1001002"])
+    for V in samples:
+        assert np.all(np.abs(V - scene.rest) <= 0.3 + 1e-12)
+        assert _upper_reach_excess(model, V, 8) >= proof.margin - 1e-12
+        assert model.cost(V) >= bound.lower_bound
+
+
+def test_the_joint_proofs_margin_is_its_multipliers_minimum_over_the_box(joint_scene):
+    # the certificate read back: scipy's linprog minimizes y . (A V - b) over the box
+    from scipy.optimize import linprog
+
+    scene, proof = joint_scene
+    A, b = proof.cuts
+    y = proof.multipliers
+    assert np.all(y >= 0.0) and y.sum() > 0.0 and len(y) == len(b) == len(A)
+    low, high = (scene.rest - 0.3).ravel(), (scene.rest + 0.3).ravel()
+    found = linprog(y @ A, bounds=list(zip(low, high, strict=True)), method="highs")
+    assert (found.fun - y @ b) / y.sum() == pytest.approx(proof.margin, abs=1e-9)
+    # and every V of the box exceeds some cut by the margin (random V)
+    V = np.random.default_rng(4).uniform(low, high, (200, low.size))
+    assert np.all(np.max(V @ A.T - b, axis=1) >= proof.margin - 1e-12)
+
+
+def test_joint_proofs_refuse_bad_arguments(joint_scene):
+    scene, _ = joint_scene
+    model = scene.cost_model
+    with pytest.raises(InvalidArgumentError, match="region"):
+        joint_reach_proof(model, scene.rest, 0.0, [8])
+    with pytest.raises(InvalidArgumentError, match="waypoints"):
+        joint_reach_proof(model, scene.rest, 0.3, [])
+    with pytest.raises(InvalidArgumentError, match="waypoints"):
+        joint_reach_proof(model, scene.rest, 0.3, [model.n])
+    with pytest.raises(InvalidArgumentError, match="max_rounds"):
+        joint_reach_proof(model, scene.rest, 0.3, [8], max_rounds=0)

@@ -16,11 +16,23 @@ V of the box when
   ``v_i`` for fixed ``q'``. Its minimum is at a corner of ``v_i``'s box and, there, at the
   corner of ``q'``'s box that the row's gradient picks: exact, 8 corners per row.
 
-Each waypoint then contributes at least ``proven_i / points_i`` to g wherever V lies in the
-box, and ``lower_bound = sum_i proven_i / points_i > 0`` proves that no V of the box has
-g = 0 (the scene is infeasible there). The bound sees single points only: a scene whose
-infeasibility needs several points or several rows at once (each point feasible on its own
-somewhere in the box, never all together) gets the bound 0, which proves nothing.
+Points that are each reachable somewhere in the box may still never be reachable together.
+The upper reach limits are convex in V (``|W_m V - p_c| <= high``), so
+:func:`joint_reach_proof` asks whether any V of the box keeps a set of points within reach of
+every contact at once: a linear program over V on tangent cuts ``u . (W_m V - p_c) <= high``
+(each implied by the ball, so the LP relaxes the convex set), minimizing the largest cut
+excess ``s`` and adding the cuts of the points its solution still leaves out of reach
+(Kelley's cutting planes). ``s > 0`` at the optimum means that no V of the box keeps them all
+within reach; the proof is the LP's dual multipliers ``y >= 0``, checked without the solver:
+``min over the box of sum_k y_k (a_k . V - b_k) / sum_k y_k > 0`` (a separable minimum, exact)
+contradicts every cut holding with ``s = 0``.
+
+Each waypoint then contributes at least ``max(proven_i, joint_i) / points_i`` to g wherever
+V lies in the box (``joint_i`` = 1 when its points cannot be within reach together), and a
+bound > 0 proves that no V of the box has g = 0 (the scene is infeasible there); when only
+all waypoints' points together are out of reach, the bound is the least ``1 / points_i``.
+What is left unproven: the lower reach limits (non-convex) and wrench rows of several points
+at once.
 """
 
 from __future__ import annotations
@@ -35,7 +47,10 @@ from dcm_gym.errors import InvalidArgumentError
 
 __all__ = [
     "BoxBound",
+    "ReachProof",
     "box_lower_bound",
+    "certified_margin",
+    "joint_reach_proof",
     "coordinate_box",
     "reach_excess",
     "row_minima",
@@ -62,7 +77,11 @@ class BoxBound:
         by_reach: of ``proven``, those a reach limit excludes (n,).
         witness: the first proven point: ``waypoint``, ``point`` (its index among the
             waypoint's points), ``kind`` (``"reach"`` or ``"row"``) and ``excess`` (by how
-            much the box's best value misses the limit); None when nothing is proven.
+            much the box's best value misses the limit); None when no single point is proven.
+        joint: waypoints whose points cannot all be within reach together anywhere in the
+            box (:func:`joint_reach_proof`), each with its certified margin, m.
+        joint_all: the certified margin of all waypoints' points together (when no single
+            waypoint gives a proof), else None.
     """
 
     lower_bound: float
@@ -71,6 +90,8 @@ class BoxBound:
     points: np.ndarray
     by_reach: np.ndarray
     witness: dict | None = field(default=None)
+    joint: dict[int, float] = field(default_factory=dict)
+    joint_all: float | None = None
 
     @property
     def infeasible(self) -> bool:
@@ -189,7 +210,7 @@ def row_terms(model, table: np.ndarray):
     return R0, Lq, Lv, M
 
 
-def box_lower_bound(cost_model, V0, region: float = 0.3) -> BoxBound:
+def box_lower_bound(cost_model, V0, region: float = 0.3, *, joint_reach: bool = True) -> BoxBound:
     """A lower bound on g(V) over ``V0 +- region`` from points infeasible in the whole box.
 
     Args:
@@ -197,6 +218,9 @@ def box_lower_bound(cost_model, V0, region: float = 0.3) -> BoxBound:
             (the default ``points``).
         V0: (n, 3) the box's centre, m (for example the rest VRPs V_ini (36)).
         region: the box's half extent, m (> 0).
+        joint_reach: also look for waypoints whose points cannot be within reach together
+            (:func:`joint_reach_proof`), for each waypoint with no single point proven, then
+            for all waypoints at once.
 
     Returns:
         The :class:`BoxBound`.
@@ -243,7 +267,21 @@ def box_lower_bound(cost_model, V0, region: float = 0.3) -> BoxBound:
                 kind = "reach" if reach_ok[m] else "row"
                 excess = reach_miss[m] if reach_ok[m] else row_miss[m]
                 witness = {"waypoint": int(i), "point": m, "kind": kind, "excess": float(excess)}
-    bound = float(np.sum(proven / np.maximum(points, 1)))
+    joint: dict[int, float] = {}
+    if joint_reach:
+        for i in range(n):
+            if proven[i] == 0:
+                found = joint_reach_proof(cost_model, V0, region, [i])
+                if found.proven:
+                    joint[i] = found.margin
+    counted = np.maximum(proven, [1 if i in joint else 0 for i in range(n)])
+    bound = float(np.sum(counted / np.maximum(points, 1)))
+    joint_all = None
+    if joint_reach and bound == 0.0:
+        found = joint_reach_proof(cost_model, V0, region, range(n))
+        if found.proven:
+            joint_all = found.margin
+            bound = float(1.0 / points.max())  # some point of some waypoint is out of reach
     return BoxBound(
         lower_bound=bound,
         region=float(region),
@@ -251,4 +289,122 @@ def box_lower_bound(cost_model, V0, region: float = 0.3) -> BoxBound:
         points=points,
         by_reach=by_reach,
         witness=witness,
+        joint=joint,
+        joint_all=joint_all,
     )
+
+
+@dataclass(frozen=True)
+class ReachProof:
+    """Outcome of :func:`joint_reach_proof`.
+
+    Attributes:
+        proven: no V of the box keeps every point of the waypoints within the upper reach
+            limit of every contact of its stance.
+        margin: the certified margin (> 0 when proven): every V of the box leaves some cut
+            exceeded by at least this much, m; the LP's optimum when not proven.
+        rounds: linear programs solved.
+        cuts: the cuts ``(A (k, 3n), b (k,))``, ``A @ V.ravel() <= b`` for every V that keeps
+            the points within reach.
+        multipliers: the dual multipliers ``y >= 0`` of the cuts that certify the margin.
+    """
+
+    proven: bool
+    margin: float
+    rounds: int
+    cuts: tuple[np.ndarray, np.ndarray]
+    multipliers: np.ndarray
+
+
+def certified_margin(A: np.ndarray, b: np.ndarray, y: np.ndarray, low, high) -> float:
+    """``min over the box of y . (A V - b) / sum(y)``: exact, no solver (a separable minimum).
+
+    When it is > 0, no V of the box satisfies every ``A V <= b`` (the y-weighted sum of the
+    rows would be <= 0 there).
+    """
+    total = float(np.sum(y))
+    if total <= 0.0:
+        return -np.inf
+    c = y @ A
+    return float((np.sum(np.minimum(c * low, c * high)) - y @ b) / total)
+
+
+def joint_reach_proof(
+    cost_model, V0, region: float, waypoints, *, max_rounds: int = 100, cuts_per_round: int = 40
+) -> ReachProof:
+    """Whether any V of ``V0 +- region`` keeps the waypoints' points all within reach.
+
+    See the module docstring: Kelley's cutting planes on the upper reach limits, the answer
+    certified by the LP's dual multipliers (:func:`certified_margin`).
+
+    Args:
+        cost_model: a CostModel with Algorithm-1 points.
+        V0: (n, 3) the box's centre, m.
+        region: the box's half extent, m (> 0).
+        waypoints: the waypoints whose points are tested together.
+        max_rounds: linear programs at most, >= 1.
+        cuts_per_round: cuts added per round (the most violated point-contact pairs), >= 1.
+
+    Raises:
+        InvalidArgumentError: bad region, round or cut counts, or no waypoint.
+    """
+    from scipy.optimize import linprog
+
+    if not np.isfinite(region) or region <= 0.0:
+        raise InvalidArgumentError(f"region: must be finite and > 0 m, got {region}")
+    for name, value in (("max_rounds", max_rounds), ("cuts_per_round", cuts_per_round)):
+        if isinstance(value, bool) or int(value) < 1:
+            raise InvalidArgumentError(f"{name}: must be >= 1, got {value}")
+    wanted = sorted({int(i) for i in waypoints})
+    n = cost_model.n
+    if not wanted or wanted[0] < 0 or wanted[-1] >= n:
+        raise InvalidArgumentError(f"waypoints: expected indices in [0, {n}), got {wanted}")
+    V0 = as_float_array("V0", V0, (n, 3))
+    low, high = (V0 - region).ravel(), (V0 + region).ravel()
+    weights, positions, limits = [], [], []
+    for group in cost_model.stance_groups:
+        contacts = group.reach.positions_T.T
+        for i in group.waypoints:
+            if int(i) not in wanted:
+                continue
+            W = waypoint_weights(cost_model, int(i))
+            for c, position in enumerate(contacts):
+                weights.append(W)
+                positions.append(np.broadcast_to(position, W.shape[:1] + (3,)))
+                limits.append(np.full(W.shape[0], group.reach.high[c]))
+    W, positions, limits = np.vstack(weights), np.vstack(positions), np.concatenate(limits)
+    rows: list[np.ndarray] = []
+    bounds: list[float] = []
+    V = V0.copy()
+    empty = (np.zeros((0, 3 * n)), np.zeros(0))
+    for rounds in range(int(max_rounds)):
+        offset = W @ V - positions
+        distance = np.linalg.norm(offset, axis=1)
+        excess = distance - limits
+        worst = np.argsort(-excess)[: int(cuts_per_round)]
+        worst = worst[excess[worst] > PROOF_MARGIN]
+        if worst.size == 0:  # V keeps every point within reach: nothing to prove
+            A, b = (np.array(rows), np.array(bounds)) if rows else empty
+            return ReachProof(False, float(excess.max()), rounds, (A, b), np.zeros(len(b)))
+        for k in worst:
+            u = offset[k] / distance[k]  # the tangent cut at the point's direction
+            rows.append(np.kron(W[k], u))  # on V.ravel(): q_a = sum_j W_j V[j, a]
+            bounds.append(limits[k] + u @ positions[k])
+        A, b = np.array(rows), np.array(bounds)
+        # min s subject to A V - b <= s, V in the box
+        found = linprog(
+            np.r_[np.zeros(3 * n), 1.0],
+            A_ub=np.hstack([A, -np.ones((len(b), 1))]),
+            b_ub=b,
+            bounds=[*zip(low, high, strict=True), (None, None)],
+            method="highs",
+        )
+        if found.status != 0:
+            break
+        y = np.maximum(-np.asarray(found.ineqlin.marginals), 0.0)
+        margin = certified_margin(A, b, y, low, high)
+        if margin > PROOF_MARGIN:
+            return ReachProof(True, margin, rounds + 1, (A, b), y)
+        V = found.x[: 3 * n].reshape(n, 3)
+    A, b = (np.array(rows), np.array(bounds)) if rows else empty
+    return ReachProof(False, -np.inf, int(max_rounds), (A, b), np.zeros(len(b)))
