@@ -279,7 +279,10 @@ def main() -> None:
         parser.error(f"--root: no <method>-seed<k>/results.json under {root}")
     summary = summarize_seeds(results)
     summary = {m: summary[m] for m in METHODS if m in summary}  # the table in METHODS order
-    text = report(summary)
+    recorded = root / "settings.json"
+    overrides = json.loads(recorded.read_text())["overrides"] if recorded.is_file() else {}
+    text = f"Experiment overrides of every run under `{root}`: {overrides or 'none'}\n\n"
+    text += report(summary)
     path = Path(args.figure) if args.figure else root / "curves.png"
     figure(path, results)
     write_text(root / "summary.json", json.dumps(summary, indent=2))
