@@ -2,7 +2,8 @@
 
 Each job is one method and one seed, trained and evaluated by ``agents/baselines.py`` into
 ``<root>/<method>-seed<k>/`` (``results.json``, the run folders, the tables); a job whose
-``results.json`` exists is not run again, so an interrupted sweep resumes where it stopped.
+``results.json`` exists is not run again, so an interrupted sweep resumes where it stopped
+(the interrupted job's partial folder is removed and the job run again from its start).
 The report combines every job folder under ``<root>`` with
 :func:`dcm_gym.training.seeds.summarize_seeds`: per method and suite the mean g over seeds and
 its spread, and per run the change of the validation curve over its last 30 % of env steps
@@ -27,6 +28,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import shutil
 import subprocess
 import sys
 import time
@@ -112,6 +114,9 @@ def run_job(root: Path, method: str, seed: int, budget: int, args) -> tuple[str,
     for item in args.set:
         command += ["--set", item]
     env = {**os.environ, "OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"}
+    if out.exists():  # an interrupted job (no results.json): start it again from scratch
+        print(f"{method}:{seed}: removing the interrupted run in {out}", flush=True)
+        shutil.rmtree(out)
     started = time.perf_counter()
     out.parent.mkdir(parents=True, exist_ok=True)
     with open(root / f"{method}-seed{seed}.log", "w") as log:
