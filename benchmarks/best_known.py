@@ -15,9 +15,11 @@ is replaced only by a strictly lower g, so the file never gets worse. A g of 0 i
 certificate, or the cost model's point-by-point count); a g above 0 is an upper bound on the
 scene's optimum. For those scenes :func:`dcm_gym.planning.infeasibility.box_lower_bound`
 looks for hull points infeasible at every V of the box ``V_ini +- 0.3 m`` (reach limits and
-single wrench rows, exact over the box): ``"status": "infeasible_in_box"`` with the bound
-(``box_bound``: g >= ``lower_bound`` for every V of the box, and a witness point) when it
-proves one, else ``"unsolved"`` (neither an optimum nor a proof).
+single wrench rows, exact over the box, and points never all within reach together, by
+:func:`~dcm_gym.planning.infeasibility.joint_reach_proof`): ``"status": "infeasible_in_box"``
+with the bound (``box_bound``: g >= ``lower_bound`` for every V of the box, a witness point,
+the joint proofs' margins) when it proves one, else ``"unsolved"`` (neither an optimum nor a
+proof).
 
 ``--bounds-only`` re-derives the statuses and bounds of the shipped files without running any
 method (seconds per scene).
