@@ -75,7 +75,11 @@ class ControllerGains:
         friction_scale: the controller's QP uses the friction coefficients times this factor.
         boundary_support_scale: the support scale of the QP's second try, for wrenches that
             the first leaves a residual on (a plan at the boundary of its contact cones).
-        boundary_friction_scale: the friction scale of that second try.
+        boundary_friction_scale: the friction scale of that second try. Below 0.8, so that
+            even the second try commands no more friction than a world with 20 % less
+            friction than the plan's gives (the disturbance case ``friction-x0.8``): at 0.85,
+            a peak demand at the end of a hand-and-foot phase had the hand slide 2-4 cm, and
+            hands crept 1-2 cm even at the plan's friction.
         margin_residual: residual norm of the first QP above which the second is tried, N.
         hold_stiffness: stiffness keeping a limb in contact where it touched down, N/m (a
             limb with a small commanded wrench would otherwise drift off, e.g. a hand on a wall).
@@ -132,7 +136,7 @@ class ControllerGains:
     hold_tilt_stiffness: float = 40.0
     hold_tilt_damping: float = 2.0
     boundary_support_scale: float = 0.95
-    boundary_friction_scale: float = 0.85
+    boundary_friction_scale: float = 0.75
     margin_residual: float = 5.0
     null_stiffness: float = 100.0
     null_damping: float = 3.0
