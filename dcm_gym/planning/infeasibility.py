@@ -210,6 +210,11 @@ def row_terms(model, table: np.ndarray):
     return R0, Lq, Lv, M
 
 
+def _check_region(region) -> None:
+    if not np.isfinite(region) or region <= 0.0:
+        raise InvalidArgumentError(f"region: must be finite and > 0 m, got {region}")
+
+
 def box_lower_bound(cost_model, V0, region: float = 0.3, *, joint_reach: bool = True) -> BoxBound:
     """A lower bound on g(V) over ``V0 +- region`` from points infeasible in the whole box.
 
@@ -230,8 +235,7 @@ def box_lower_bound(cost_model, V0, region: float = 0.3, *, joint_reach: bool = 
             Algorithm-1 points.
         ShapeError, NonFiniteError: bad V0.
     """
-    if not np.isfinite(region) or region <= 0.0:
-        raise InvalidArgumentError(f"region: must be finite and > 0 m, got {region}")
+    _check_region(region)
     if cost_model.vertices is None:
         raise InvalidArgumentError(
             'cost_model: a CostModel(points="vertices") has no Algorithm-1 points to bound'
@@ -243,13 +247,14 @@ def box_lower_bound(cost_model, V0, region: float = 0.3, *, joint_reach: bool = 
     proven = np.zeros(n, dtype=np.int64)
     by_reach = np.zeros(n, dtype=np.int64)
     points = np.zeros(n, dtype=np.int64)
+    weights: dict[int, np.ndarray] = {}
     witness = None
     for group in cost_model.stance_groups:
         reach = group.reach
         table = None if group.fused is None else group.fused.row_table()
         terms = None if table is None else row_terms(cost_model, table)
         for i in group.waypoints:
-            W = waypoint_weights(cost_model, i)
+            W = weights[int(i)] = waypoint_weights(cost_model, i)
             points[i] = W.shape[0]
             q_low, q_high = coordinate_box(W, low, high)
             reach_miss = np.full(W.shape[0], -np.inf)
@@ -271,14 +276,14 @@ def box_lower_bound(cost_model, V0, region: float = 0.3, *, joint_reach: bool = 
     if joint_reach:
         for i in range(n):
             if proven[i] == 0:
-                found = joint_reach_proof(cost_model, V0, region, [i])
+                found = joint_reach_proof(cost_model, V0, region, [i], weights=weights)
                 if found.proven:
                     joint[i] = found.margin
     counted = np.maximum(proven, [1 if i in joint else 0 for i in range(n)])
     bound = float(np.sum(counted / np.maximum(points, 1)))
     joint_all = None
     if joint_reach and bound == 0.0:
-        found = joint_reach_proof(cost_model, V0, region, range(n))
+        found = joint_reach_proof(cost_model, V0, region, range(n), weights=weights)
         if found.proven:
             joint_all = found.margin
             bound = float(1.0 / points.max())  # some point of some waypoint is out of reach
@@ -330,7 +335,14 @@ def certified_margin(A: np.ndarray, b: np.ndarray, y: np.ndarray, low, high) -> 
 
 
 def joint_reach_proof(
-    cost_model, V0, region: float, waypoints, *, max_rounds: int = 100, cuts_per_round: int = 40
+    cost_model,
+    V0,
+    region: float,
+    waypoints,
+    *,
+    max_rounds: int = 100,
+    cuts_per_round: int = 40,
+    weights: dict | None = None,
 ) -> ReachProof:
     """Whether any V of ``V0 +- region`` keeps the waypoints' points all within reach.
 
@@ -344,14 +356,15 @@ def joint_reach_proof(
         waypoints: the waypoints whose points are tested together.
         max_rounds: linear programs at most, >= 1.
         cuts_per_round: cuts added per round (the most violated point-contact pairs), >= 1.
+        weights: waypoint index -> its :func:`waypoint_weights`, where already computed
+            (:func:`box_lower_bound` passes its own); the others are computed here.
 
     Raises:
         InvalidArgumentError: bad region, round or cut counts, or no waypoint.
     """
     from scipy.optimize import linprog
 
-    if not np.isfinite(region) or region <= 0.0:
-        raise InvalidArgumentError(f"region: must be finite and > 0 m, got {region}")
+    _check_region(region)
     for name, value in (("max_rounds", max_rounds), ("cuts_per_round", cuts_per_round)):
         if isinstance(value, bool) or int(value) < 1:
             raise InvalidArgumentError(f"{name}: must be >= 1, got {value}")
@@ -361,18 +374,21 @@ def joint_reach_proof(
         raise InvalidArgumentError(f"waypoints: expected indices in [0, {n}), got {wanted}")
     V0 = as_float_array("V0", V0, (n, 3))
     low, high = (V0 - region).ravel(), (V0 + region).ravel()
-    weights, positions, limits = [], [], []
+    known = {} if weights is None else weights
+    blocks, positions, limits = [], [], []
     for group in cost_model.stance_groups:
         contacts = group.reach.positions_T.T
         for i in group.waypoints:
             if int(i) not in wanted:
                 continue
-            W = waypoint_weights(cost_model, int(i))
+            W = known.get(int(i))
+            if W is None:
+                W = waypoint_weights(cost_model, int(i))
             for c, position in enumerate(contacts):
-                weights.append(W)
+                blocks.append(W)
                 positions.append(np.broadcast_to(position, W.shape[:1] + (3,)))
                 limits.append(np.full(W.shape[0], group.reach.high[c]))
-    W, positions, limits = np.vstack(weights), np.vstack(positions), np.concatenate(limits)
+    W, positions, limits = np.vstack(blocks), np.vstack(positions), np.concatenate(limits)
     rows: list[np.ndarray] = []
     bounds: list[float] = []
     V = V0.copy()
