@@ -108,6 +108,14 @@ NAMED_REPORT_SEEDS: frozenset[int] = frozenset(
         1_800_043,
         1_800_044,
         1_800_047,
+        1_810_004,  # 110000
+        1_810_008,
+        1_810_018,
+        1_810_024,
+        1_810_026,
+        1_810_028,
+        1_810_044,
+        1_810_047,
     ]
 )
 """Report-range generator seeds that a report or an issue named: development from then on."""
