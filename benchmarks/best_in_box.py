@@ -32,11 +32,9 @@ import platform
 import time
 
 import numpy as np
+from best_known import BOX_REGION, DATA, _write, box_status  # the sibling script's box and file
 
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
-
-#: Half extent of the box, m (the box methods' ``region``).
-BOX_REGION = 0.3
 
 #: The methods of the shipped best-known files that stay inside the box.
 BOX_METHODS = ("margin_descent", "margin_descent@random", "policy", "policy+descent")
@@ -93,7 +91,7 @@ def scene_job(job: tuple) -> dict:
     candidates = _in_box_methods(entry)
     candidates["policy+descent (this run)"] = descent_g
     box = BoxCost(scene.cost_model, scene.rest, BOX_REGION)
-    if float(np.abs(np.asarray(entry["V"]) - scene.rest).max()) <= BOX_REGION + 1e-12:
+    if row["outside"] <= BOX_REGION + 1e-12:
         candidates["best-known (in the box)"] = float(entry["g"])
     searched = {}
     for seed in range(restarts):
@@ -105,8 +103,6 @@ def scene_job(job: tuple) -> dict:
     row.update(in_box=candidates[method], in_box_method=method, status=entry.get("status", ""))
     row["searched"] = {k: float(candidates[k]) for k in searched}
     if method in searched and candidates[method] < entry["g"]:
-        from best_known import box_status
-
         row["update"] = {
             "g": candidates[method],
             "V": searched[method].tolist(),
@@ -118,8 +114,6 @@ def scene_job(job: tuple) -> dict:
 
 def update_file(name: str, rows: list[dict]) -> list[str]:
     """Write the strictly better in-box entries into the shipped file; the scenes updated."""
-    from best_known import DATA, _write
-
     path = DATA / f"{name}.json"
     scenes = json.loads(path.read_text())["scenes"]
     updated = []

@@ -14,8 +14,8 @@ import pytest
 pytest.importorskip("pybullet")
 
 from dcm_gym import scenarios  # noqa: E402
-from dcm_gym.sim import controller as controller_module  # noqa: E402
 from dcm_gym.sim.executability import rollout_waypoints  # noqa: E402
+from tests._contact_forces import record_friction_ratios  # noqa: E402
 
 #: Nelder-Mead's g(V) = 0 waypoints on a development scene (dcm_gym.scenarios.splits: the
 #: held-out comparison whose rollouts were debugged): while the right hand holds the rail,
@@ -36,20 +36,8 @@ V = [
 
 def test_a_plan_at_the_friction_boundary_walks_without_slip(monkeypatch):
     scenario = scenarios.load(SCENE)
-    ratios = []  # measured tangential / normal force of the right foot's end box
-    compute = controller_module.WholeBodyController.compute
-
-    def spy(self, t, state, xi_ref, xi_dot_ref):
-        hum = self.humanoid
-        link = hum.end_link["right_leg"]
-        points = [c for c in hum.sim.contact_points(hum.body) if c[3] == link]
-        normal = sum(c[9] for c in points)
-        if normal > 50.0:
-            tangential = sum(c[10] * np.asarray(c[11]) + c[12] * np.asarray(c[13]) for c in points)
-            ratios.append(float(np.linalg.norm(tangential)) / normal)
-        return compute(self, t, state, xi_ref, xi_dot_ref)
-
-    monkeypatch.setattr(controller_module.WholeBodyController, "compute", spy)
+    # measured tangential / normal force of the right foot's end box
+    ratios = record_friction_ratios(monkeypatch, "right_leg", min_normal=50.0)
     verdict = rollout_waypoints(scenario, np.array(V))
     assert verdict.durations_feasible
     assert verdict.success, verdict.detail

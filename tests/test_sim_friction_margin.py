@@ -13,9 +13,9 @@ import pytest
 pytest.importorskip("pybullet")
 
 from dcm_gym import planning, scenarios  # noqa: E402
-from dcm_gym.sim import controller as controller_module  # noqa: E402
 from dcm_gym.sim import disturbances  # noqa: E402
 from dcm_gym.sim.executability import rollout_waypoints  # noqa: E402
+from tests._contact_forces import record_friction_ratios  # noqa: E402
 
 #: policy + descent's g(V) = 0 waypoints on a development scene (dcm_gym.scenarios.splits: a
 #: failure named by the fresh draw at offset 100000): the left hand on a wall carries up to
@@ -39,20 +39,8 @@ def test_a_hand_at_its_plans_friction_boundary_holds_with_20_percent_less_fricti
     scenario = scenarios.load(SCENE)
     assert planning.cost(np.array(V), scenario) == 0.0
     case = {d.name: d for d in disturbances("standard")}["friction-x0.8"]
-    ratios = []  # measured tangential / normal force of the left hand, loaded
-    compute = controller_module.WholeBodyController.compute
-
-    def spy(self, t, state, xi_ref, xi_dot_ref):
-        hum = self.humanoid
-        link = hum.end_link["left_arm"]
-        points = [c for c in hum.sim.contact_points(hum.body) if c[3] == link]
-        normal = sum(c[9] for c in points)
-        if normal > 60.0:
-            tangential = sum(c[10] * np.asarray(c[11]) + c[12] * np.asarray(c[13]) for c in points)
-            ratios.append(float(np.linalg.norm(tangential)) / normal)
-        return compute(self, t, state, xi_ref, xi_dot_ref)
-
-    monkeypatch.setattr(controller_module.WholeBodyController, "compute", spy)
+    # measured tangential / normal force of the left hand, loaded
+    ratios = record_friction_ratios(monkeypatch, "left_arm", min_normal=60.0)
     verdict = rollout_waypoints(scenario, np.array(V), disturbance=case)
     assert verdict.durations_feasible
     hand = next(c for stance in scenario.stances for c in stance if c.kind == "hand")
