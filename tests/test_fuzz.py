@@ -18,6 +18,7 @@ loaded and costed). The env fuzz prints its seed and names it in every failure; 
 """
 
 import copy
+import itertools
 import math
 import tempfile
 from collections import Counter
@@ -113,13 +114,24 @@ OPERATIONS = ["drop", "replace", "scale", "special", "add_key", "huge", "repeat"
 OPERATIONS += ["nudge"] * 4  # most nudged scenes load: they test the computations
 
 
+#: A list or mapping with more items than this is one value to mutate, not a tree to walk:
+#: "huge" and "repeat" values (1e5 zeros, shared sublists repeated 30 times, twice over) have
+#: millions of paths, and listing them all once took a worker to 23 GB (an OOM kill in CI).
+MAX_WALKED_ITEMS = 64
+#: "repeat" keeps a list at most this long.
+MAX_REPEATED_ITEMS = 10_000
+
+
 def _paths(node, prefix=()):
-    """Every path (tuple of keys / indices) into a nested dict/list, the root included."""
+    """Every path (tuple of keys / indices) into a nested dict/list, the root included.
+
+    The items of a list or mapping longer than :data:`MAX_WALKED_ITEMS` are not walked.
+    """
     yield prefix
-    if isinstance(node, dict):
+    if isinstance(node, dict) and len(node) <= MAX_WALKED_ITEMS:
         for key, value in node.items():
             yield from _paths(value, (*prefix, key))
-    elif isinstance(node, list):
+    elif isinstance(node, list) and len(node) <= MAX_WALKED_ITEMS:
         for index, value in enumerate(node):
             yield from _paths(value, (*prefix, index))
 
@@ -178,7 +190,8 @@ def _mutate(data, draw):
     if operation == "huge":
         return _set(data, path, HUGE[draw(st.sampled_from(sorted(HUGE)))]())
     if operation == "repeat" and isinstance(target, list):
-        return _set(data, path, target * draw(st.integers(0, 30)))
+        times = min(draw(st.integers(0, 30)), MAX_REPEATED_ITEMS // max(len(target), 1))
+        return _set(data, path, target * times)
     if operation == "retype":
         if isinstance(target, dict):
             return _set(data, path, list(target.values()))
@@ -265,6 +278,18 @@ def _fuzz_scenes(examples: int, derandomize: bool) -> Counter:
 
     check()
     return outcomes
+
+
+def test_mutation_paths_stay_bounded_on_huge_shared_values():
+    """The mutator lists every path of a scene; "huge" and "repeat" values (shared sublists
+    repeated, 1e5 zeros) must not make that list explode (it once took a worker to 23 GB)."""
+    zeros = HUGE["zeros"]()
+    data = copy.deepcopy(SMALL)
+    data["stances"] = [[zeros] * 30] * 30  # 9e7 leaves if walked
+    data["contacts"]["a"]["position"] = HUGE["nested"]()
+    paths = list(itertools.islice(_paths(data), 100_000))  # the unbounded walk stops here
+    assert len(paths) < 5000, len(paths)
+    assert ("stances",) in paths and ("contacts", "a", "position") in paths
 
 
 def test_malformed_scenes_raise_only_dcm_gym_errors():
