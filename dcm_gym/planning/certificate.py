@@ -322,6 +322,14 @@ class FeasibilityCertificate:
         cannot be the largest; the others get the exact support. The result is the one of
         the exact support of every row.
         """
+        return np.maximum.reduceat(self._row_values(C, h, rows), rows.starts, axis=1)
+
+    def _row_values(self, C: np.ndarray, h: np.ndarray, rows: _RowTable) -> np.ndarray:
+        """Each row's ``max over Lambda_i of lambda @ c_r + h_r``, (k, rows), or ``-inf``.
+
+        The exact support of the rows that can attain their waypoint's largest value,
+        ``-inf`` for the others (see :meth:`_worst_rows`, which reduces these per waypoint).
+        """
         k, count, _ = C.shape
         slack = rows.slack[:, 0]  # (rows,)
         base = np.einsum("krn,rn->kr", C, rows.lower) + h
@@ -337,7 +345,7 @@ class FeasibilityCertificate:
         values[jj, rr] = h[jj, rr] + _support(
             C[jj, rr], rows.lower[rr], rows.capacity[rr], rows.slack[rr]
         )
-        return np.maximum.reduceat(values, rows.starts, axis=1)
+        return values
 
     def _group_vertices(self, group) -> tuple[np.ndarray, np.ndarray]:
         """``[O_i^T ...]`` (n + 2, sum M_i) of a group's waypoints and each one's first column.

@@ -25,7 +25,11 @@ dot product) where several tie.
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
+
+from dcm_gym._linalg import cross
 
 __all__ = ["margins_and_gradient", "fold_coefficients"]
 
@@ -38,17 +42,27 @@ def fold_coefficients(coefficients: np.ndarray, n: int) -> np.ndarray:
     return folded
 
 
-def _greedy_vertex(c: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> np.ndarray:
-    """The vertex of ``{lower <= lambda <= upper, sum = 1}`` that maximizes ``c @ lambda``."""
+def _greedy_vertices(C: np.ndarray, lower: np.ndarray, capacity: np.ndarray, slack) -> np.ndarray:
+    """Per row r, a maximizer of ``C[r] @ lambda`` over the bounded simplex, (rows, n + 2).
+
+    The simplex is ``{lower_r <= lambda <= lower_r + capacity_r, sum = 1}``; the vertex is
+    the greedy fill of :func:`~dcm_gym.planning.certificate.bounded_simplex_support` (the
+    leftover mass ``slack_r`` to the largest coefficients first).
+    """
+    order = np.argsort(-C, axis=1, kind="stable")
+    caps = np.take_along_axis(capacity, order, axis=1)
+    fill = np.clip(slack[:, None] - (np.cumsum(caps, axis=1) - caps), 0.0, caps)
     lam = lower.copy()
-    slack = 1.0 - lower.sum()
-    for k in np.argsort(-c, kind="stable"):
-        if slack <= 0.0:
-            break
-        add = min(max(upper[k] - lower[k], 0.0), slack)
-        lam[k] += add
-        slack -= add
+    np.put_along_axis(lam, order, lower[np.arange(C.shape[0])[:, None], order] + fill, axis=1)
     return lam
+
+
+def _first_argmax(values: np.ndarray, starts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Per run ``values[starts[j]:starts[j + 1]]``: its maximum and the first index attaining it."""
+    best = np.maximum.reduceat(values, starts)
+    run = np.repeat(np.arange(starts.size), np.diff(np.r_[starts, values.size]))
+    index = np.arange(values.size)
+    return best, np.minimum.reduceat(np.where(values == best[run], index, values.size), starts)
 
 
 def _pointwise_wrench(model, groups, P: np.ndarray) -> np.ndarray:
@@ -66,12 +80,83 @@ def _pointwise_wrench(model, groups, P: np.ndarray) -> np.ndarray:
     return out
 
 
+class _Layout(NamedTuple):
+    """The wrench rows of every stance with a polytope, in the certificate's row order."""
+
+    groups: tuple  # the certificate's stance groups that have wrench rows
+    rows: np.ndarray  # (R, 7) every row's coefficients on [f; tau; -1]
+    owner: np.ndarray  # (R,) each row's waypoint
+
+
+def _layout(certificate) -> _Layout:
+    """The certificate's :class:`_Layout`, built on first use."""
+    cached = certificate.__dict__.get("_gradient_layout")
+    if cached is not None:
+        return cached
+    groups, rows, owner = [], [], []
+    for index, (group, wrench_rows) in enumerate(certificate._groups):
+        table = None if wrench_rows is None else group.fused.row_table()
+        if table is not None:
+            groups.append(index)
+            rows.append(np.tile(table.T, (group.waypoints.size, 1)))
+            owner.append(np.repeat(group.waypoints, table.shape[1]))
+    layout = _Layout(
+        groups=tuple(groups),
+        rows=np.vstack(rows) if rows else np.zeros((0, 7)),
+        owner=np.concatenate(owner) if owner else np.zeros(0, dtype=np.intp),
+    )
+    certificate.__dict__["_gradient_layout"] = layout
+    return layout
+
+
+def _reach(certificate, P: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Reach margins (n,), their hull points' coefficients on P (n, n + 2), d/dq (n, 3).
+
+    Per waypoint, the worst hull point and contact, either limit.
+
+    The nearest and farthest point per contact come from reductions of the squared
+    distances (as in the certificate's margins); only the winning contact's row is searched
+    for the point itself.
+    """
+    n = certificate.n
+    reach = np.full(n, -np.inf)
+    coef, dq = np.zeros((n, n + 2)), np.zeros((n, 3))
+    PT = np.ascontiguousarray(P.T)
+    for group, _ in certificate._groups:
+        limits = group.reach
+        positions = limits.positions_T.T  # (c, 3)
+        vertices_T, starts = certificate._group_vertices(group)
+        q = PT @ vertices_T  # (3, M)
+        d = q[None] - positions[:, :, None]  # (c, 3, M)
+        dist_sq = np.einsum("cdm,cdm->cm", d, d)
+        near = np.sqrt(np.maximum(np.minimum.reduceat(dist_sq, starts, axis=1), 0.0))
+        far = np.sqrt(np.maximum(np.maximum.reduceat(dist_sq, starts, axis=1), 0.0))
+        below = limits.low[:, None] - near  # (c, waypoints)
+        above = far - limits.high[:, None]
+        worst = np.maximum(below, above)
+        contact = worst.argmax(axis=0)
+        ends = np.r_[starts[1:], dist_sq.shape[1]]
+        for j, i in enumerate(group.waypoints):
+            cj = contact[j]
+            segment = dist_sq[cj, starts[j] : ends[j]]
+            low_side = below[cj, j] >= above[cj, j]
+            m = starts[j] + int(np.argmin(segment) if low_side else np.argmax(segment))
+            reach[i] = worst[cj, j]
+            coef[i] = vertices_T[:, m]
+            dq[i] = (-1.0 if low_side else 1.0) * d[cj, :, m] / max(np.sqrt(dist_sq[cj, m]), 1e-12)
+    return reach, coef, dq
+
+
 def margins_and_gradient(certificate, V) -> tuple[np.ndarray, np.ndarray]:
     """Margins (n,) and their Jacobian (n, n, 3): ``J[i, j]`` is ``d m_i / d v_j``.
 
-    The margins equal :meth:`~dcm_gym.planning.certificate.FeasibilityCertificate.waypoint_margins`.
-    A waypoint whose stance has no wrench polytope (tested point by point) contributes a
-    constant wrench term (1 or none), with zero gradient.
+    The margins are those of
+    :meth:`~dcm_gym.planning.certificate.FeasibilityCertificate.waypoint_margins` (the same
+    quantities, formed for every waypoint at once, equal up to rounding); each margin's
+    maximizer (the worst hull point and contact, or the active wrench row and its
+    greedy-fill vertex) gives its gradient. A waypoint whose stance has no wrench polytope
+    (tested point by point) contributes a constant wrench term (1 or none), with zero
+    gradient.
 
     Raises:
         ShapeError, NonFiniteError: bad V.
@@ -79,64 +164,47 @@ def margins_and_gradient(certificate, V) -> tuple[np.ndarray, np.ndarray]:
     model = certificate.model
     V = model.validate(V)
     n = model.n
-    P = np.vstack([V, V[-1:], V[:1]])
+    P = np.vstack([V, V[-1:], V[:1]])  # (n + 2, 3): P = [V; xi_f; x_s]
     robot = model.robot
     k = robot.mass / robot.b**2 / robot.weight
     c = robot.mass * robot.gravity / robot.weight
-    e_z = np.array([0.0, 0.0, 1.0])
-    margins = np.full(n, -np.inf)
-    jacobian = np.zeros((n, n, 3))
-    groups = model.stance_groups  # the model's StanceGroup layout
-    wrench_only = _pointwise_wrench(model, groups, P)  # stances without a polytope
-    for group in groups:
-        reach = group.reach
-        positions = reach.positions_T.T  # (c, 3)
-        table = None if group.fused is None else group.fused.row_table()
-        for i in group.waypoints:
-            OT = model.coefficient_vertices_T(i)  # (n + 2, M_i)
-            Q = (P.T @ OT).T  # (M_i, 3)
-            # reach: the worst point and contact, either limit
-            d = Q[:, None, :] - positions[None, :, :]  # (M, c, 3)
-            dist = np.sqrt(np.maximum(np.einsum("mcd,mcd->mc", d, d), 0.0))
-            low = reach.low[None, :] - dist
-            high = dist - reach.high[None, :]
-            use_low = low >= high
-            worst = np.where(use_low, low, high)
-            m_star, c_star = np.unravel_index(int(np.argmax(worst)), worst.shape)
-            value = float(worst[m_star, c_star])
-            sign = -1.0 if use_low[m_star, c_star] else 1.0
-            distance = max(dist[m_star, c_star], 1e-12)
-            dq = sign * d[m_star, c_star] / distance
-            gradient = np.outer(fold_coefficients(OT[:, m_star], n), dq)
-            if table is not None:
-                v = P[i]
-                # row value at q: h + q @ G, with w(q) = [f; q x f; -1] affine in q
-                basis = np.vstack([np.zeros(3), np.eye(3)])
-                w = model.origin_wrenches(basis, basis - v)  # (4, 7)
-                values = w @ table  # (4, r)
-                h, G = values[0], values[1:] - values[:1]
-                C = P @ G  # (n + 2, r)
-                lower, upper = model.lower[i], model.upper[i]
-                capacity = np.maximum(upper - lower, 0.0)
-                slack = max(1.0 - lower.sum(), 0.0)
-                order = np.argsort(-C, axis=0)
-                ranked = np.take_along_axis(C, order, axis=0)
-                caps = capacity[order]
-                fill = np.clip(slack - (np.cumsum(caps, axis=0) - caps), 0.0, caps)
-                support = lower @ C + np.einsum("kr,kr->r", ranked, fill) + h
-                r = int(np.argmax(support))
-                wrench = float(support[r]) - certificate.limit
-                if wrench > value:
-                    value = wrench
-                    lam = _greedy_vertex(C[:, r], lower, upper)
-                    q = lam @ P
-                    a_f, a_tau = table[:3, r], table[3:6, r]
-                    dR_dq = k * a_f + k * np.cross(a_tau, v) + c * np.cross(e_z, a_tau)
-                    dR_dv = -k * a_f + k * np.cross(q, a_tau)
-                    gradient = np.outer(fold_coefficients(lam, n), dR_dq)
-                    gradient[i] += dR_dv
-            if wrench_only[i] > value:
-                value, gradient = float(wrench_only[i]), np.zeros((n, 3))
-            margins[i] = value + certificate.safety
-            jacobian[i] = gradient
-    return margins, jacobian
+    layout = _layout(certificate)
+    reach, coef, dq = _reach(certificate, P)
+    dv = np.zeros((n, 3))
+    value = reach
+    if layout.owner.size:
+        # wrench: row value lambda @ C + h over Lambda_i, the wrench (37) affine in q
+        basis = certificate._basis(n)
+        w = model.origin_wrenches(basis, basis - np.repeat(V, 4, axis=0)).reshape(n, 4, 7)
+        at = np.einsum("rdk,rk->rd", w[layout.owner], layout.rows)  # at q = 0, e_x, e_y, e_z
+        C = (at[:, 1:] - at[:, :1]) @ P.T  # (R, n + 2)
+        rows = certificate._row_table(layout.groups)
+        best, r_star = _first_argmax(
+            certificate._row_values(C[None], at[None, :, 0], rows)[0], rows.starts
+        )
+        lam = _greedy_vertices(
+            C[r_star], rows.lower[r_star], rows.capacity[r_star], rows.slack[r_star, 0]
+        )
+        a_f, a_tau = layout.rows[r_star, :3], layout.rows[r_star, 3:6]
+        v, q = V[rows.waypoints], lam @ P
+        wrench = np.full(n, -np.inf)
+        wrench[rows.waypoints] = best - certificate.limit
+        use = np.zeros(n, dtype=bool)
+        use[rows.waypoints] = wrench[rows.waypoints] > reach[rows.waypoints]
+        active = use[rows.waypoints]  # the runs whose wrench row sets the margin
+        i = rows.waypoints[active]
+        value = np.maximum(reach, wrench)
+        coef[i] = lam[active]
+        e_z = np.array([0.0, 0.0, 1.0])
+        dq[i] = (k * a_f + k * cross(a_tau, v) + c * cross(e_z, a_tau))[active]
+        dv[i] = (-k * a_f + k * cross(q, a_tau))[active]
+    wrench_only = _pointwise_wrench(model, model.stance_groups, P)  # stances without rows
+    constant = wrench_only > value  # a failed point of a stance without a polytope
+    value = np.where(constant, wrench_only, value)
+    folded = coef[:, :n].copy()
+    folded[:, n - 1] += coef[:, n]
+    folded[:, 0] += coef[:, n + 1]
+    jacobian = folded[:, :, None] * dq[:, None, :]
+    jacobian[np.arange(n), np.arange(n)] += dv
+    jacobian[constant] = 0.0
+    return value + certificate.safety, jacobian

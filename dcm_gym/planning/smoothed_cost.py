@@ -25,6 +25,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from dcm_gym._linalg import cross
+
 __all__ = ["SmoothedCost", "smoothed_cost"]
 
 
@@ -133,8 +135,8 @@ def _evaluate(smoothed: SmoothedCost, V, temperature: float, hinge: float):
             if np.any(use):
                 a = table[:, r[use]].T  # (K', 7)
                 a_f, a_tau = a[:, :3], a[:, 3:6]
-                du[use] = k * a_f + k * np.cross(a_tau, Q[use])
-                dq[use] = k * np.cross(U[use], a_tau) + c * np.cross(e_z, a_tau)
+                du[use] = k * a_f + k * cross(a_tau, Q[use])
+                dq[use] = k * cross(U[use], a_tau) + c * cross(e_z, a_tau)
                 violation = np.where(use, wrench, violation)
         z = np.clip(violation / temperature, -60.0, 60.0)
         sig = 1.0 / (1.0 + np.exp(-z))

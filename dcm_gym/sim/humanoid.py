@@ -16,6 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 import pybullet
 
+from dcm_gym._linalg import cross
 from dcm_gym._validation import positive_scalar
 from dcm_gym.errors import InvalidArgumentError
 from dcm_gym.sim.client import Simulation
@@ -29,15 +30,6 @@ __all__ = [
     "matrix_to_quaternion",
     "rotation_error",
 ]
-
-
-def cross(a, b) -> np.ndarray:
-    """Row-wise cross product of (..., 3) arrays (much faster than ``np.cross`` for small k)."""
-    a = np.asarray(a, dtype=float)
-    b = np.asarray(b, dtype=float)
-    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
-    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
-    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
 
 
 def quaternion_to_matrix(quaternion) -> np.ndarray:
