@@ -107,7 +107,9 @@ def main() -> None:
             mean_s = float(np.mean(values["seconds"]))
             gaps = np.array(values["gap"])
             gap = f"{gaps.mean():.3f}" if gaps.size else "-"
-            solved = f"{int(np.sum(gaps <= 1e-3))}/{gaps.size}" if gaps.size else "-"
+            solved = "-"
+            if gaps.size:
+                solved = f"{int(np.sum(gaps <= scenarios.SOLVED_GAP))}/{gaps.size}"
             print(
                 f"| {method} | {np.mean(values['g']):.3f} | "
                 f"{int(np.sum(values['certified']))}/{count} | {gap} | {solved} | "

@@ -39,9 +39,6 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 #: The methods of the shipped best-known files that stay inside the box.
 BOX_METHODS = ("margin_descent", "margin_descent@random", "policy", "policy+descent")
 
-#: Solved-to-best-known tolerance of the placement tables.
-TOLERANCE = 1e-3
-
 
 class BoxCost:
     """``g(clip(V)) + |V - clip(V)|_1``: g inside the box, growing with the distance outside."""
@@ -134,7 +131,7 @@ def update_file(name: str, rows: list[dict]) -> list[str]:
 
 def main() -> None:
     from dcm_gym.parallel import map_ordered
-    from dcm_gym.scenarios import best_known_entries
+    from dcm_gym.scenarios import SOLVED_GAP, best_known_entries
     from dcm_gym.scenarios.suites import suite
 
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -172,9 +169,9 @@ def main() -> None:
         solved_box = solved_known = 0
         for row in rows:
             gap = row["policy+descent"] - row["in_box"]
-            ok = gap <= TOLERANCE
+            ok = gap <= SOLVED_GAP
             solved_box += ok
-            solved_known += row["policy+descent"] - row["best_known"] <= TOLERANCE
+            solved_known += row["policy+descent"] - row["best_known"] <= SOLVED_GAP
             if row["best_known"] == 0.0:
                 continue
             print(

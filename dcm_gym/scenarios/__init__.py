@@ -29,7 +29,12 @@ from pathlib import Path
 from dcm_gym._atomic import write_text
 from dcm_gym._validation import short
 from dcm_gym.errors import ScenarioError
-from dcm_gym.scenarios.best_known import best_known, best_known_entries, best_known_waypoints
+from dcm_gym.scenarios.best_known import (
+    SOLVED_GAP,
+    best_known,
+    best_known_entries,
+    best_known_waypoints,
+)
 from dcm_gym.scenarios.families import FAMILIES, family_scene, family_scenes
 from dcm_gym.scenarios.generator import (
     HELD_OUT_SEED_START,
@@ -67,6 +72,7 @@ __all__ = [
     "REPORT_SEED_START",
     "SUITES",
     "Scenario",
+    "SOLVED_GAP",
     "best_known",
     "best_known_entries",
     "best_known_waypoints",

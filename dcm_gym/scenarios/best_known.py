@@ -23,7 +23,11 @@ import numpy as np
 
 from dcm_gym.errors import ScenarioError
 
-__all__ = ["best_known", "best_known_entries", "best_known_waypoints"]
+__all__ = ["SOLVED_GAP", "best_known", "best_known_entries", "best_known_waypoints"]
+
+#: A scene counts as solved to its best-known g when a method's g is within this of it (every
+#: table that reports "solved to best-known" uses it).
+SOLVED_GAP = 1e-3
 
 
 @lru_cache(maxsize=8)

@@ -12,14 +12,12 @@ from typing import Any
 
 import numpy as np
 
+from dcm_gym.scenarios.best_known import SOLVED_GAP
 from dcm_gym.training.evaluation.cases import _LABELS, _group_title
 from dcm_gym.training.evaluation.robust import _policy_step_statistics, _robust_statistics
 from dcm_gym.training.evaluation.rollouts import _rollout_cells, _rollout_statistics
 
 __all__ = ["SOLVED_GAP", "markdown_table", "summarize"]
-
-#: A scene counts as solved to its best-known g when a method's g is within this of it.
-SOLVED_GAP = 1e-3
 
 
 def summarize(
