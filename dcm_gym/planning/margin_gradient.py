@@ -53,7 +53,7 @@ def _greedy_vertices(C: np.ndarray, lower: np.ndarray, capacity: np.ndarray, sla
     caps = np.take_along_axis(capacity, order, axis=1)
     fill = np.clip(slack[:, None] - (np.cumsum(caps, axis=1) - caps), 0.0, caps)
     lam = lower.copy()
-    np.put_along_axis(lam, order, lower[np.arange(C.shape[0])[:, None], order] + fill, axis=1)
+    np.put_along_axis(lam, order, np.take_along_axis(lower, order, axis=1) + fill, axis=1)
     return lam
 
 
@@ -112,11 +112,9 @@ def _layout(certificate) -> _Layout:
 def _reach(certificate, P: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Reach margins (n,), their hull points' coefficients on P (n, n + 2), d/dq (n, 3).
 
-    Per waypoint, the worst hull point and contact, either limit.
-
-    The nearest and farthest point per contact come from reductions of the squared
-    distances (as in the certificate's margins); only the winning contact's row is searched
-    for the point itself.
+    Per waypoint, the worst hull point and contact, either limit: the nearest and farthest
+    point per contact come from reductions of the squared distances (as in the certificate's
+    margins), and only the winning contact's row is searched for the point itself.
     """
     n = certificate.n
     reach = np.full(n, -np.inf)
@@ -189,9 +187,7 @@ def margins_and_gradient(certificate, V) -> tuple[np.ndarray, np.ndarray]:
         v, q = V[rows.waypoints], lam @ P
         wrench = np.full(n, -np.inf)
         wrench[rows.waypoints] = best - certificate.limit
-        use = np.zeros(n, dtype=bool)
-        use[rows.waypoints] = wrench[rows.waypoints] > reach[rows.waypoints]
-        active = use[rows.waypoints]  # the runs whose wrench row sets the margin
+        active = wrench[rows.waypoints] > reach[rows.waypoints]  # the row sets the margin
         i = rows.waypoints[active]
         value = np.maximum(reach, wrench)
         coef[i] = lam[active]
