@@ -1,4 +1,7 @@
+import atexit
 import os
+import shutil
+import tempfile
 
 # one BLAS thread per test process, before numpy loads: pytest -n 2 runs two processes on the
 # 2 cores, and OpenBLAS's second thread then stalls (a 0.05 ms product took ~16 ms), which the
@@ -15,6 +18,12 @@ os.environ.setdefault("MPLBACKEND", "Agg")
 # pool and Ray tests with the cache on) take the ``disk_cache`` fixture, a folder in tmp_path
 os.environ.setdefault("DCM_GYM_DISK_CACHE", "0")
 os.environ.pop("DCM_GYM_CACHE_MAX_MB", None)
+# stable-baselines3 makes an (empty) tempdir/SB3-<time> folder for every model whose logger has
+# no folder, as the tests' small models have: one folder per test process instead, removed at
+# its exit (each suite run used to leave about ten folders in /tmp)
+_SB3_LOGDIR = tempfile.mkdtemp(prefix="dcm_gym-tests-sb3-")
+os.environ.setdefault("SB3_LOGDIR", _SB3_LOGDIR)
+atexit.register(shutil.rmtree, _SB3_LOGDIR, ignore_errors=True)
 
 
 @pytest.fixture
