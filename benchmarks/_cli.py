@@ -1,9 +1,15 @@
-"""Command-line checks shared by the benchmark scripts."""
+"""Command-line checks and scratch folders shared by the benchmark scripts."""
 
 from __future__ import annotations
 
+import atexit
 import os
+import shutil
+import tempfile
 from pathlib import Path
+
+#: The run's scratch folder (made on first use, removed when the process exits).
+_SCRATCH: list[str] = []
 
 
 def writable_file(parser, path: str, what: str = "JSON file") -> Path:
@@ -20,3 +26,15 @@ def writable_file(parser, path: str, what: str = "JSON file") -> Path:
     if out.is_dir() or not os.access(out.parent, os.W_OK):
         parser.error(f"--out: expected a {what} path that can be written, got {path!r}")
     return out
+
+
+def scratch_dir(prefix: str) -> str:
+    """A new empty folder for a run's temporary disk caches, removed when the process exits.
+
+    Every folder of a run lies in one temporary folder (a cold-cache benchmark makes a new
+    cache per repeat, 13 MB each, which used to stay in /tmp).
+    """
+    if not _SCRATCH:
+        _SCRATCH.append(tempfile.mkdtemp(prefix="dcm_gym-bench-"))
+        atexit.register(shutil.rmtree, _SCRATCH[0], ignore_errors=True)
+    return tempfile.mkdtemp(prefix=prefix, dir=_SCRATCH[0])

@@ -46,7 +46,6 @@ import argparse
 import os
 import platform
 import statistics
-import tempfile
 import time
 
 import gymnasium as gym
@@ -54,6 +53,11 @@ import gymnasium as gym
 import dcm_gym
 import dcm_gym.scenarios
 from dcm_gym.envs import sources
+
+try:  # run as a script (benchmarks/ on sys.path) or imported as benchmarks.<module>
+    from _cli import scratch_dir
+except ImportError:  # pragma: no cover
+    from benchmarks._cli import scratch_dir
 
 TARGET_TORO = 2000.0
 TARGET_DEFAULT_RATIO = 0.5
@@ -106,13 +110,13 @@ def one_step_rates(steps: int, cold_steps: int, repeats: int) -> dict[str, list[
     """Steps/s of the one-step env, warm, cold and disk cache only (see the module docstring)."""
     rates: dict[str, list[float]] = {"warm": [], "cold": [], "disk": []}
     warm_env = gym.make(ONE_STEP_ID)
-    warm_dir = tempfile.mkdtemp(prefix="dcm_gym-bench-env-onestep-")
+    warm_dir = scratch_dir("env-onestep-")
     os.environ["DCM_GYM_CACHE_DIR"] = warm_dir
     warm_pool(warm_env)
     warm_keys = _pool_entries(warm_env)
     for repeat in range(repeats):
         # cold: new disk cache, empty in-memory cache, new scenario objects
-        os.environ["DCM_GYM_CACHE_DIR"] = tempfile.mkdtemp(prefix="dcm_gym-bench-env-cold-")
+        os.environ["DCM_GYM_CACHE_DIR"] = scratch_dir("env-cold-")
         sources.clear_cache()
         rate, _ = run_steps(gym.make(ONE_STEP_ID), cold_steps, seed=1000 + repeat)
         rates["cold"].append(rate)
@@ -197,7 +201,7 @@ def main() -> None:
     print_one_step(args)
     if args.rows == "one-step":
         return
-    os.environ["DCM_GYM_CACHE_DIR"] = tempfile.mkdtemp(prefix="dcm_gym-bench-env-")
+    os.environ["DCM_GYM_CACHE_DIR"] = scratch_dir("env-")
     sources.clear_cache()
 
     seed12 = n12_seed()

@@ -49,6 +49,11 @@ from dcm_gym.envs import sources  # noqa: E402
 from dcm_gym.planning import rest as rest_module  # noqa: E402
 from dcm_gym.planning import scene_cache  # noqa: E402
 
+try:  # run as a script (benchmarks/ on sys.path) or imported as benchmarks.<module>
+    from _cli import scratch_dir  # noqa: E402
+except ImportError:  # pragma: no cover
+    from benchmarks._cli import scratch_dir  # noqa: E402
+
 # --------------------------------------------------------------------------- previous code
 # Kept verbatim in substance from commit aa812ac~1 (dcm_gym/contacts/cones.py, qp.py,
 # polytope.py, feasibility.py, planning/rest.py): only what the preparation used.
@@ -386,7 +391,7 @@ def main() -> None:
     parts = breakdown(datas, fresh)
 
     # disk hits: a new process's first reset of each scene
-    folder = tempfile.mkdtemp(prefix="dcm-gym-bench-")
+    folder = scratch_dir("scene-prep-")
     os.environ[scene_cache.ENV_DIR] = folder
     os.environ[scene_cache.ENV_SWITCH] = "1"
     for seed in seeds:
