@@ -34,7 +34,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from dcm_gym.contacts import Contact, Stance, WrenchFeasibility, contact_wrench_generators
-from dcm_gym.errors import SolverError
+from dcm_gym.errors import InvalidArgumentError, SolverError
 from dcm_gym.sim.humanoid import Humanoid, HumanoidState, cross, rotation_error
 from dcm_gym.sim.limbs import LimbPath, LimbPlanner
 from dcm_gym.sim.schedule import LimbSchedule, SwingPlan
@@ -70,6 +70,11 @@ class ControllerGains:
         retreat_time: duration of that retreat after the release, s.
         swing_feedforward: share of the path's acceleration times the limb mass added to a
             swinging limb's task force (feedforward of its inertia).
+        foot_swing_scale: a foot's swing (and retreat) stiffness is ``swing_stiffness`` times
+            this, its damping ``swing_damping`` times the square root (the same damping
+            ratio): a swinging foot drives the whole leg, and at the arms' gains it ran 6 cm
+            behind a fast step down past a step edge (``stairs_down-1000003``, where its heel
+            then struck the skipped step); the arms keep the plain gains.
         support_scale: the controller's QP uses contact rectangles shrunk by this factor (the
             commanded centre of pressure keeps away from the edges of the real feet).
         friction_scale: the controller's QP uses the friction coefficients times this factor.
@@ -126,6 +131,7 @@ class ControllerGains:
     retreat_distance: float = 0.1
     retreat_time: float = 0.4
     swing_feedforward: float = 1.0
+    foot_swing_scale: float = 1.5
     support_scale: float = 0.85
     friction_scale: float = 0.6
     hold_stiffness: float = 2000.0
@@ -143,6 +149,15 @@ class ControllerGains:
     null_band: float = 0.3
     null_centre_stiffness: float = 30.0
     null_regularization: float = 0.02
+
+    def __post_init__(self) -> None:
+        for name, value in vars(self).items():
+            if not (isinstance(value, int | float) and np.isfinite(value) and value >= 0.0):
+                raise InvalidArgumentError(f"{name}: expected a finite gain >= 0, got {value!r}")
+        if self.foot_swing_scale <= 0.0:
+            raise InvalidArgumentError(
+                f"foot_swing_scale: expected > 0, got {self.foot_swing_scale!r}"
+            )
 
 
 @dataclass
@@ -412,7 +427,9 @@ class WholeBodyController:
         point, rot = hum.end_pose(state, limb)
         p_des, v_des, r_des = path.pose(t)
         vel, omega = hum.end_velocity(state, limb)
-        force = g.swing_stiffness * (p_des - point) + g.swing_damping * (v_des - vel)
+        scale = g.foot_swing_scale if hum.limbs[limb].kind == "foot" else 1.0
+        force = scale * g.swing_stiffness * (p_des - point)
+        force += np.sqrt(scale) * g.swing_damping * (v_des - vel)
         force += g.swing_feedforward * hum.limbs[limb].mass * path.acceleration(t)
         moment = g.swing_rot_stiffness * rotation_error(r_des, rot) - g.swing_rot_damping * omega
         jac = hum.limb_jacobian(state, limb, point)
