@@ -130,6 +130,8 @@ def test_the_declared_ranges_written_out():
     named |= {1_800_023, 1_800_024, 1_800_034, 1_800_043, 1_800_044, 1_800_047}
     named |= {1_810_004, 1_810_008, 1_810_018, 1_810_024, 1_810_026, 1_810_028}
     named |= {1_810_044, 1_810_047}
+    named |= {1_820_005, 1_820_012, 1_820_022, 1_820_024, 1_820_027, 1_820_030}
+    named |= {1_820_042, 1_820_043, 1_820_046}
     assert scenarios.NAMED_REPORT_SEEDS == named
     assert scenarios.DEVELOPMENT_SEEDS == generator | named
     families = set(range(1_000_000, 1_000_004)) | set(range(1_001_000, 1_001_005))

@@ -116,6 +116,15 @@ NAMED_REPORT_SEEDS: frozenset[int] = frozenset(
         1_810_028,
         1_810_044,
         1_810_047,
+        1_820_005,  # 120000
+        1_820_012,
+        1_820_022,
+        1_820_024,
+        1_820_027,
+        1_820_030,
+        1_820_042,
+        1_820_043,
+        1_820_046,
     ]
 )
 """Report-range generator seeds that a report or an issue named: development from then on."""
