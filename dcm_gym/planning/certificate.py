@@ -234,20 +234,9 @@ class FeasibilityCertificate:
         offsets: list[np.ndarray] = []
         for index in groups:
             group, wrench_rows = self._groups[index]
-            reach_of = group.reach
-            # nearest and farthest point of each waypoint's Q_i, per contact; the points in
-            # component-major layout P^T @ O_i^T (the cost model's, no BLAS stalls)
-            # of all the group's waypoints at once (their O_i^T side by side)
-            positions = reach_of.positions_T.T
             waypoints = group.waypoints
-            vertices_T, starts = self._group_vertices(group)
-            q = PTs @ vertices_T  # (k, 3, sum M_i)
-            d = q[:, None, :, :] - positions[None, :, :, None]  # (k, contacts, 3, sum M_i)
-            dist_sq = np.einsum("kcdm,kcdm->kcm", d, d)
-            near = np.sqrt(np.maximum(np.minimum.reduceat(dist_sq, starts, axis=2), 0.0))
-            far = np.sqrt(np.maximum(np.maximum.reduceat(dist_sq, starts, axis=2), 0.0))
-            worst = np.maximum(reach_of.low[:, None] - near, far - reach_of.high[:, None])
-            reach[:, waypoints] = np.max(worst, axis=1)  # (k, waypoints)
+            _, _, below, above = self._reach_terms(group, PTs)
+            reach[:, waypoints] = np.max(np.maximum(below, above), axis=1)  # (k, waypoints)
             if wrench_rows is None:
                 stance = model.scenario.stances[group.stance]
                 for j in range(k):
@@ -275,6 +264,27 @@ class FeasibilityCertificate:
             rows = self._row_table(groups)
             wrench[:, rows.waypoints] = self._worst_rows(C, h, rows) - self.limit
         return np.maximum(reach, wrench) + SAFETY
+
+    def _reach_terms(self, group, PTs: np.ndarray) -> tuple[np.ndarray, ...]:
+        """A group's hull points against its contacts' reach limits, for k waypoint sets.
+
+        The points of all the group's waypoints at once (their O_i^T side by side), in
+        component-major layout ``P^T @ O_i^T`` (the cost model's, no BLAS stalls).
+
+        Returns:
+            ``d`` (k, contacts, 3, sum M_i), point minus contact; ``dist_sq`` (k, contacts,
+            sum M_i); ``below`` and ``above`` (k, contacts, waypoints): ``low`` minus the
+            nearest point's distance and the farthest point's distance minus ``high``, per
+            waypoint and contact (a waypoint is within reach where both are <= 0).
+        """
+        limits = group.reach
+        vertices_T, starts = self._group_vertices(group)
+        q = PTs @ vertices_T  # (k, 3, sum M_i)
+        d = q[:, None, :, :] - limits.positions_T.T[None, :, :, None]
+        dist_sq = np.einsum("kcdm,kcdm->kcm", d, d)
+        near = np.sqrt(np.maximum(np.minimum.reduceat(dist_sq, starts, axis=2), 0.0))
+        far = np.sqrt(np.maximum(np.maximum.reduceat(dist_sq, starts, axis=2), 0.0))
+        return d, dist_sq, limits.low[:, None] - near, far - limits.high[:, None]
 
     def _waypoints_of(self, groups: tuple[int, ...]) -> np.ndarray:
         """The waypoints of these stance groups, sorted (made once per tuple)."""

@@ -113,25 +113,17 @@ def _reach(certificate, P: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarr
     """Reach margins (n,), their hull points' coefficients on P (n, n + 2), d/dq (n, 3).
 
     Per waypoint, the worst hull point and contact, either limit: the nearest and farthest
-    point per contact come from reductions of the squared distances (as in the certificate's
-    margins), and only the winning contact's row is searched for the point itself.
+    point per contact are the certificate's own reach terms, and only the winning contact's
+    row is searched for the point itself.
     """
     n = certificate.n
     reach = np.full(n, -np.inf)
     coef, dq = np.zeros((n, n + 2)), np.zeros((n, 3))
-    PT = np.ascontiguousarray(P.T)
+    PTs = np.ascontiguousarray(P.T)[None]
     for group, _ in certificate._groups:
-        limits = group.reach
-        positions = limits.positions_T.T  # (c, 3)
         vertices_T, starts = certificate._group_vertices(group)
-        q = PT @ vertices_T  # (3, M)
-        d = q[None] - positions[:, :, None]  # (c, 3, M)
-        dist_sq = np.einsum("cdm,cdm->cm", d, d)
-        near = np.sqrt(np.maximum(np.minimum.reduceat(dist_sq, starts, axis=1), 0.0))
-        far = np.sqrt(np.maximum(np.maximum.reduceat(dist_sq, starts, axis=1), 0.0))
-        below = limits.low[:, None] - near  # (c, waypoints)
-        above = far - limits.high[:, None]
-        worst = np.maximum(below, above)
+        d, dist_sq, below, above = (a[0] for a in certificate._reach_terms(group, PTs))
+        worst = np.maximum(below, above)  # (c, waypoints)
         contact = worst.argmax(axis=0)
         ends = np.r_[starts[1:], dist_sq.shape[1]]
         for j, i in enumerate(group.waypoints):
